@@ -1,0 +1,88 @@
+# Flight software build, included by the top-level Makefile.
+# Layout: flight_sw/src/<layer>/*.c. Everything but src/platform is the portable
+# core (libgnc_core.a); platform/linux holds SocketCAN and timers; app/ and tools/
+# are host programs. Per-target settings come from mk/target-$(TARGET).mk.
+
+FSW := flight_sw
+FLIGHT_WARN := -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+FLIGHT_CFLAGS := -std=c99 $(FLIGHT_WARN) -O2 -g -ffp-contract=off -fno-strict-aliasing \
+                 -I$(FSW)/include -I$(FSW)/src -I$(FSW)/tables
+
+ifeq ($(TARGET),host)
+CC := gcc
+AR := ar
+ARCH_CFLAGS :=
+KLU_CFLAGS := -I/usr/include/suitesparse
+KLU_LIBS := -lklu -lamd -lcolamd -lbtf -lsuitesparseconfig
+RUN :=
+HAS_LINUX := 1
+else
+include mk/target-$(TARGET).mk
+endif
+
+CFLAGS_ALL = $(FLIGHT_CFLAGS) $(ARCH_CFLAGS) $(KLU_CFLAGS)
+
+CORE_SRC := $(shell find $(FSW)/src -name '*.c' -not -path '*/platform/*' | sort)
+CORE_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(CORE_SRC))
+LINUX_SRC := $(sort $(wildcard $(FSW)/src/platform/linux/*.c))
+LINUX_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(LINUX_SRC))
+TOOL_SRC := $(sort $(wildcard $(FSW)/tools/*.c))
+TOOL_BIN := $(patsubst $(FSW)/tools/%.c,$(BUILD)/bin/%,$(TOOL_SRC))
+APP_SRC := $(sort $(wildcard $(FSW)/app/*.c))
+APP_BIN := $(patsubst $(FSW)/app/%.c,$(BUILD)/bin/%,$(APP_SRC))
+TEST_SRC := $(sort $(wildcard tests/c/*.c))
+TEST_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(TEST_SRC))
+SUITES := $(patsubst tests/c/test_%.c,%,$(filter tests/c/test_%.c,$(TEST_SRC)))
+CORE_LIB := $(BUILD)/lib/libgnc_core.a
+SIL_LIB := $(BUILD)/lib/libgnc_sil.so
+
+.PHONY: flight
+ifeq ($(HAS_LINUX),1)
+flight: $(CORE_LIB) $(APP_BIN) $(TOOL_BIN) $(BUILD)/bin/unit_tests $(if $(filter host,$(TARGET)),$(SIL_LIB))
+else
+flight: $(CORE_LIB) $(BUILD)/bin/unit_tests
+endif
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -MMD -MP -c $< -o $@
+
+$(CORE_LIB): $(CORE_OBJ)
+	@mkdir -p $(dir $@)
+	rm -f $@ && $(AR) rcs $@ $^
+
+# SIL: the same core sources, position-independent, in one shared library.
+$(BUILD)/pic/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -fPIC -MMD -MP -c $< -o $@
+
+$(SIL_LIB): $(patsubst %.c,$(BUILD)/pic/%.o,$(CORE_SRC))
+	@mkdir -p $(dir $@)
+	$(CC) -shared -o $@ $^ $(KLU_LIBS) -lm
+
+$(BUILD)/bin/%: $(FSW)/app/%.c $(LINUX_OBJ) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
+
+$(BUILD)/bin/%: $(FSW)/tools/%.c $(LINUX_OBJ) $(CORE_LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
+
+# The unit-test runner: one binary (one bare-metal image) with every suite.
+$(BUILD)/gen/suites.h: $(TEST_SRC)
+	@mkdir -p $(dir $@)
+	@printf '%s\n' $(foreach s,$(SUITES),'SUITE($(s))') > $@.tmp && mv $@.tmp $@
+
+$(BUILD)/obj/tests/c/%.o: tests/c/%.c $(BUILD)/gen/suites.h
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) -I$(BUILD)/gen -Itests/c -MMD -MP -c $< -o $@
+
+$(BUILD)/bin/unit_tests: $(TEST_OBJ) $(CORE_LIB) $(TEST_EXTRA_OBJ)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS_ALL) $(TEST_LDFLAGS) -o $@ $(TEST_OBJ) $(TEST_EXTRA_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
+
+.PHONY: test-c
+test-c: $(BUILD)/bin/unit_tests
+	$(RUN) $(BUILD)/bin/unit_tests
+
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -1,0 +1,183 @@
+"""The interface control document at run time: encode and check frames with cantools.
+
+The DBC file ``hil/icd/gnc_icd.dbc`` defines every frame once. This module adds
+the end-to-end protection that the DBC describes but cantools does not apply:
+
+* bits 52..55 of every frame are a 4-bit rolling ``counter`` (+1 mod 16 per
+  frame of that ID; the first frame of an ID synchronises the receiver);
+* byte 7 is ``crc``: CRC-8/SAE-J1850 over the ID as two big-endian bytes
+  followed by payload bytes 0..6.
+
+The flight receiver (``flight_sw/src/io``) implements the same rules; the
+receive checks run in the same order: unknown ID, DLC, CRC, counter.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cantools
+import cantools.database
+from crccheck.crc import Crc8SaeJ1850
+
+#: Frame-ID blocks of the two directions (ICD).
+GROUND_TO_FLIGHT = range(0x100, 0x200)
+FLIGHT_TO_GROUND = range(0x200, 0x300)
+REJECT_KINDS = ("crc", "counter", "dlc", "stale", "unknown_id")
+
+
+def repo_root() -> Path:
+    """The checkout this (editable) package runs from."""
+    return Path(__file__).resolve().parents[3]
+
+
+def default_dbc_path() -> Path:
+    return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "hil" / "icd" / "gnc_icd.dbc"))
+
+
+def crc8(frame_id: int, data: bytes) -> int:
+    """CRC-8/SAE-J1850 over [id_hi, id_lo, data[0..6]]."""
+    return int(Crc8SaeJ1850.calc(bytes(((frame_id >> 8) & 0xFF, frame_id & 0xFF)) + bytes(data[:7])))
+
+
+@dataclass
+class RejectCounts:
+    """Frames dropped by a receiver, by kind."""
+
+    crc: int = 0
+    counter: int = 0
+    dlc: int = 0
+    stale: int = 0
+    unknown_id: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        return {k: int(getattr(self, k)) for k in REJECT_KINDS}
+
+    def total(self) -> int:
+        return sum(self.as_dict().values())
+
+
+class Icd:
+    """Encoder/decoder for the project's DBC with counter and CRC handling.
+
+    One instance per sender/receiver: it keeps the transmit counters and the
+    receive counter state of each frame ID.
+    """
+
+    def __init__(self, dbc_path: str | os.PathLike[str] | None = None) -> None:
+        self.path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
+        db = cantools.database.load_file(str(self.path), strict=True)
+        assert isinstance(db, cantools.database.can.Database)
+        self.db = db
+        self._tx_counter: dict[int, int] = {}
+        self._rx_counter: dict[int, int] = {}
+        self.rejects = RejectCounts()
+
+    # -- transmit ---------------------------------------------------------------------------
+    def frame_id(self, name: str) -> int:
+        return int(self.db.get_message_by_name(name).frame_id)
+
+    def encode(self, name: str, values: Mapping[str, float]) -> tuple[int, bytes]:
+        """Encode one frame: saturate physical values to the DBC ranges, add counter and CRC.
+
+        Raises ValueError on a missing signal or a non-finite value (never sent).
+        """
+        msg = self.db.get_message_by_name(name)
+        phys: dict[str, Any] = {}
+        for sig in msg.signals:
+            if sig.name in ("counter", "crc"):
+                continue
+            if sig.name not in values:
+                raise ValueError(f"{name}.{sig.name}: value missing")
+            v = float(values[sig.name])
+            if not math.isfinite(v):
+                raise ValueError(f"{name}.{sig.name}: non-finite value {v!r}")
+            lo = sig.minimum if sig.minimum is not None else -math.inf
+            hi = sig.maximum if sig.maximum is not None else math.inf
+            phys[sig.name] = min(max(v, lo), hi)
+        fid = int(msg.frame_id)
+        ctr = self._tx_counter.get(fid, -1)
+        ctr = (ctr + 1) & 0xF
+        self._tx_counter[fid] = ctr
+        phys["counter"] = ctr
+        phys["crc"] = 0
+        data = bytearray(msg.encode(phys, scaling=True, padding=False, strict=True))
+        data[7] = crc8(fid, bytes(data))
+        return fid, bytes(data)
+
+    # -- receive ----------------------------------------------------------------------------
+    def check(self, frame_id: int, data: bytes, *, block: range = FLIGHT_TO_GROUND) -> dict[str, Any] | None:
+        """Validate and decode a received frame; return its signals, or None (counted) if rejected.
+
+        Frames outside ``block`` are not ours and are ignored without counting.
+        """
+        if frame_id not in block:
+            return None
+        try:
+            msg = self.db.get_message_by_frame_id(frame_id)
+        except KeyError:
+            self.rejects.unknown_id += 1
+            return None
+        if len(data) != 8:
+            self.rejects.dlc += 1
+            return None
+        if data[7] != crc8(frame_id, data):
+            self.rejects.crc += 1
+            return None
+        ctr = (data[6] >> 4) & 0xF
+        last = self._rx_counter.get(frame_id)
+        self._rx_counter[frame_id] = ctr  # resynchronise: one discontinuity costs one frame
+        if last is not None and ctr != ((last + 1) & 0xF):
+            self.rejects.counter += 1
+            return None
+        decoded = msg.decode(bytes(data), decode_choices=False, scaling=True)
+        assert isinstance(decoded, dict)
+        return {k: v for k, v in decoded.items() if k not in ("counter", "crc")}
+
+    def name_of(self, frame_id: int) -> str:
+        return str(self.db.get_message_by_frame_id(frame_id).name)
+
+
+@dataclass
+class BusLoad:
+    """Nominal bus load of the periodic frames (worst-case bit stuffing)."""
+
+    bits_per_second: float
+    frames_per_second: float
+    bitrate: float = 1_000_000.0
+    per_message: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def fraction(self) -> float:
+        return self.bits_per_second / self.bitrate
+
+
+def frame_bits_worst_case(dlc: int = 8) -> int:
+    """Bits on the wire of a classical 11-bit-ID data frame, worst-case stuffing.
+
+    34 + 8*dlc bits are subject to stuffing (SOF .. CRC), at most one stuff bit per
+    4 after the first; plus CRC delimiter, ACK slot and delimiter, EOF (7) and the
+    intermission (3) = 13 unstuffed bits.
+    """
+    stuffed = 34 + 8 * dlc
+    return stuffed + (stuffed - 1) // 4 + 13
+
+
+def bus_load(icd: Icd, bitrate: float = 1_000_000.0) -> BusLoad:
+    per: dict[str, float] = {}
+    bits = 0.0
+    fps = 0.0
+    for msg in icd.db.messages:
+        if not msg.cycle_time:
+            continue
+        rate = 1000.0 / float(msg.cycle_time)
+        b = frame_bits_worst_case(int(msg.length)) * rate
+        per[str(msg.name)] = b
+        bits += b
+        fps += rate
+    return BusLoad(bits_per_second=bits, frames_per_second=fps, bitrate=bitrate, per_message=per)

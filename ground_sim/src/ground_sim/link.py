@@ -1,0 +1,131 @@
+"""Links between the ground simulator and the flight code.
+
+Both links move the same raw frame bytes; only the transport differs:
+
+* ``SocketCanLink``: a real SocketCAN interface through python-can (HIL).
+* ``SilLink``: the flight core as a shared library, called in-process with ctypes
+  (SIL: no bus; runs say so in their ``mode``).
+
+The runner talks to either through ``send`` and ``recv``.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Protocol
+
+import can
+
+Frame = tuple[int, bytes]
+
+#: Frames from the flight side: IDs 0x200..0x2FF (kernel filter on the ground's socket).
+FLIGHT_FILTER = [{"can_id": 0x200, "can_mask": 0x700, "extended": False}]
+TICK_ID = 0x100
+
+
+class Link(Protocol):
+    mode: str
+    tx: int
+    rx: int
+
+    def send(self, frames: Sequence[Frame]) -> None: ...
+
+    def recv(self, timeout_s: float) -> Frame | None: ...
+
+    def close(self) -> None: ...
+
+
+class SocketCanLink:
+    """python-can ``socketcan`` bus on a real (v)CAN interface."""
+
+    def __init__(self, channel: str, mode: str) -> None:
+        self.mode = mode
+        self.channel = channel
+        self.tx = 0
+        self.rx = 0
+        self.bus = can.Bus(interface="socketcan", channel=channel, can_filters=FLIGHT_FILTER,
+                           receive_own_messages=False)
+
+    def send(self, frames: Sequence[Frame]) -> None:
+        for fid, data in frames:
+            self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
+            self.tx += 1
+
+    def recv(self, timeout_s: float) -> Frame | None:
+        msg = self.bus.recv(timeout=max(timeout_s, 0.0))
+        if msg is None:
+            return None
+        self.rx += 1
+        return int(msg.arbitration_id), bytes(msg.data)
+
+    def drain(self) -> None:
+        """Drop frames already queued (before a run starts)."""
+        while self.bus.recv(timeout=0.0) is not None:
+            pass
+
+    def close(self) -> None:
+        self.bus.shutdown()
+
+
+class _GncFrame(ctypes.Structure):
+    _fields_ = [("id", ctypes.c_uint32), ("dlc", ctypes.c_uint8), ("data", ctypes.c_uint8 * 8)]
+
+
+class SilLink:
+    """The flight core in-process: the same frames, no bus."""
+
+    OUT_CAP = 64
+
+    def __init__(self, library: Path) -> None:
+        self.mode = "sil"
+        self.tx = 0
+        self.rx = 0
+        lib = ctypes.CDLL(str(library))
+        lib.gnc_node_sizeof.restype = ctypes.c_size_t
+        lib.gnc_node_sizeof.argtypes = []
+        lib.gnc_node_init.restype = None
+        lib.gnc_node_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        lib.gnc_node_receive.restype = ctypes.c_int
+        lib.gnc_node_receive.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame)]
+        lib.gnc_node_cycle.restype = ctypes.c_size_t
+        lib.gnc_node_cycle.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame), ctypes.c_size_t]
+        self._lib = lib
+        self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
+        lib.gnc_node_init(self._node, None)
+        self._out = (_GncFrame * self.OUT_CAP)()
+        self._queue: collections.deque[Frame] = collections.deque()
+
+    def send(self, frames: Sequence[Frame]) -> None:
+        for fid, data in frames:
+            f = _GncFrame(fid, len(data), (ctypes.c_uint8 * 8)(*data.ljust(8, b"\0")[:8]))
+            self.tx += 1
+            self._lib.gnc_node_receive(self._node, ctypes.byref(f))
+            if fid == TICK_ID:
+                # The flight process runs one cycle per accepted tick; so does SIL.
+                n = int(self._lib.gnc_node_cycle(self._node, self._out, self.OUT_CAP))
+                for i in range(n):
+                    o = self._out[i]
+                    self._queue.append((int(o.id), bytes(o.data[: o.dlc])))
+
+    def recv(self, timeout_s: float) -> Frame | None:
+        if not self._queue:
+            return None
+        self.rx += 1
+        return self._queue.popleft()
+
+    def close(self) -> None:
+        self._queue.clear()
+
+
+def wait_quiet(link: Link, seconds: float) -> int:
+    """Receive and discard for a while; returns how many frames were dropped."""
+    end = time.monotonic() + seconds
+    n = 0
+    while (left := end - time.monotonic()) > 0:
+        if link.recv(left) is not None:
+            n += 1
+    return n

@@ -1,0 +1,247 @@
+"""The closed loop: truth -> sensors -> frames -> flight code -> thruster frames -> truth.
+
+Lockstep (default): for cycle k the ground sends the sensor frames, then the
+tick (k, t_k); the flight code runs exactly one cycle and answers with its
+thruster, telemetry and status frames (status last, echoing k); the ground
+waits for that status (timeout: counted, reported; three in a row end the run
+as ``failed``), applies the on-times over [t_k, t_k + T] and integrates.
+
+Real time (HIL only): the ground paces itself to the wall clock and the flight
+process runs on its own timer; commands received during period k are applied
+in period k+1; late or missing status frames are counted.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim.icd import FLIGHT_TO_GROUND, Icd
+from ground_sim.link import Frame, Link
+from ground_sim.progress import Progress
+from ground_sim.rundir import RunDir, TelemetryWriter
+from ground_sim.scenario import Scenario
+from ground_sim.world import World
+
+THRUSTERS = 16
+MAX_CONSECUTIVE_TIMEOUTS = 3
+MODES = {0: "INIT", 1: "HOLD", 2: "TRANSFER", 3: "GLIDESLOPE", 4: "FINAL", 5: "SAFE", 6: "BERTHED", 7: "ATTITUDE"}
+
+TELEMETRY_COLUMNS: tuple[str, ...] = (
+    ("cycle", "t_s", "mode", "solver", "reason", "sdre_iter")
+    + ("rho_x_m", "rho_y_m", "rho_z_m", "v_x_mps", "v_y_mps", "v_z_mps", "range_m")
+    + ("q_cl_w", "q_cl_x", "q_cl_y", "q_cl_z", "w_x_rps", "w_y_rps", "w_z_rps")
+    + ("att_err_deg", "rel_att_deg")
+    + ("torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm", "force_cmd_x_n", "force_cmd_y_n", "force_cmd_z_n")
+    + tuple(f"t_on_{j}_s" for j in range(THRUSTERS))
+    + ("dv_cum_mps",)
+)
+
+
+@dataclass
+class CycleOutput:
+    """What the flight code produced in one cycle (decoded)."""
+
+    on_times: NDArray[np.float64] = field(default_factory=lambda: np.zeros(THRUSTERS))
+    status: dict[str, Any] | None = None
+    torque: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    force: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    timing: dict[str, Any] | None = None
+    flight_rejects: dict[str, Any] | None = None
+
+
+def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
+    if name.startswith("GNC_THR_"):
+        base = 4 * "ABCD".index(name[-1])
+        for j in range(4):
+            out.on_times[base + j] = float(sig[f"t_on_{base + j}"])
+    elif name == "GNC_STATUS":
+        out.status = sig
+    elif name == "GNC_TLM_TORQUE":
+        out.torque = np.array([sig["torque_x"], sig["torque_y"], sig["torque_z"]], dtype=float)
+    elif name == "GNC_TLM_FORCE":
+        out.force = np.array([sig["force_x"], sig["force_y"], sig["force_z"]], dtype=float)
+    elif name == "GNC_TLM_TIMING":
+        out.timing = sig
+    elif name == "GNC_TLM_RX":
+        out.flight_rejects = sig
+
+
+@dataclass
+class LoopResult:
+    cycles: int = 0
+    outcome: str = "completed"
+    reason: str = ""
+    timeouts: int = 0
+    late_status: int = 0
+    cycle_us: list[float] = field(default_factory=list)
+    sdre_iters: list[int] = field(default_factory=list)
+    deadline_misses: int = 0
+    flight_rejects: dict[str, Any] = field(default_factory=dict)
+    last_status: dict[str, Any] = field(default_factory=dict)
+
+
+class Runner:
+    """Runs one scenario over one link and writes the run directory."""
+
+    def __init__(self, scenario: Scenario, link: Link, run_dir: RunDir, *, lockstep: bool = True,
+                 status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False) -> None:
+        self.sc = scenario
+        self.link = link
+        self.rd = run_dir
+        self.lockstep = lockstep
+        self.timeout = status_timeout_s
+        self.icd = Icd()
+        self.world = World(scenario)
+        self.progress = Progress(scenario.cycles, scenario.control_period_s, enabled=progress)
+        self.measure_sil_time = measure_sil_time
+        self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"), TELEMETRY_COLUMNS)
+        self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
+        self.result = LoopResult()
+
+    # -- one cycle ---------------------------------------------------------------------------
+    def _collect_lockstep(self, k: int) -> CycleOutput | None:
+        out = CycleOutput()
+        end = time.monotonic() + self.timeout
+        while (left := end - time.monotonic()) > 0:
+            frame = self.link.recv(left)
+            if frame is None:
+                break
+            if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % (1 << 24):
+                return out
+            if out.status is not None:
+                out.status = None  # a status of an older cycle: keep waiting for ours
+        return None
+
+    def _take(self, out: CycleOutput, frame: Frame) -> bool:
+        fid, data = frame
+        sig = self.icd.check(fid, data, block=FLIGHT_TO_GROUND)
+        if sig is None:
+            return False
+        _absorb(out, self.icd.name_of(fid), sig)
+        return True
+
+    def _record(self, k: int, out: CycleOutput) -> None:
+        st = out.status or {}
+        row = self.world.telemetry_row(k, st, out.torque, out.force, out.on_times)
+        self.telemetry.write(row)
+        if out.timing is not None:
+            cyc_us = float(out.timing["cycle_time"]) * 1e6
+            self.timing.write((k, cyc_us, int(out.timing["deadline_misses"])))
+            self.result.deadline_misses = int(out.timing["deadline_misses"])
+        if st:
+            self.result.sdre_iters.append(int(st["sdre_iter"]))
+            self.result.last_status = st
+        if out.flight_rejects is not None:
+            self.result.flight_rejects = out.flight_rejects
+
+    def run(self) -> LoopResult:
+        r = self.result
+        period = self.sc.control_period_s
+        consecutive = 0
+        pending = CycleOutput()  # real time: commands of the previous period
+        t0_wall = time.monotonic()
+        try:
+            for k in range(self.sc.cycles):
+                frames = self.world.sensor_frames(self.icd)
+                frames.append(self.icd.encode("GND_TICK", {"cycle": k % (1 << 24), "sim_time": self.world.t}))
+                if self.lockstep:
+                    t_call = time.perf_counter()
+                    self.link.send(frames)
+                    out = self._collect_lockstep(k)
+                    if self.measure_sil_time:
+                        r.cycle_us.append((time.perf_counter() - t_call) * 1e6)
+                    if out is None:
+                        r.timeouts += 1
+                        consecutive += 1
+                        out = CycleOutput()  # no command: thrusters off for this period
+                        if consecutive >= MAX_CONSECUTIVE_TIMEOUTS:
+                            r.outcome, r.reason = "failed", f"no status from the flight code for {consecutive} cycles"
+                            break
+                    else:
+                        consecutive = 0
+                else:
+                    deadline = t0_wall + (k + 1) * period
+                    while time.monotonic() < t0_wall + k * period:
+                        time.sleep(0.0005)
+                    self.link.send(frames)
+                    out = CycleOutput()
+                    while (left := deadline - time.monotonic()) > 0:
+                        frame = self.link.recv(left)
+                        if frame is not None:
+                            self._take(out, frame)
+                    if out.status is None:
+                        r.late_status += 1
+                    out, pending = pending, out
+                self._record(k, out)
+                event = self.world.step(out.on_times, period)
+                r.cycles = k + 1
+                self.progress.update(k + 1)
+                if event:
+                    r.outcome, r.reason = "failed", event
+                    break
+        except KeyboardInterrupt:
+            r.outcome, r.reason = "failed", "interrupted"
+        finally:
+            self.progress.close(r.cycles)
+        return r
+
+    def close(self) -> tuple[str, str]:
+        return self.telemetry.close(), self.timing.close()
+
+
+def percentile(xs: list[float], q: float) -> float:
+    if not xs:
+        return float("nan")
+    s = sorted(xs)
+    i = min(len(s) - 1, max(0, int(math.ceil(q / 100.0 * len(s))) - 1))
+    return float(s[i])
+
+
+def gnc_stats(cycle_us: list[float], iters: list[int]) -> dict[str, float | None]:
+    def f(x: float) -> float | None:
+        return None if math.isnan(x) else round(x, 3)
+    return {
+        "cycle_us_p50": f(statistics.median(cycle_us)) if cycle_us else None,
+        "cycle_us_p99": f(percentile(cycle_us, 99.0)),
+        "cycle_us_max": f(max(cycle_us)) if cycle_us else None,
+        "sdre_iter_mean": round(statistics.fmean(iters), 3) if iters else 0.0,
+        "sdre_iter_max": max(iters) if iters else 0,
+    }
+
+
+def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: LoopResult, world: World,
+                  telemetry_sha: str, wall_s: float, frames: dict[str, Any], gnc: dict[str, Any],
+                  extra: dict[str, Any]) -> Path:
+    outcome = result.outcome
+    final = world.final_errors()
+    if outcome == "completed":
+        outcome = world.judge(final)
+    summary: dict[str, Any] = {
+        "scenario": sc.name,
+        "mode": mode,
+        "lockstep": lockstep,
+        "seed": sc.seed,
+        "cycles": result.cycles,
+        "sim_time_s": round(world.t, 6),
+        "wall_time_s": round(wall_s, 3),
+        "outcome": outcome,
+        "reason": result.reason,
+        "final": final,
+        "delta_v_mps": world.delta_v_mps,
+        "min_range_m": world.min_range_m,
+        "cone_violations": world.cone_violations,
+        "frames": frames,
+        "deadline_misses": result.deadline_misses,
+        "gnc": gnc,
+        "telemetry_sha256": telemetry_sha,
+    }
+    summary.update(extra)
+    return rd.finish(summary)

@@ -1,0 +1,129 @@
+"""One run end to end: pick the transport, start the flight side, loop, write the run directory.
+
+HIL transport: a native vcan0 when this host has one (``hil-vcan``); otherwise
+the whole run is re-executed inside the QEMU micro-VM (``hil/vm/run.sh``),
+where vcan0 exists, and reports ``hil-vm``. The flight process and
+``candump -L`` run next to the simulator, on the same bus.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
+from ground_sim.icd import repo_root
+from ground_sim.link import Link, SilLink, SocketCanLink
+from ground_sim.rundir import RunDir
+from ground_sim.runner import Runner, gnc_stats, write_summary
+from ground_sim.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    scenario: Scenario
+    mode: str                 # "sil" or "hil"
+    out: Path
+    realtime: bool = False
+    channel: str = "vcan0"
+    inside_vm: bool = False
+    progress: bool = True
+    status_timeout_s: float = 5.0
+    flight_bin: Path | None = None
+    sil_lib: Path | None = None
+
+
+def build_dir() -> Path:
+    return repo_root() / "build" / "host"
+
+
+def native_vcan(channel: str) -> tuple[bool, str]:
+    """Whether this host can run HIL on a native SocketCAN interface (hil/vm/have-native-vcan.sh)."""
+    script = repo_root() / "hil" / "vm" / "have-native-vcan.sh"
+    proc = subprocess.run([str(script), channel], capture_output=True, text=True)
+    return proc.returncode == 0, proc.stderr.strip()
+
+
+def run_in_vm(argv: list[str]) -> int:
+    """Re-run this very command inside the micro-VM (same paths via 9p); returns its exit status."""
+    script = repo_root() / "hil" / "vm" / "run.sh"
+    cmd = [str(script), "--", str(Path(sys.executable).with_name("ground-sim")), *argv, "--inside-vm"]
+    print(f"ground-sim: no native vcan on this host; running inside the micro-VM", file=sys.stderr)
+    return subprocess.call(cmd, cwd=os.getcwd())
+
+
+def execute(req: RunRequest) -> tuple[int, Path]:
+    """Run one scenario; returns (exit status, final run directory)."""
+    sc = req.scenario
+    rd = RunDir(req.out)
+    flight: FlightProcess | None = None
+    candump: CanDump | None = None
+    link: Link
+    extra: dict[str, Any] = {}
+    wall0 = time.monotonic()
+    if req.mode == "sil":
+        lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
+        link = SilLink(lib)
+        mode = "sil"
+        extra["transport"] = "in-process shared library (no bus)"
+    else:
+        mode = "hil-vm" if req.inside_vm else "hil-vcan"
+        binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
+        candump = CanDump(req.channel, rd.file("can.log"))
+        try:
+            flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
+                                   log_path=rd.file("flight.log"))
+        except FlightProcessError:
+            candump.stop()
+            raise
+        link = SocketCanLink(req.channel, mode)
+        extra["transport"] = f"SocketCAN {req.channel}"
+    runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
+                    progress=req.progress, measure_sil_time=(req.mode == "sil"))
+    result = runner.run()
+    flight_summary: dict[str, Any] = {}
+    if flight is not None:
+        died = not flight.alive()
+        flight_summary = flight.stop()
+        if died and result.outcome in ("completed",):
+            result.outcome, result.reason = "failed", f"flight process died (status {flight_summary.get('exit_status')})"
+    if candump is not None:
+        candump.stop()
+    link.close()
+    tel_sha, _ = runner.close()
+    rejects = dict(runner.icd.rejects.as_dict())
+    frames = {"tx": link.tx, "rx": link.rx, "rejected": rejects}
+    if flight_summary.get("rejects"):
+        frames["flight_rejected"] = flight_summary["rejects"]
+    elif result.flight_rejects:
+        frames["flight_rejected"] = {k.removeprefix("rej_"): int(v) for k, v in result.flight_rejects.items()}
+    if flight_summary:
+        extra["flight_process"] = flight_summary
+    cycle_us = result.cycle_us
+    if flight_summary.get("cycle_us"):
+        gnc = gnc_stats([], result.sdre_iters)
+        gnc.update({f"cycle_us_{k}": v for k, v in flight_summary["cycle_us"].items()
+                    if k in ("p50", "p99", "max")})
+    else:
+        gnc = gnc_stats(cycle_us, result.sdre_iters)
+    result.deadline_misses = int(flight_summary.get("deadline_misses", result.deadline_misses))
+    extra["status_timeouts"] = result.timeouts
+    extra["late_status"] = result.late_status
+    final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
+                          time.monotonic() - wall0, frames, gnc, extra)
+    from ground_sim import report  # matplotlib: only once the run is over
+
+    index = report.render(final)
+    print(f"run directory: {final}\nreport: {index}")
+    outcome = _read_outcome(final)
+    return (0 if outcome in ("berthed", "completed") else 1), final
+
+
+def _read_outcome(path: Path) -> str:
+    import json
+    return str(json.loads((path / "summary.json").read_text())["outcome"])

@@ -1,8 +1,11 @@
 // Unit-test harness: counting and reporting (see check.h).
 #include "check.h"
+#include "check_digest.h"
 
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <string.h>
 
 static const char *current_test = "?";
 static bool current_ok = true;
@@ -49,3 +52,26 @@ unsigned check_failed_count(void) { return tests_failed; }
 
 unsigned check_passed_count(void);
 unsigned check_passed_count(void) { return tests_passed; }
+
+// Digest lines for cross-target comparison (see check_digest.h).
+uint64_t check_digest_of(const double *values, size_t count)
+{
+    uint64_t h = 14695981039346656037ULL;  // FNV-1a 64 offset basis
+    for (size_t i = 0U; i < count; i++) {
+        uint64_t bits = 0U;
+        memcpy(&bits, &values[i], sizeof bits);
+        for (unsigned k = 0U; k < 8U; k++) {
+            h ^= (bits >> (8U * k)) & 0xFFU;
+            h *= 1099511628211ULL;  // FNV prime
+        }
+    }
+    return h;
+}
+
+void check_digest(const char *label, const double *values, size_t count)
+{
+    const uint64_t h = check_digest_of(values, count);
+    // Two 32-bit halves: newlib and glibc agree on %lx, not all printf have %llx.
+    printf("digest %s %lu %08lx%08lx\n", label, (unsigned long)count,
+           (unsigned long)(h >> 32U), (unsigned long)(h & 0xFFFFFFFFU));
+}

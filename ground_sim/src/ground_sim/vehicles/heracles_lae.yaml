@@ -29,7 +29,41 @@ chaser:
       - {position_m: [ 0.0,  0.0,  1.5], direction: [ 0.0,  1.0,  0.0]}
       - {position_m: [ 0.0, -1.5,  0.0], direction: [ 0.0,  0.0,  1.0]}
       - {position_m: [ 0.0,  0.0, -1.5], direction: [ 0.0, -1.0,  0.0]}
+    # Non-idealities ([B21] §5.2, eqs 25-29; seed notes G20). The seeds give the model forms, not the
+    # constants: every value below is an ASSUMPTION chosen to be plausible for a 10 N bipropellant RCS.
+    min_on_time_s: 0.010          # ASSUMPTION: shorter commands are dropped (minimum impulse bit)
+    min_off_time_s: 0.010         # ASSUMPTION: commands closer than this to the full period fire continuously
+    efficiency:                   # eq (26): eta = exp(-c1 / (1000 t_on + c2 / (1000 t_off)))
+      c1: 5.0                     # ASSUMPTION (gives eta = 0.61 at 10 ms, 0.95 at 100 ms)
+      c2: 50.0                    # ASSUMPTION
+    efficiency_noise:             # eq (27): sigma = min(max(s_min, coef1 (1000 t_on)^coef2), s_sat)
+      sigma_min: 0.005            # ASSUMPTION
+      coef1: 0.2                  # ASSUMPTION
+      coef2: -0.5                 # ASSUMPTION
+      sigma_sat: 0.1              # ASSUMPTION
+    misalignment:                 # about the two axes normal to the nominal direction
+      internal_sigma_deg: 0.1     # ASSUMPTION: Gaussian, redrawn at every firing (G20 suggests <= 0.5 deg)
+      external_max_deg: 0.5       # ASSUMPTION: uniform in +-max, drawn once per run (G20 suggests <= 1 deg)
+    rise_fall:                    # eq (28) with A = b (unit steady-state gain) and a pure delay
+      time_constant_s: 0.005      # ASSUMPTION: 1/b
+      delay_s: 0.002              # ASSUMPTION: tau
+  sensors:                        # [B21] §5.1, eqs 20-24; seed notes 1.11, G19
+    ang_px_rad: 5.0e-5            # INFERRED (seed notes 1.11): NAC pixel angular size
+    isl_min_range_m: 10000.0      # above: ISL range + NAC lateral
+    wac_max_range_m: 1000.0       # below: WAC
+    isl_range_sigma_frac: 0.03    # sigma_R = 3 % R (Gaussian: ASSUMPTION on the distribution)
+    far_lateral_frac_of_size: 1.0 # NAC lateral error = 100 % of the target angular size (Gaussian sigma: ASSUMPTION)
+    wac_range_sigma_frac: 0.02    # 2 % R (Gaussian sigma: ASSUMPTION on the distribution)
+    wac_lateral_sigma_frac: 0.002 # 0.2 % R per lateral axis (Gaussian sigma: ASSUMPTION)
+    wac_attitude_max_deg: 5.0     # relative attitude error <= 5 deg (uniform angle, random axis: ASSUMPTION)
+    velocity_noise_sigma_per_s: 0.01   # n_rho_dot of eq (23), 1/s per axis: ASSUMPTION
+    rate_noise_sigma_per_s: 0.1        # n_omega of eq (24), 1/s per axis: ASSUMPTION
+    attitude_sigma_deg: 0.01      # chaser q_c/l (star tracker + navigation) per axis: ASSUMPTION
 target:
   length_m: 5.0                    # [B21] §5.1 camera model
   docking_port_m: [-2.5, 0.0, 0.0] # r_pt in target body axes; the approach axis is p = [-1, 0, 0] (cone axis)
   approach_cone_half_angle_deg: 25.0
+  attitude_limit_cycle:            # seed notes G7: per-axis triangular dead-band bounce about the LVLH
+    amplitude_deg: [1.0, 1.0, 1.0] # [B21] §3.3: one degree
+    rate_rps: [0.0019, 0.0019, 0.0019]  # [B21] Table 6 rate; period 4A/rate = 36.7 s
+    phase: [0.0, 0.25, 0.5]        # ASSUMPTION: fraction of a period per axis

@@ -1,0 +1,212 @@
+"""16 pulsed RCS thrusters ([B21] §5.2, eqs 25-32; seed notes 1.12, G9, G20).
+
+A command is one on-time per thruster for the control period starting now
+(PWM: thruster j is commanded on over [t, t + t_on,j]). Each firing becomes a
+``Pulse`` with its own magnitude and direction:
+
+* minimum on/off time: t_on < t_min,on is dropped; t_off < t_min,off fires the whole period;
+* eq (26) impulse-bit efficiency η(t_on, t_off) and eq (25)/(27) random variation
+  F̄ = F η (1 + δη), δη ~ N(0, σ_η(t_on)²);
+* misalignment about the two axes normal to the nominal direction: external
+  (uniform, drawn once per run) plus internal (Gaussian, redrawn every firing);
+* eq (28) rise/fall: first-order lag with unit steady-state gain (A = b) and delay τ.
+
+With ``ideal=True`` all of the above are off: rectangular pulses of exactly F over
+the commanded on-time along the nominal directions.
+
+Within an integration segment bounded by the pulses' (delayed) switching instants
+the body force and torque are exactly ``A + B exp(-(t - a)/T)``; ``segment`` returns
+those coefficients, and ``impulses`` integrates each thruster's thrust in closed form
+(the delta-v accounting of [B21] Table 5 is Σ_j ∫ |F_j| dt / m).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ground_sim.vehicle.config import ThrusterConfig
+
+Arr = NDArray[np.float64]
+N_THRUSTERS = 16
+_TAIL_TIME_CONSTANTS = 40.0   # exp(-40) ~ 4e-18: a pulse's tail is negligible after this many T
+
+
+def efficiency(t_on_s: float, t_off_s: float, c1: float, c2: float) -> float:
+    """Eq (26): η = exp(-c1 / (1000 t_on + c2 / (1000 t_off))); continuous firing (t_off = 0) gives 1."""
+    if t_on_s <= 0.0:
+        return 0.0
+    denom = 1000.0 * t_on_s + (c2 / (1000.0 * t_off_s) if t_off_s > 0.0 else math.inf)
+    return math.exp(-c1 / denom)
+
+
+def efficiency_sigma(t_on_s: float, cfg: ThrusterConfig) -> float:
+    """Eq (27): σ_η = min(max(σ_min, coef1 (1000 t_on)^coef2), σ_sat)."""
+    return min(max(cfg.sigma_min, cfg.sigma_coef1 * (1000.0 * t_on_s) ** cfg.sigma_coef2), cfg.sigma_sat)
+
+
+def normal_basis(d: Arr) -> tuple[Arr, Arr]:
+    """Two unit vectors completing the unit vector d to a right-handed orthonormal basis."""
+    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(d, helper)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(d, e1)
+
+
+def tilt(d: Arr, a1: float, a2: float) -> Arr:
+    """d rotated by the small angles a1, a2 (rad) about its two normal axes (exact rotation)."""
+    e1, e2 = normal_basis(d)
+    phi = a1 * e1 + a2 * e2
+    th = math.hypot(a1, a2)
+    if th == 0.0:
+        return d.copy()
+    k = phi / th
+    # Rodrigues; k ⟂ d so the k(k·d) term vanishes.
+    return d * math.cos(th) + np.cross(k, d) * math.sin(th)
+
+
+@dataclass(frozen=True)
+class Pulse:
+    thruster: int
+    t_start: float          # s, delayed start of the commanded on-time
+    t_end: float            # s, delayed end
+    magnitude_n: float      # F̄
+    direction: Arr          # unit, body axes (misaligned)
+    lever: Arr              # position × direction, m
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Force/torque on [a, b]: X(t) = X_A + X_B exp(-(t - a)/T) (T = 0: X_B unused)."""
+
+    a: float
+    b: float
+    time_constant_s: float
+    force_a: Arr
+    force_b: Arr
+    torque_a: Arr
+    torque_b: Arr
+    mag_a: Arr              # per-thruster scalar thrust coefficients (16,)
+    mag_b: Arr
+
+    def force_torque(self, t: float) -> tuple[Arr, Arr]:
+        if self.time_constant_s == 0.0:
+            return self.force_a, self.torque_a
+        e = math.exp(-(t - self.a) / self.time_constant_s)
+        return self.force_a + self.force_b * e, self.torque_a + self.torque_b * e
+
+    def impulses(self) -> Arr:
+        """∫_a^b |F_j| dt per thruster, N·s (closed form)."""
+        dt = self.b - self.a
+        if self.time_constant_s == 0.0:
+            return self.mag_a * dt
+        tc = self.time_constant_s
+        return self.mag_a * dt + self.mag_b * tc * (-math.expm1(-dt / tc))
+
+
+class ThrusterSet:
+    """The 16 thrusters of one run: command -> pulses -> piecewise-smooth force and torque."""
+
+    def __init__(self, cfg: ThrusterConfig, rng: np.random.Generator, ideal: bool = False) -> None:
+        self.cfg = cfg
+        self.ideal = ideal
+        self._rng = rng
+        self.positions = cfg.positions_m
+        if ideal or cfg.external_max_rad == 0.0:
+            self.mounted = cfg.directions.copy()
+            self.external_angles = np.zeros((N_THRUSTERS, 2))
+        else:
+            self.external_angles = rng.uniform(-cfg.external_max_rad, cfg.external_max_rad, size=(N_THRUSTERS, 2))
+            self.mounted = np.array([tilt(cfg.directions[j], *self.external_angles[j]) for j in range(N_THRUSTERS)])
+        self.time_constant_s = 0.0 if ideal else cfg.time_constant_s
+        self.delay_s = 0.0 if ideal else cfg.delay_s
+        self.pulses: list[Pulse] = []
+        self.dropped_min_on = 0       # commands below the minimum on-time (counted, not fired)
+
+    def b_matrix(self) -> Arr:
+        """Nominal 6x16 allocation matrix, columns [d_j; p_j × d_j] ([B21] (32))."""
+        d = self.cfg.directions
+        return np.vstack((d.T, np.cross(self.positions, d).T))
+
+    def effective_on_time(self, t_on: float, period_s: float) -> float:
+        if self.ideal:
+            return t_on
+        if t_on < self.cfg.min_on_time_s:
+            if t_on > 0.0:
+                self.dropped_min_on += 1
+            return 0.0
+        if period_s - t_on < self.cfg.min_off_time_s:
+            return period_s
+        return t_on
+
+    def command(self, t0_s: float, on_times_s: ArrayLike, period_s: float) -> list[Pulse]:
+        """Turn one PWM command into pulses (appended to the active list and returned)."""
+        ton = np.asarray(on_times_s, dtype=np.float64)
+        if ton.shape != (N_THRUSTERS,):
+            raise ValueError(f"on_times_s: expected 16 values, got shape {ton.shape}")
+        if not (math.isfinite(period_s) and period_s > 0.0):
+            raise ValueError(f"period_s: expected a finite number > 0, got {period_s!r}")
+        bad = np.flatnonzero(~np.isfinite(ton) | (ton < 0.0) | (ton > period_s * (1.0 + 1e-12)))
+        if bad.size:
+            j = int(bad[0])
+            raise ValueError(f"on_times_s[{j}]: expected 0 <= t_on <= period ({period_s:g} s), got {ton[j]!r}")
+        new: list[Pulse] = []
+        for j in range(N_THRUSTERS):
+            t_on = self.effective_on_time(min(float(ton[j]), period_s), period_s)
+            if t_on <= 0.0:
+                continue
+            if self.ideal:
+                mag, d = self.cfg.force_n, self.cfg.directions[j]
+            else:
+                eta = efficiency(t_on, period_s - t_on, self.cfg.c1, self.cfg.c2)
+                deta = float(self._rng.normal(0.0, efficiency_sigma(t_on, self.cfg)))
+                mag = self.cfg.force_n * eta * max(1.0 + deta, 0.0)
+                a = self._rng.normal(0.0, self.cfg.internal_sigma_rad, size=2)
+                d = tilt(self.mounted[j], float(a[0]), float(a[1]))
+            ts = t0_s + self.delay_s
+            new.append(Pulse(j, ts, ts + t_on, mag, d, np.cross(self.positions[j], d)))
+        self.pulses.extend(new)
+        return new
+
+    def breakpoints(self, a: float, b: float) -> list[float]:
+        """Sorted switching instants strictly inside (a, b), plus a and b."""
+        pts = {a, b}
+        for p in self.pulses:
+            for s in (p.t_start, p.t_end):
+                if a < s < b and (s - a) > 1e-12 and (b - s) > 1e-12:
+                    pts.add(s)
+        return sorted(pts)
+
+    def segment(self, a: float, b: float) -> Segment:
+        """Force/torque coefficients on [a, b], which must not contain a switching instant inside."""
+        m = 0.5 * (a + b)
+        tc = self.time_constant_s
+        fa, fb, na, nb = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+        ma, mb = np.zeros(N_THRUSTERS), np.zeros(N_THRUSTERS)
+        for p in self.pulses:
+            if m < p.t_start:
+                continue
+            if tc == 0.0:
+                if m < p.t_end:
+                    ca, cb = p.magnitude_n, 0.0
+                else:
+                    continue
+            elif m < p.t_end:
+                ca, cb = p.magnitude_n, -p.magnitude_n * math.exp(-(a - p.t_start) / tc)
+            else:
+                ca, cb = 0.0, p.magnitude_n * (math.exp(-(a - p.t_end) / tc) - math.exp(-(a - p.t_start) / tc))
+            fa += ca * p.direction
+            fb += cb * p.direction
+            na += ca * p.lever
+            nb += cb * p.lever
+            ma[p.thruster] += ca
+            mb[p.thruster] += cb
+        return Segment(a, b, tc, fa, fb, na, nb, ma, mb)
+
+    def prune(self, t: float) -> None:
+        """Forget pulses whose thrust (including the tail) is over by time t."""
+        horizon = _TAIL_TIME_CONSTANTS * self.time_constant_s
+        self.pulses = [p for p in self.pulses if p.t_end + horizon > t]

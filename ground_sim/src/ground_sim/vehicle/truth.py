@@ -1,0 +1,329 @@
+"""Truth model of the rendezvous: ER3BP target and chaser, chaser 6-DOF, target limit cycle.
+
+Interface (used by the HIL/SIL drivers)::
+
+    cfg = truth_config_from_mapping(vehicle_doc, scenario["truth"])   # or TruthConfig(...)
+    truth = Truth(cfg, seed)
+    truth.t                          # simulation time, s
+    snap = truth.snapshot()          # TruthSnapshot: SI, LVLH / body frames (fields below)
+    res = truth.step(on_times_s, period_s)   # StepResult: integrate [t, t + period]
+
+``step`` fires thruster j over [t, t + on_times_s[j]] (PWM from the start of the
+control period), integrates with every (delayed) switching instant as a breakpoint
+(DOP853, tolerances ``RTOL`` and ``ATOL``), and returns the delta-v accrued
+(Σ_j ∫ |F_j| dt / m, the [B21] Table 5 definition), per-thruster impulses and events.
+A Moon impact stops the integration at the impact instant and is reported as the
+event ``"chaser_moon_impact"`` or ``"target_moon_impact"``; later steps do nothing
+and report it again.
+
+Equations (seed notes 1.3, 1.5, 1.7, 1.9). Integrated state, SI, t in s:
+``[r_t, v_t, δ, δ̇, q_c/l, ω_c/i]`` with r_t, v_t the target in M (position from the
+Moon, velocity seen in M), δ = r_c - r_t and δ̇ its derivative seen in M, q_c/l the
+chaser attitude w.r.t. the target LVLH and ω_c/i its inertial rate in body axes.
+The chaser's absolute ER3BP motion is integrated as r_c = r_t + δ with the exact
+(not linearised) gravity difference g(r_t + δ) - g(r_t) evaluated without
+cancellation, so metre-level separations keep full precision at 70 000 km from the
+Moon. Attitude: full Euler equations I ω̇ = N - ω × Iω with thruster torques, and
+q̇_c/l = ½ q_c/l ⊗ [0; ω_c/l], ω_c/l = ω_c/i - R_cl ω_l/i (ω_l/i from the target state).
+Thruster forces act on translation (rotated body -> LVLH -> M).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from ground_sim import quaternion as quat
+from ground_sim import validate as v
+from ground_sim.dynamics.constants import AU_MPS2, DU_M, MOON_ECC_DEFAULT, MOON_RADIUS_M, TU_S, VU_MPS
+from ground_sim.dynamics.er3bp import accel_m, diff_gravity, frame_accel, jerk_m
+from ground_sim.dynamics.lvlh import dcm_lm, kinematics_from, omega_li_only
+from ground_sim.dynamics.nrho import state_at_mean_anomaly
+from ground_sim.dynamics.primaries import MoonOrbit
+from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
+from ground_sim.vehicle.rigid_body import euler_rate
+from ground_sim.vehicle.target_attitude import TargetLimitCycle
+from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
+
+Arr = NDArray[np.float64]
+
+RTOL: float = 1e-11
+# Absolute tolerances per state block (SI): r_t, v_t, δ, δ̇, q, ω.
+ATOL: Arr = np.array([1e-5] * 3 + [1e-8] * 3 + [1e-7] * 3 + [1e-10] * 3 + [1e-12] * 4 + [1e-12] * 3)
+_SCALE = np.array([DU_M] * 3 + [VU_MPS] * 3)
+
+
+@dataclass(frozen=True)
+class TruthConfig:
+    """Everything the truth needs; SI. Build from YAML with ``truth_config_from_mapping``."""
+
+    vehicle: VehicleConfig
+    moon: MoonOrbit
+    target_state: Arr          # (6,) target [r (m), v (m/s)] in M at t = 0
+    rho_m: Arr                 # chaser relative position, LVLH
+    rho_dot_mps: Arr           # relative velocity seen in LVLH
+    q_cl: Arr                  # chaser attitude w.r.t. LVLH (scalar first)
+    w_cl_rps: Arr              # ω_c/l in chaser body axes
+    ideal_thrusters: bool = False
+    rtol: float = RTOL
+    max_step_s: float = math.inf
+    target_mean_anomaly_rad: float | None = None   # informative: how target_state was obtained
+
+
+@dataclass(frozen=True)
+class TruthSnapshot:
+    """True state at one instant (SI; LVLH = target LVLH of seed notes 1.1)."""
+
+    t_s: float
+    rho_m: Arr                 # chaser CoM w.r.t. target CoM, LVLH
+    rho_dot_mps: Arr           # seen in LVLH
+    range_m: float
+    q_cl: Arr
+    w_ci_body_rps: Arr
+    w_cl_body_rps: Arr
+    q_tl: Arr
+    w_tl_body_rps: Arr         # ω_t/l in target axes
+    q_ct: Arr                  # q_t/l* ⊗ q_c/l
+    rho_pp_m: Arr              # port-to-port position, LVLH ([B20] (9))
+    rho_pp_dot_mps: Arr        # port-to-port velocity, seen in LVLH ([B20] (10))
+    target_r_m: Arr            # target w.r.t. the Moon, M
+    target_v_mps: Arr          # seen in M
+    chaser_r_m: Arr
+    chaser_v_mps: Arr
+    moon_nu_rad: float         # Moon true anomaly
+    c_lm: Arr                  # 3x3, M -> LVLH components
+    omega_li_rps: Arr          # ω_l/i, LVLH
+    omega_li_dot_rps2: Arr     # [ω̇_l/i]_L
+    r_l_m: Arr                 # target position w.r.t. the Moon, LVLH (ELERM input)
+    r_em_l_m: Arr              # Moon w.r.t. the Earth, LVLH (ELERM input)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    t_s: float                              # time reached (the impact time if an impact occurred)
+    delta_v_mps: float                      # Σ_j ∫ |F_j| dt / m over the step
+    impulse_ns: Arr                         # (16,) per-thruster ∫ |F_j| dt
+    events: tuple[str, ...] = field(default=())
+    segments: int = 0                       # integration segments (breakpoints + 1)
+
+
+class Truth:
+    """Truth propagation (see module docstring)."""
+
+    def __init__(self, cfg: TruthConfig, seed: int) -> None:
+        self.cfg = cfg
+        veh = cfg.vehicle
+        self._mass = veh.mass_kg
+        self._inertia = veh.inertia_kgm2
+        self._inertia_inv = np.linalg.inv(veh.inertia_kgm2)
+        self._moon = cfg.moon
+        self.thrusters = ThrusterSet(veh.thrusters, np.random.default_rng(seed), ideal=cfg.ideal_thrusters)
+        self.target_attitude = TargetLimitCycle(veh.target_attitude)
+        self._t = 0.0
+        self._y = self._initial_state(cfg)
+        self.delta_v_mps = 0.0
+        self.impulse_ns = np.zeros(N_THRUSTERS)
+        self.events: list[str] = []
+        self._rtol = cfg.rtol
+        self._max_step = cfg.max_step_s
+
+    # -- set-up -------------------------------------------------------------------------------
+    def _initial_state(self, cfg: TruthConfig) -> Arr:
+        xt = cfg.target_state / _SCALE
+        prim = self._moon.state(0.0)
+        a = accel_m(xt[:3], xt[3:], prim)
+        c, _ = omega_li_only(xt[:3], xt[3:], a, prim)
+        kin = kinematics_from(xt[:3], xt[3:], a, jerk_m(xt[:3], xt[3:], a, prim), prim)
+        w_lm = kin.omega_lm / TU_S
+        delta = c.T @ cfg.rho_m
+        delta_dot = c.T @ (cfg.rho_dot_mps + np.cross(w_lm, cfg.rho_m))
+        q = quat.canonical(cfg.q_cl)
+        w_ci = cfg.w_cl_rps + quat.dcm(q) @ (kin.omega_li / TU_S)
+        return np.concatenate((cfg.target_state, delta, delta_dot, q, w_ci))
+
+    @property
+    def t(self) -> float:
+        return self._t
+
+    @property
+    def impacted(self) -> bool:
+        return bool(self.events)
+
+    # -- dynamics -------------------------------------------------------------------------------
+    def _rhs(self, t: float, y: Arr, seg: Segment) -> Arr:
+        prim = self._moon.state(t / TU_S)
+        r, vv = y[0:3] / DU_M, y[3:6] / VU_MPS
+        a_t = accel_m(r, vv, prim)
+        d, dd = y[6:9] / DU_M, y[9:12] / VU_MPS
+        a_rel = diff_gravity(r, d, prim) + frame_accel(d, dd, prim)
+        c_lm, w_li = omega_li_only(r, vv, a_t, prim)
+        q, w = y[12:16], y[16:19]
+        rcl = quat.dcm(q)
+        force, torque = seg.force_torque(t)
+        a_thr = c_lm.T @ (rcl.T @ force) / self._mass
+        w_cl = w - rcl @ (w_li / TU_S)
+        out = np.empty(19)
+        out[0:3] = y[3:6]
+        out[3:6] = a_t * AU_MPS2
+        out[6:9] = y[9:12]
+        out[9:12] = a_rel * AU_MPS2 + a_thr
+        out[12:16] = quat.derivative(q, w_cl)
+        out[16:19] = euler_rate(self._inertia, self._inertia_inv, w, torque)
+        return out
+
+    @staticmethod
+    def _ev_chaser(t: float, y: Arr, seg: Segment) -> float:
+        return float(np.linalg.norm(y[0:3] + y[6:9])) - MOON_RADIUS_M
+
+    @staticmethod
+    def _ev_target(t: float, y: Arr, seg: Segment) -> float:
+        return float(np.linalg.norm(y[0:3])) - MOON_RADIUS_M
+
+    def step(self, on_times_s: ArrayLike, period_s: float) -> StepResult:
+        """Apply one PWM command over [t, t + period] and integrate (see module docstring)."""
+        if self.impacted:
+            return StepResult(self._t, 0.0, np.zeros(N_THRUSTERS), tuple(self.events), 0)
+        self.thrusters.command(self._t, on_times_s, period_s)
+        t_end = self._t + period_s
+        bps = self.thrusters.breakpoints(self._t, t_end)
+        imp = np.zeros(N_THRUSTERS)
+        y = self._y
+        segments = 0
+        for ev in (self._ev_chaser, self._ev_target):
+            ev.terminal = True  # type: ignore[attr-defined]
+            ev.direction = -1.0  # type: ignore[attr-defined]
+        for a, b in zip(bps[:-1], bps[1:]):
+            seg = self.thrusters.segment(a, b)
+            sol = solve_ivp(self._rhs, (a, b), y, method="DOP853", rtol=self._rtol, atol=ATOL,
+                            max_step=self._max_step, args=(seg,), events=(self._ev_chaser, self._ev_target))
+            if sol.status < 0:
+                raise RuntimeError(f"truth integration failed at t = {a:.3f} s: {sol.message}")
+            segments += 1
+            y = sol.y[:, -1].copy()
+            if sol.status == 1:
+                t_hit = float(sol.t[-1])
+                for name, te in zip(("chaser_moon_impact", "target_moon_impact"), sol.t_events):
+                    if len(te):
+                        self.events.append(name)
+                imp += Segment(a, t_hit, seg.time_constant_s, seg.force_a, seg.force_b, seg.torque_a,
+                               seg.torque_b, seg.mag_a, seg.mag_b).impulses()
+                t_end = t_hit
+                break
+            imp += seg.impulses()
+        y[12:16] = quat.canonical(y[12:16])
+        self._y = y
+        self._t = t_end
+        self.thrusters.prune(t_end)
+        dv = float(imp.sum()) / self._mass
+        self.delta_v_mps += dv
+        self.impulse_ns += imp
+        return StepResult(t_end, dv, imp, tuple(self.events), segments)
+
+    # -- outputs ------------------------------------------------------------------------------------
+    def snapshot(self) -> TruthSnapshot:
+        y = self._y
+        t = self._t
+        prim = self._moon.state(t / TU_S)
+        r, vv = y[0:3] / DU_M, y[3:6] / VU_MPS
+        a = accel_m(r, vv, prim)
+        kin = kinematics_from(r, vv, a, jerk_m(r, vv, a, prim), prim)
+        c = kin.c_lm
+        w_lm = kin.omega_lm / TU_S
+        rho = c @ y[6:9]
+        rho_dot = c @ y[9:12] - np.cross(w_lm, rho)
+        q_cl = quat.canonical(y[12:16])
+        rcl = quat.dcm(q_cl)
+        w_li = kin.omega_li / TU_S
+        w_ci = y[16:19].copy()
+        w_cl = w_ci - rcl @ w_li
+        q_tl, w_tl = self.target_attitude.state(t)
+        rtl = quat.dcm(q_tl)
+        veh = self.cfg.vehicle
+        rpc, rpt = veh.chaser_port_m, veh.target_port_m
+        rho_pp = rho + rcl.T @ rpc - rtl.T @ rpt
+        rho_pp_dot = rho_dot + rcl.T @ np.cross(w_cl, rpc) - rtl.T @ np.cross(w_tl, rpt)
+        return TruthSnapshot(
+            t_s=t, rho_m=rho, rho_dot_mps=rho_dot, range_m=float(np.linalg.norm(rho)), q_cl=q_cl,
+            w_ci_body_rps=w_ci, w_cl_body_rps=w_cl, q_tl=q_tl, w_tl_body_rps=w_tl,
+            q_ct=quat.canonical(quat.mul(quat.conj(q_tl), q_cl)), rho_pp_m=rho_pp, rho_pp_dot_mps=rho_pp_dot,
+            target_r_m=y[0:3].copy(), target_v_mps=y[3:6].copy(), chaser_r_m=y[0:3] + y[6:9],
+            chaser_v_mps=y[3:6] + y[9:12], moon_nu_rad=prim.nu, c_lm=c, omega_li_rps=w_li,
+            omega_li_dot_rps2=kin.omega_li_dot / TU_S**2, r_l_m=kin.r_l * DU_M, r_em_l_m=kin.r_em_l * DU_M,
+        )
+
+
+# -- configuration from YAML -----------------------------------------------------------------------------
+
+TRUTH_FIELDS = ("moon", "target", "chaser", "thrusters", "integrator")
+
+
+def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping[str, Any],
+                              path: str = "truth") -> TruthConfig:
+    """Build a TruthConfig from the vehicle YAML and a scenario's ``truth`` section.
+
+    Schema of the ``truth`` section (SI; every field validated, errors name the field)::
+
+        moon:       {ecc: 0.0549, nu0_rad: 0.0}             # optional, these defaults
+        target:     {mean_anomaly_deg: 113.0}                # or {state_m_mps: [x, y, z, vx, vy, vz]} in M
+        chaser:     {rho_m: [-50000, -7602.4, 5994.6],       # LVLH
+                     rho_dot_mps: [0, 0, 0], q_cl: [1, 0, 0, 0], w_cl_rps: [0, 0, 0]}
+        thrusters:  {ideal: false}                           # optional
+        integrator: {rtol: 1.0e-11, max_step_s: 0}           # optional; 0 = no step limit
+    """
+    veh = vehicle_from_mapping(vehicle_doc)
+    root = v.mapping(truth_doc, path)
+    v.reject_unknown(root, TRUTH_FIELDS, path)
+    mp = f"{path}.moon"
+    moon_n = v.mapping(v.get(root, "moon", path, {}), mp)
+    v.reject_unknown(moon_n, ("ecc", "nu0_rad"), mp)
+    moon = MoonOrbit(ecc=v.number(moon_n, "ecc", mp, MOON_ECC_DEFAULT, lo=0.0, hi=0.9),
+                     nu0=v.number(moon_n, "nu0_rad", mp, 0.0))
+    tp = f"{path}.target"
+    tn = v.mapping(v.get(root, "target", path), tp)
+    v.reject_unknown(tn, ("mean_anomaly_deg", "state_m_mps"), tp)
+    mean_anom: float | None = None
+    if "state_m_mps" in tn:
+        if "mean_anomaly_deg" in tn:
+            raise v.ConfigError(tp, "give either mean_anomaly_deg or state_m_mps, not both")
+        xt = v.vector(tn, "state_m_mps", tp, 6)
+        where = f"{tp}.state_m_mps"
+    else:
+        mean_anom = math.radians(v.number(tn, "mean_anomaly_deg", tp))
+        xt = state_at_mean_anomaly(mean_anom) * _SCALE
+        where = f"{tp}.mean_anomaly_deg"
+    if float(np.linalg.norm(xt[:3])) <= MOON_RADIUS_M:
+        raise v.ConfigError(where, f"target position is inside the Moon (|r| = {np.linalg.norm(xt[:3]):.0f} m)")
+    if float(np.linalg.norm(np.cross(xt[:3], xt[3:]))) == 0.0:
+        raise v.ConfigError(where, "target velocity is parallel to its position: the LVLH is undefined")
+    cp = f"{path}.chaser"
+    cn = v.mapping(v.get(root, "chaser", path), cp)
+    v.reject_unknown(cn, ("rho_m", "rho_dot_mps", "q_cl", "w_cl_rps"), cp)
+    rho = v.vector(cn, "rho_m", cp, 3)
+    q = v.vector(cn, "q_cl", cp, 4, [1.0, 0.0, 0.0, 0.0])
+    qn = float(np.linalg.norm(q))
+    if abs(qn - 1.0) > 1e-2:
+        raise v.ConfigError(f"{cp}.q_cl", f"expected a unit quaternion (within 1 %), got norm {qn:g}")
+    c = dcm_lm(xt[:3] / DU_M, xt[3:] / VU_MPS)
+    if float(np.linalg.norm(xt[:3] + c.T @ rho)) <= MOON_RADIUS_M:
+        raise v.ConfigError(f"{cp}.rho_m", f"chaser position is inside the Moon, got {list(rho)}")
+    thn = v.mapping(v.get(root, "thrusters", path, {}), f"{path}.thrusters")
+    v.reject_unknown(thn, ("ideal",), f"{path}.thrusters")
+    ip = f"{path}.integrator"
+    inn = v.mapping(v.get(root, "integrator", path, {}), ip)
+    v.reject_unknown(inn, ("rtol", "max_step_s"), ip)
+    max_step = v.number(inn, "max_step_s", ip, 0.0, lo=0.0)
+    return TruthConfig(
+        vehicle=veh, moon=moon, target_state=xt, rho_m=rho,
+        rho_dot_mps=v.vector(cn, "rho_dot_mps", cp, 3, [0.0, 0.0, 0.0]),
+        q_cl=quat.canonical(q), w_cl_rps=v.vector(cn, "w_cl_rps", cp, 3, [0.0, 0.0, 0.0]),
+        ideal_thrusters=v.boolean(thn, "ideal", f"{path}.thrusters", False),
+        rtol=v.number(inn, "rtol", ip, RTOL, lo=1e-14, hi=1e-6),
+        max_step_s=max_step if max_step > 0.0 else math.inf,
+        target_mean_anomaly_rad=mean_anom,
+    )

@@ -1,0 +1,144 @@
+"""The generated C tables: what goes into each file and where it lives.
+
+``generate_all()`` returns {repository-relative path: file text} for every generated table; the CLI writes
+them (``ground-sim tables generate``) or compares them with the committed files (``--check``), and the
+drift test does the same into a temporary directory. Formats are the hand-written headers in
+flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import scipy
+
+from ground_sim.tables.cgen import c_array, c_double, digest, emit_file, join_defs, struct_fields
+from ground_sim.tables.thruster_lut import ThrusterLayout, build_lut, layout_from_vehicle
+
+GENERATOR = "ground_sim.tables"
+LUT_PATH = "flight_sw/src/tables/thruster_lut.c"
+GLS_PATH = "flight_sw/src/tables/glideslope_table.c"
+XFER_PATH = "flight_sw/src/tables/transfer_table.c"
+THRUSTER_COUNT = 16  # GNC_THRUSTER_COUNT in thruster_lut.h
+GLS_MAX_NODES = 16  # GNC_GLS_MAX_NODES in glideslope_table.h
+XFER_LEG_COUNT = 3  # GNC_XFER_LEG_COUNT in transfer_table.h
+
+
+def layout_digest(layout: ThrusterLayout) -> str:
+    text = c_double(layout.force_n) + c_array(layout.positions_m) + c_array(layout.directions)
+    return digest(text)
+
+
+def thruster_lut_c(layout: ThrusterLayout, vehicle_label: str) -> str:
+    if layout.count != THRUSTER_COUNT:
+        raise ValueError(f"thrusters.layout: the flight format holds {THRUSTER_COUNT} thrusters, got {layout.count}")
+    lut = build_lut(layout)
+    data = join_defs([
+        f"const double gnc_thruster_force_n = {c_double(layout.force_n)};\n",
+        f"const double gnc_thruster_position_m[GNC_THRUSTER_COUNT][3] = {c_array(layout.positions_m, '', 3)};\n",
+        f"const double gnc_thruster_direction[GNC_THRUSTER_COUNT][3] = {c_array(layout.directions, '', 3)};\n",
+        "/* rows: Fx, Fy, Fz [per N], Nx, Ny, Nz [per N*m]; columns: thrusters 0..15 */",
+        f"const double gnc_thruster_lut_pos[GNC_ALLOC_AXES][GNC_THRUSTER_COUNT] = {c_array(lut.pos, '', 4)};\n",
+        f"const double gnc_thruster_lut_neg[GNC_ALLOC_AXES][GNC_THRUSTER_COUNT] = {c_array(lut.neg, '', 4)};",
+    ])
+    inputs = {"vehicle": vehicle_label, "thruster_data_sha256": layout_digest(layout),
+              "method": "B21 eq33 min sum duty per signed unit demand, then min max duty, support re-solved",
+              "solver": f"HiGHS via scipy {scipy.__version__}"}
+    return emit_file(title="Thruster allocation look-up table ([B21] eq 33, seed notes G10).",
+                     header="thruster_lut.h", provenance_symbol="gnc_thruster_lut_provenance", generator=GENERATOR,
+                     inputs=inputs, data_text=data, regenerate_hint="ground-sim tables generate")
+
+
+def _mat3(m: np.ndarray) -> str:
+    return c_array(m, "        ", 3)
+
+
+def glideslope_c(plan_fields: dict[str, object], inputs: dict[str, object]) -> str:
+    """``plan_fields`` from :func:`ground_sim.tables.mission.glideslope_table_fields`."""
+    nodes = plan_fields["nodes"]
+    arcs = plan_fields["arcs"]
+    assert isinstance(nodes, list) and isinstance(arcs, list)
+    if not 2 <= len(nodes) <= GLS_MAX_NODES:
+        raise ValueError(f"glideslope: the flight format holds 2..{GLS_MAX_NODES} nodes, got {len(nodes)}")
+    node_txt = []
+    for nd in nodes:
+        node_txt.append("        " + struct_fields([
+            ("t_s", c_double(nd["t_s"])), ("rho_m", c_array(nd["rho_m"])),
+            ("v_plus_mps", c_array(nd["v_plus_mps"])), ("dv_mps", c_array(nd["dv_mps"]))], "        "))
+    arc_txt = []
+    for a in arcs:
+        arc_txt.append("        " + struct_fields([
+            ("phi_rr", _mat3(a["phi_rr"])), ("phi_rv_inv", _mat3(a["phi_rv_inv"])),
+            ("phi_vr", _mat3(a["phi_vr"])), ("phi_vv", _mat3(a["phi_vv"])),
+            ("delta_m", c_double(a["delta_m"])), ("excursion_m", c_double(a["excursion_m"]))], "        "))
+    body = struct_fields([
+        ("node_count", f"{len(nodes)}u"),
+        ("leg_epoch_s", c_double(plan_fields["leg_epoch_s"])),  # type: ignore[arg-type]
+        ("duration_s", c_double(plan_fields["duration_s"])),  # type: ignore[arg-type]
+        ("v_initial_mps", c_array(plan_fields["v_initial_mps"])),
+        ("v_final_mps", c_array(plan_fields["v_final_mps"])),
+        ("cost_mps", c_double(plan_fields["cost_mps"])),  # type: ignore[arg-type]
+        ("node", "{\n" + ",\n".join(node_txt) + "\n    }"),
+        ("arc", "{\n" + ",\n".join(arc_txt) + "\n    }"),
+    ], "")
+    data = f"const gnc_gls_plan_t gnc_gls_hp3_hp4 = {body};\n"
+    return emit_file(title="HP3 -> HP4 fuel-optimal glideslope plan ([U17] §4.6 with ELERM arcs, seed notes G18).",
+                     header="glideslope_table.h", provenance_symbol="gnc_gls_provenance", generator=GENERATOR,
+                     inputs=inputs, data_text=data, regenerate_hint="ground-sim tables generate")
+
+
+def transfer_c(legs: list[dict[str, object]], inputs: dict[str, object]) -> str:
+    if len(legs) != XFER_LEG_COUNT:
+        raise ValueError(f"transfer: the flight format holds {XFER_LEG_COUNT} legs, got {len(legs)}")
+    txt = []
+    for lg in legs:
+        txt.append("    " + struct_fields([
+            ("from_hp", f"{int(lg['from_hp'])}u"), ("to_hp", f"{int(lg['to_hp'])}u"),  # type: ignore[call-overload]
+            ("leg_epoch_s", c_double(lg["leg_epoch_s"])),  # type: ignore[arg-type]
+            ("duration_s", c_double(lg["duration_s"])),  # type: ignore[arg-type]
+            ("rho0_m", c_array(lg["rho0_m"])), ("rhodot0_mps", c_array(lg["rhodot0_mps"])),
+            ("rhof_m", c_array(lg["rhof_m"])), ("rhodotf_mps", c_array(lg["rhodotf_mps"])),
+            ("x_f0", c_array(lg["x_f0"], "        ", 3)), ("y_rho_inv", _mat3(lg["y_rho_inv"])),  # type: ignore[arg-type]
+            ("y_rhodot", _mat3(lg["y_rhodot"])),  # type: ignore[arg-type]
+            ("dv1_mps", c_array(lg["dv1_mps"])), ("dv2_mps", c_array(lg["dv2_mps"]))], "    "))
+    data = "const gnc_xfer_leg_t gnc_xfer_legs[GNC_XFER_LEG_COUNT] = {\n" + ",\n".join(txt) + "\n};\n"
+    return emit_file(title="Two-impulse hold-point transfers ([B21] A1-A19 adjoint = forward ELERM STM, G11).",
+                     header="transfer_table.h", provenance_symbol="gnc_xfer_provenance", generator=GENERATOR,
+                     inputs=inputs, data_text=data, regenerate_hint="ground-sim tables generate")
+
+
+def generate_lut(vehicle: str | None = None) -> dict[str, str]:
+    layout = layout_from_vehicle(vehicle)
+    label = Path(vehicle).name if vehicle else "heracles_lae.yaml (packaged)"
+    return {LUT_PATH: thruster_lut_c(layout, label)}
+
+
+def generate_mission(scenario: str | None = None) -> dict[str, str]:
+    from ground_sim.tables import mission  # ELERM tables need the dynamics package
+
+    return mission.generate_c(scenario)
+
+
+GENERATORS: dict[str, Callable[[], dict[str, str]]] = {"lut": generate_lut, "mission": generate_mission}
+
+
+def generate_all() -> dict[str, str]:
+    out: dict[str, str] = {}
+    for gen in GENERATORS.values():
+        out.update(gen())
+    return out
+
+
+def repo_root(start: Path | None = None) -> Path:
+    """The repository root: the nearest parent holding flight_sw/tables."""
+    here = (start or Path.cwd()).resolve()
+    for p in (here, *here.parents):
+        if (p / "flight_sw" / "tables").is_dir():
+            return p
+    pkg = Path(__file__).resolve()
+    for p in pkg.parents:
+        if (p / "flight_sw" / "tables").is_dir():
+            return p
+    raise FileNotFoundError("no repository root with flight_sw/tables above the working directory")

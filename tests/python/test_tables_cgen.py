@@ -1,0 +1,91 @@
+"""Generated C tables: no drift, self-consistent provenance, compile with the flight flags, exact round trip."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ground_sim.tables import cgen
+from ground_sim.tables.generate import LUT_PATH, generate_lut, repo_root
+from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
+
+ROOT = repo_root(Path(__file__).parent)
+FLIGHT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wshadow",
+                "-Wstrict-prototypes", "-Wmissing-prototypes", "-O2", "-ffp-contract=off",
+                f"-I{ROOT}/flight_sw/include", f"-I{ROOT}/flight_sw/src", f"-I{ROOT}/flight_sw/tables"]
+
+
+def test_c_double_round_trips() -> None:
+    rng = np.random.default_rng(3)
+    for x in list(rng.normal(size=200) * 10.0 ** rng.integers(-300, 300, 200)) + [0.0, -0.0, 1.0, 1e-5]:
+        assert float(cgen.c_double(x)) == x
+    with pytest.raises(ValueError):
+        cgen.c_double(float("nan"))
+
+
+def test_lut_file_has_not_drifted(tmp_path: Path) -> None:
+    for rel, text in generate_lut().items():
+        out = tmp_path / Path(rel).name
+        out.write_text(text)
+        committed = (ROOT / rel).read_bytes()
+        assert out.read_bytes() == committed, f"{rel} drifted: run `ground-sim tables generate`"
+
+
+def test_provenance_sha256_covers_the_data() -> None:
+    text = (ROOT / LUT_PATH).read_text()
+    sha = re.search(r"sha256=([0-9a-f]{64})\"", text)
+    assert sha is not None
+    assert cgen.digest(cgen.split_data(text)) == sha.group(1)
+    assert "generator=ground_sim.tables" in text and "thruster_data_sha256" in text
+
+
+HARNESS = r"""
+#include <stdio.h>
+#include "thruster_lut.h"
+int main(void)
+{
+    int i, j;
+    printf("sizeof %lu\n", (unsigned long)(sizeof gnc_thruster_lut_pos + sizeof gnc_thruster_lut_neg
+        + sizeof gnc_thruster_position_m + sizeof gnc_thruster_direction + sizeof gnc_thruster_force_n));
+    printf("F %.17g\n", gnc_thruster_force_n);
+    for (i = 0; i < GNC_ALLOC_AXES; ++i) {
+        for (j = 0; j < GNC_THRUSTER_COUNT; ++j) {
+            printf("P %.17g\nN %.17g\n", gnc_thruster_lut_pos[i][j], gnc_thruster_lut_neg[i][j]);
+        }
+    }
+    for (j = 0; j < GNC_THRUSTER_COUNT; ++j) {
+        for (i = 0; i < 3; ++i) {
+            printf("X %.17g\nD %.17g\n", gnc_thruster_position_m[j][i], gnc_thruster_direction[j][i]);
+        }
+    }
+    printf("prov %s\n", gnc_thruster_lut_provenance);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_lut_compiles_with_flight_flags_and_round_trips(tmp_path: Path) -> None:
+    (tmp_path / "h.c").write_text(HARNESS)
+    exe = tmp_path / "h"
+    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "h.c"), str(ROOT / LUT_PATH),
+                    "-o", str(exe)], check=True, capture_output=True, text=True)
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.splitlines()
+    vals: dict[str, list[float]] = {}
+    for line in out:
+        key, _, rest = line.partition(" ")
+        if key in "FPNXD":
+            vals.setdefault(key, []).append(float(rest))
+    layout = layout_from_vehicle()
+    lut = build_lut(layout)
+    assert vals["F"] == [layout.force_n]
+    assert vals["P"] == lut.pos.reshape(-1).tolist()  # bit-exact
+    assert vals["N"] == lut.neg.reshape(-1).tolist()
+    assert vals["X"] == layout.positions_m.reshape(-1).tolist()
+    assert vals["D"] == layout.directions.reshape(-1).tolist()
+    assert int(out[0].split()[1]) == 8 * (2 * 96 + 2 * 48 + 1)

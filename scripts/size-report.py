@@ -75,6 +75,37 @@ def size_rows(size_tool: str, files: list[Path]) -> list[str]:
     return rows
 
 
+def nm_symbols(nm: str, path: Path) -> dict[str, tuple[int, str]]:
+    """Defined symbols with a size: name -> (bytes, nm type letter)."""
+    table: dict[str, tuple[int, str]] = {}
+    for line in run([nm, "-S", "--defined-only", str(path)]).splitlines():
+        fields = line.split()
+        if len(fields) == 4:
+            table[fields[3]] = (int(fields[1], 16), fields[2])
+    return table
+
+
+def linked_share(nm: str, image: Path, libs: list[Path]) -> list[str]:
+    """Bytes of the image (code+constants / data / bss) that come from each library."""
+    symbols = nm_symbols(nm, image)
+    rows = []
+    claimed: set[str] = set()
+    for lib in libs:
+        names = set(nm_symbols(nm, lib)) - claimed
+        claimed |= names
+        sums = {"flash": 0, "data": 0, "bss": 0}
+        for name in names & set(symbols):
+            nbytes, kind = symbols[name]
+            sums["bss" if kind in "bBsS" else "data" if kind in "dDgG" else "flash"] += nbytes
+        rows.append(f"  {sums['flash']:>9} {sums['data']:>9} {sums['bss']:>9}  linked from {lib.name}")
+    return rows
+
+
+def largest_ram(nm: str, image: Path, count: int) -> list[str]:
+    ram = [(n, name) for name, (n, kind) in nm_symbols(nm, image).items() if kind in "bBdDsSgG"]
+    return [f"  {n:>9}  {name}" for n, name in sorted(ram, reverse=True)[:count]]
+
+
 def read_su(files: list[Path]) -> list[tuple[int, str, str, str]]:
     frames = []
     for f in files:
@@ -189,7 +220,18 @@ def main() -> int:
     out += ["1. Static sizes in bytes (binutils size; libraries: sum over members)",
             f"  {'text':>9} {'data':>9} {'bss':>9}  file"]
     out += size_rows(args.size, [args.image] + args.lib)
-    out.append("  Flash = text + data; static RAM = data + bss (the image includes the test code).")
+    nm = args.size[: -len("size")] + "nm" if args.size.endswith("size") else "nm"
+    out += linked_share(nm, args.image, args.lib)
+    out.append("  Flash = text + data; static RAM = data + bss. The image includes the tests;")
+    out.append("  'linked from' counts only what --gc-sections / the linker kept of each library.")
+    measured = measured_stack(args.log) if args.log else []
+    fig = re.search(r"stack high-water (\d+) of (\d+) bytes, heap (\d+) bytes", " ".join(measured))
+    if fig:
+        text, data, bss = (int(x) for x in run([args.size, str(args.image)]).splitlines()[-1].split()[:3])
+        out.append(f"  Bare metal: flash {text + data} bytes; RAM {data + bss} static + {fig[3]} heap"
+                   f" (newlib stdio) + {fig[2]} reserved stack, of which {fig[1]} used (measured).")
+    out.append("  Largest static RAM objects:")
+    out += largest_ram(nm, args.image, 6)
     out.append("")
 
     frames = read_su(su_files)
@@ -225,7 +267,6 @@ def main() -> int:
                        + (f" and {len(libs) - 12} more" if len(libs) > 12 else ""))
     out.append("")
 
-    measured = measured_stack(args.log) if args.log else []
     if measured:
         out.append("4. Measured at run time (bare metal, painted stack)")
         out += [f"  {m}" for m in measured]

@@ -1,0 +1,200 @@
+/// @file riccati.h
+/// Continuous algebraic Riccati equation by Newton–Kleinman, fixed memory.
+///
+///     A'X + XA - X G X + Q = 0,   G = B R^-1 B',   K = R^-1 B' X
+///
+/// Each Newton step solves the Lyapunov equation for the increment N,
+///     Acl' N + N Acl = -Res(X),   Acl = A - G X,   X <- X + t N,
+/// in half-vectorised Kronecker form: the n(n+1)/2 unknowns N_ij (i <= j), one
+/// equation per (i, j), i <= j. The operator is a sparse matrix whose pattern
+/// follows from the structural pattern of Acl (pattern of A, the rows reached by
+/// B, and the diagonal) and is fixed at riccati_init(): symbolic analysis and a
+/// first factor there, klu_refactor + klu_solve per step, a singular-status and
+/// reciprocal-pivot-growth check after every refactor with a full klu_factor as
+/// a counted fallback. All SuiteSparse memory comes from the arena installed by
+/// arena_install() (see gnc/arena.h); install it before riccati_init().
+/// A dense-LU backend (same API, RICCATI_BACKEND_DENSE) is kept for comparison.
+///
+/// Start: the caller's X0 (warm start, e.g. the previous GNC cycle). Without
+/// one, a stabilising gain from Bass's construction: with beta above the spread
+/// of A's spectrum, solve (A + beta I) Z + Z (A + beta I)' = 2 B B'; Z > 0 iff
+/// (A, B) is controllable, and K0 = B' Z^-1 places every closed-loop
+/// eigenvalue at real part -beta. If Z is not positive definite and A itself
+/// is Hurwitz, K0 = 0; otherwise the status is NO_STABILISING_START. X0 = 0 is
+/// never used for an unstable A.
+///
+/// Step length: t = 1 unless the residual would grow, then the exact line
+/// search of Benner & Byers (1998): Res(X + tN) = (1 - t) Res(X) - t^2 N G N,
+/// so ||Res||_F^2 is a quartic in t, minimised on [0, 2].
+///
+/// Factor reuse (config `factor_reuse`): a step may reuse the last factor of
+/// the operator (a simplified-Newton step) when the problem has moved little
+/// since it was made (the warm-started GNC loop); the step is kept only if it
+/// cuts the residual by `reuse_ratio`, else it is discarded and a fresh
+/// refactor + Newton step is taken. The fixed point, Res(X) = 0, is the same.
+///
+/// Result check: relative residual ||Res||_F / (||Q||_F + 2||A'X||_F +
+/// ||XGX||_F) <= tol, X finite, and X stabilising (X > 0 and Q + XGX > 0,
+/// which by Lyapunov makes Acl Hurwitz; when that is inconclusive, the
+/// Lyapunov test Acl'P + P Acl = -I with P > 0). Only then is the status
+/// CONVERGED and X, K written. A failed warm start retries cold once (config).
+///
+/// Memory: everything is inside riccati_solver_t, sized by RICCATI_N_MAX at
+/// compile time; the caller owns it (make it static: it is large). Not
+/// re-entrant per instance; separate instances are independent apart from the
+/// shared arena.
+#ifndef GNC_RICCATI_H
+#define GNC_RICCATI_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include <klu.h>
+
+/// Largest state dimension n (override with -DRICCATI_N_MAX=...; at least 12 for the SDRE).
+#ifndef RICCATI_N_MAX
+#define RICCATI_N_MAX 16
+#endif
+/// Largest input dimension m.
+#define RICCATI_M_MAX RICCATI_N_MAX
+/// Unknowns of the half-vectorised Lyapunov operator.
+#define RICCATI_NH_MAX ((RICCATI_N_MAX * (RICCATI_N_MAX + 1)) / 2)
+/// Bound on the operator's nonzeros (each equation couples at most 2n unknowns).
+#define RICCATI_NNZ_MAX (RICCATI_NH_MAX * 2 * RICCATI_N_MAX)
+/// Hard bound on Newton steps per solve (config max_iter is clipped to it).
+#define RICCATI_ITER_MAX 100U
+
+/// Solver status. The values are the ICD's (hil/icd/gnc_icd.dbc, GNC_STATUS.solver).
+typedef enum {
+    RICCATI_NOT_RUN = 0,              ///< no solve yet
+    RICCATI_CONVERGED = 1,            ///< X solves the CARE to tolerance and is stabilising
+    RICCATI_NOT_CONVERGED = 2,        ///< iteration bound reached, or converged to a non-stabilising X
+    RICCATI_NO_STABILISING_START = 3, ///< no warm start and (A, B) not controllable with A unstable
+    RICCATI_SINGULAR = 4,             ///< the Lyapunov operator was singular even after a full factor
+    RICCATI_INVALID_INPUT = 5         ///< NaN/inf, wrong sizes, R not positive definite, off-pattern entry
+} riccati_status_t;
+
+/// Linear-algebra backend for the Lyapunov steps.
+typedef enum {
+    RICCATI_BACKEND_KLU = 0,   ///< sparse LU, SuiteSparse KLU (flight default)
+    RICCATI_BACKEND_DENSE = 1  ///< dense LU with partial pivoting (comparison)
+} riccati_backend_t;
+
+/// Configuration (all dimensionless unless stated).
+typedef struct {
+    size_t n;                   ///< state dimension, 1..RICCATI_N_MAX
+    size_t m;                   ///< input dimension, 1..RICCATI_M_MAX
+    riccati_backend_t backend;  ///< KLU or dense
+    uint32_t max_iter;          ///< Newton steps per solve attempt (<= RICCATI_ITER_MAX)
+    double tol;                 ///< relative residual accepted as converged
+    double rgrowth_min;         ///< reciprocal pivot growth below which a full factor is redone
+    bool factor_reuse;          ///< allow simplified-Newton steps on the last factor
+    double reuse_ratio;         ///< a reused-factor step must cut the residual by this factor (0..1)
+    bool cold_fallback;         ///< retry from the stabilising start when a warm start fails
+} riccati_config_t;
+
+/// Outcome of one riccati_solve().
+typedef struct {
+    riccati_status_t status;
+    uint32_t iterations;    ///< Newton steps taken (all attempts)
+    uint32_t refactors;     ///< operator factorisations (refactor or dense LU) this solve
+    uint32_t full_factors;  ///< KLU full-factor fallbacks this solve (allocate from the arena)
+    uint32_t reused_steps;  ///< steps taken on a reused factor
+    double residual;        ///< final relative residual (see file comment); NaN if never formed
+    bool warm;              ///< the accepted X came from the caller's X0
+    bool cold_retry;        ///< a warm start failed and the cold start was used
+} riccati_result_t;
+
+/// Error counters, cumulative over the solver's life.
+typedef struct {
+    uint32_t solves;
+    uint32_t invalid_inputs;
+    uint32_t no_start;
+    uint32_t not_converged;
+    uint32_t singular;
+    uint32_t full_factors;      ///< KLU full-factor fallbacks (after init)
+    uint32_t klu_errors;        ///< KLU calls that failed (status < 0)
+    uint32_t warm_failures;     ///< warm starts that did not converge
+} riccati_counters_t;
+
+/// Solver instance; fields are private. Zero-initialise before the first
+/// riccati_init() (static storage is).
+typedef struct {
+    uint32_t magic;
+    riccati_config_t cfg;
+    size_t nh;
+    // Structural patterns (1 = may be nonzero): of A and B as declared, and of Acl.
+    uint8_t pat_a[RICCATI_N_MAX * RICCATI_N_MAX];
+    uint8_t pat_b[RICCATI_N_MAX * RICCATI_M_MAX];
+    uint8_t pat_acl[RICCATI_N_MAX * RICCATI_N_MAX];
+    // Operator assembly: value Ax[pos[c]] += Acl[src[c]] for every contribution c.
+    size_t ncontrib;
+    int32_t contrib_pos[RICCATI_NNZ_MAX];
+    uint16_t contrib_src[RICCATI_NNZ_MAX];
+    // KLU (compressed column, structural zeros kept explicit).
+    int32_t nnz;
+    int ap[RICCATI_NH_MAX + 1];
+    int ai[RICCATI_NNZ_MAX];
+    double ax[RICCATI_NNZ_MAX];
+    klu_symbolic *symbolic;
+    klu_numeric *numeric;
+    klu_common common;
+    // Dense backend (also used for the stabilising start).
+    double dense[RICCATI_NH_MAX * RICCATI_NH_MAX];
+    size_t dpiv[RICCATI_NH_MAX];
+    bool factor_valid;  ///< the backend holds a usable factor (reusable)
+    // Work matrices.
+    double g[RICCATI_N_MAX * RICCATI_N_MAX];
+    double qs[RICCATI_N_MAX * RICCATI_N_MAX];  ///< symmetrised Q of the current solve
+    double rchol[RICCATI_M_MAX * RICCATI_M_MAX];
+    double x[2][RICCATI_N_MAX * RICCATI_N_MAX];
+    double gx[2][RICCATI_N_MAX * RICCATI_N_MAX];
+    double res[2][RICCATI_N_MAX * RICCATI_N_MAX];
+    double acl[RICCATI_N_MAX * RICCATI_N_MAX];
+    double step[RICCATI_N_MAX * RICCATI_N_MAX];
+    double t1[RICCATI_N_MAX * RICCATI_N_MAX];
+    double t2[RICCATI_N_MAX * RICCATI_N_MAX];
+    double bw[RICCATI_N_MAX * RICCATI_M_MAX];
+    double rhs[RICCATI_NH_MAX];
+    riccati_counters_t counters;
+} riccati_solver_t;
+
+/// Defaults for an n-state, m-input problem: KLU, 40 steps, tol 1e-12,
+/// rgrowth_min 1e-10, factor reuse on with ratio 0.1, cold fallback on.
+riccati_config_t riccati_config_default(size_t n, size_t m);
+
+/// Result codes of riccati_init().
+typedef enum {
+    RICCATI_INIT_OK = 0,
+    RICCATI_INIT_BAD_CONFIG = -1,  ///< sizes, tolerances or backend out of range
+    RICCATI_INIT_NO_ARENA = -2,    ///< KLU backend but no arena installed
+    RICCATI_INIT_KLU = -3          ///< klu_analyze / klu_factor failed (e.g. arena too small)
+} riccati_init_result_t;
+
+/// Prepares a solver: fixes the structural patterns of A (n x n) and B (n x m),
+/// row-major, nonzero = may be nonzero (NULL = dense), builds the operator
+/// pattern and, for KLU, runs klu_analyze and a first klu_factor on
+/// representative values. Re-initialising releases the previous KLU objects.
+riccati_init_result_t riccati_init(riccati_solver_t *s, const riccati_config_t *cfg, const uint8_t *pattern_a,
+                                   const uint8_t *pattern_b);
+
+/// Returns the KLU objects to the arena; the solver must be re-initialised before use.
+void riccati_release(riccati_solver_t *s);
+
+/// Solves the CARE. A n x n, B n x m, Q n x n symmetric >= 0, R m x m symmetric
+/// > 0, all row-major; X0 (n x n) a warm start or NULL. On CONVERGED writes
+/// X (n x n) and, if not NULL, K = R^-1 B' X (m x n); otherwise leaves them
+/// untouched. Entries of A or B outside the declared patterns are INVALID_INPUT.
+/// `result` may be NULL. Never allocates except the counted KLU fallback.
+riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const double *b, const double *q,
+                               const double *r, const double *x0, double *x, double *k,
+                               riccati_result_t *result);
+
+/// Cumulative counters.
+riccati_counters_t riccati_counters(const riccati_solver_t *s);
+
+/// Lower-case name of a status ("converged", "not_converged", ...).
+const char *riccati_status_name(riccati_status_t status);
+
+#endif

@@ -1,0 +1,126 @@
+"""Rendezvous sensors by range band ([B21] §5.1, eqs 20-24; seed notes 1.11, G19).
+
+| suite | range              | range error                            | lateral (LOS) error, per axis              |
+|-------|--------------------|----------------------------------------|--------------------------------------------|
+| ISL   | R > isl_min (10 km)| Gaussian, σ = 3 % R                    | NAC: Gaussian, σ = 100 % target angular size|
+| NAC   | 1 km < R <= 10 km  | eq (21)/G19: R(1+ε), ε ~ U(±e_R),      | eq (22): U(±α_err), α_err = atan(l/R)       |
+|       |                    | e_R = 0.5 ang_px / (2 α1), α1 = atan(l/2R)|                                          |
+| WAC   | R <= 1 km          | Gaussian, σ = 2 % R                    | Gaussian, σ = 0.2 % R (as an angle 0.002)   |
+
+At WAC range the relative attitude q_c/t is measured too, with an error rotation about a
+uniformly random axis by an angle uniform in [0, 5°]. Velocity (eq 23):
+ρ̇̃ = ρ̇ + |ρ̃ - ρ| n_ρ̇; gyro (eq 24): ω̃_c/i = ω_c/i + |θ̃ - θ| n_ω with θ the chaser
+attitude (q_c/l, measured with a small Gaussian error at all ranges). n are white,
+per-axis Gaussian with the configured σ (1/s).
+
+The suite is chosen from the true range only when ``hold_point_switch`` is true (and at
+the first call): [B21] switches sensors only at hold points. Every random draw comes
+from the generator passed in, so a run is reproducible from its seed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim import quaternion as quat
+from ground_sim.vehicle.config import SensorConfig
+from ground_sim.vehicle.thrusters import tilt
+from ground_sim.vehicle.truth import TruthSnapshot
+
+Arr = NDArray[np.float64]
+
+
+class Suite(str, Enum):
+    NONE = "NONE"
+    ISL = "ISL"
+    NAC = "NAC"
+    WAC = "WAC"
+
+
+@dataclass(frozen=True)
+class Measurement:
+    t_s: float
+    suite: Suite
+    rho_valid: bool
+    rho_m: Arr                 # measured relative position, LVLH
+    rho_dot_mps: Arr           # measured relative velocity, LVLH
+    range_m: float
+    q_cl: Arr                  # measured chaser attitude w.r.t. LVLH
+    w_ci_body_rps: Arr         # gyro
+    q_ct_valid: bool           # relative attitude available (WAC only)
+    q_ct: Arr
+
+
+def nac_range_error_frac(range_m: float, cfg: SensorConfig) -> float:
+    """Eq (20) with α1 = atan(l / 2R): bound of the NAC relative range error (3 % at 6 km)."""
+    alpha1 = math.atan(cfg.target_length_m / (2.0 * range_m))
+    return 0.5 * cfg.ang_px_rad / (2.0 * alpha1)
+
+
+def select_suite(range_m: float, cfg: SensorConfig) -> Suite:
+    if range_m > cfg.isl_min_range_m:
+        return Suite.ISL
+    if range_m > cfg.wac_max_range_m:
+        return Suite.NAC
+    return Suite.WAC
+
+
+class SensorSuite:
+    """Stateful sensor block: remembers the active suite between hold points."""
+
+    def __init__(self, cfg: SensorConfig) -> None:
+        self.cfg = cfg
+        self.active = Suite.NONE
+        self.switches = 0
+
+    def _range_and_lateral(self, r: float, rng: np.random.Generator) -> tuple[float, float, float]:
+        c = self.cfg
+        if self.active is Suite.ISL:
+            size = 2.0 * math.atan(c.target_length_m / (2.0 * r))
+            sig = c.far_lateral_frac_of_size * size
+            return (r * (1.0 + float(rng.normal(0.0, c.isl_range_sigma_frac))),
+                    float(rng.normal(0.0, sig)), float(rng.normal(0.0, sig)))
+        if self.active is Suite.NAC:
+            e_r = nac_range_error_frac(r, c)
+            a_err = math.atan(c.target_length_m / r)
+            return (r * (1.0 + float(rng.uniform(-e_r, e_r))),
+                    float(rng.uniform(-a_err, a_err)), float(rng.uniform(-a_err, a_err)))
+        sig = c.wac_lateral_sigma_frac
+        return (r * (1.0 + float(rng.normal(0.0, c.wac_range_sigma_frac))),
+                float(rng.normal(0.0, sig)), float(rng.normal(0.0, sig)))
+
+    def measure(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
+        c = self.cfg
+        r = snap.range_m
+        if hold_point_switch or self.active is Suite.NONE:
+            new = select_suite(r, c)
+            if new is not self.active:
+                self.switches += 1
+            self.active = new
+        valid = r > 0.0 and math.isfinite(r)
+        if valid:
+            r_meas, a1, a2 = self._range_and_lateral(r, rng)
+            los = tilt(snap.rho_m / r, a1, a2)
+            rho_m = max(r_meas, 0.0) * los
+        else:
+            rho_m = np.zeros(3)
+        pos_err = float(np.linalg.norm(rho_m - snap.rho_m))
+        rho_dot = snap.rho_dot_mps + pos_err * rng.normal(0.0, c.velocity_noise_sigma_per_s, size=3)
+        dq = quat.from_rotvec(rng.normal(0.0, c.attitude_sigma_rad, size=3))
+        q_cl = quat.canonical(quat.mul(snap.q_cl, dq))
+        att_err = quat.angle(dq)
+        w = snap.w_ci_body_rps + att_err * rng.normal(0.0, c.rate_noise_sigma_per_s, size=3)
+        q_ct_valid = self.active is Suite.WAC
+        if q_ct_valid:
+            axis = rng.normal(size=3)
+            axis /= np.linalg.norm(axis)
+            q_ct = quat.canonical(quat.mul(snap.q_ct, quat.from_rotvec(axis * rng.uniform(0.0, c.wac_attitude_max_rad))))
+        else:
+            q_ct = quat.IDENTITY.copy()
+        return Measurement(snap.t_s, self.active, valid, rho_m, rho_dot, float(np.linalg.norm(rho_m)), q_cl, w,
+                           q_ct_valid, q_ct)

@@ -33,6 +33,7 @@ class Success:
     pos_err_m: float = 0.10
     speed_mps: float = 0.01
     rate_dps: float = 0.05
+    cone_range_m: float = 0.0       # count approach-cone violations inside this range (0: no check)
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,13 @@ class Scenario:
     @property
     def cycles(self) -> int:
         return int(math.floor(self.duration_s / self.control_period_s + 1e-9))
+
+    def vehicle_path(self) -> Path:
+        """The vehicle file: a packaged name (``vehicles/<name>.yaml``) or a path."""
+        p = Path(self.vehicle)
+        if p.suffix in (".yaml", ".yml"):
+            return p if p.is_absolute() else (self.source.parent / p)
+        return Path(str(resources.files("ground_sim") / "vehicles" / f"{self.vehicle}.yaml"))
 
     def section(self, name: str) -> dict[str, Any]:
         node = self.raw.get(name, {})
@@ -80,13 +88,14 @@ def resolve(name_or_path: str) -> Path:
 def _success(node: Any) -> Success:
     path = "scenario.success"
     m = v.mapping(node, path)
-    v.reject_unknown(m, ("kind", "att_err_deg", "pos_err_m", "speed_mps", "rate_dps"), path)
+    v.reject_unknown(m, ("kind", "att_err_deg", "pos_err_m", "speed_mps", "rate_dps", "cone_range_m"), path)
     return Success(
         kind=v.choice(m, "kind", path, SUCCESS_KINDS),
         att_err_deg=v.number(m, "att_err_deg", path, 0.5, lo=0.0, lo_open=True),
         pos_err_m=v.number(m, "pos_err_m", path, 0.10, lo=0.0, lo_open=True),
         speed_mps=v.number(m, "speed_mps", path, 0.01, lo=0.0, lo_open=True),
         rate_dps=v.number(m, "rate_dps", path, 0.05, lo=0.0, lo_open=True),
+        cone_range_m=v.number(m, "cone_range_m", path, 0.0, lo=0.0),
     )
 
 
@@ -108,7 +117,7 @@ def load(name_or_path: str) -> Scenario:
     vehicle = v.get(m, "vehicle", p, "heracles_lae")
     if not isinstance(vehicle, str):
         raise v.ConfigError("scenario.vehicle", f"expected a vehicle name, got {vehicle!r}")
-    return Scenario(
+    sc = Scenario(
         name=name,
         description=str(v.get(m, "description", p, "")),
         seed=v.integer(m, "seed", p, lo=0, hi=2**63 - 1),
@@ -120,6 +129,9 @@ def load(name_or_path: str) -> Scenario:
         source=path,
         raw=dict(m),
     )
+    if not sc.vehicle_path().exists():
+        raise v.ConfigError("scenario.vehicle", f"no vehicle file {sc.vehicle_path()}")
+    return sc
 
 
 def with_duration(sc: Scenario, duration_s: float) -> Scenario:

@@ -1,0 +1,151 @@
+"""The simulated world of one run: truth, sensors and the bookkeeping of a run.
+
+``World`` wraps the physics (``ground_sim.vehicle``) for the runner: it turns
+measurements into sensor frames, applies thruster on-times, and keeps the
+figures the summary reports (delta-v, minimum range, cone violations, final
+errors). Telemetry rows are built here so that SIL and HIL runs of the same
+scenario and seed write the same bytes.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim import quaternion as quat
+from ground_sim.icd import Icd
+from ground_sim.scenario import Scenario
+from ground_sim.vehicle.config import load_vehicle_doc
+from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite, select_suite
+from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
+
+Arr = NDArray[np.float64]
+SUITE_CODES = {"NONE": 0, "ISL": 1, "NAC": 2, "WAC": 3}
+
+
+def pointing_error_deg(snap: TruthSnapshot) -> float:
+    """Angle between the camera axis (chaser body x) and the line of sight to the target."""
+    x_c_l = quat.dcm(snap.q_cl)[0, :]        # body x expressed in LVLH (R_cl maps L -> C)
+    los = -snap.rho_m / max(float(np.linalg.norm(snap.rho_m)), 1e-12)
+    return math.degrees(math.atan2(float(np.linalg.norm(np.cross(x_c_l, los))), float(x_c_l @ los)))
+
+
+def relative_attitude_deg(snap: TruthSnapshot) -> float:
+    return math.degrees(quat.angle(snap.q_ct))
+
+
+def _vec_part(q: Arr) -> Arr:
+    q = quat.canonical(q)
+    return q[1:4]
+
+
+class World:
+    def __init__(self, sc: Scenario) -> None:
+        self.sc = sc
+        vehicle_doc = load_vehicle_doc(sc.vehicle_path())
+        truth_doc = dict(sc.section("truth"))
+        if sc.ideal:
+            truth_doc["thrusters"] = {**dict(truth_doc.get("thrusters", {})), "ideal": True}
+        cfg = truth_config_from_mapping(vehicle_doc, truth_doc, path="scenario.truth")
+        self.truth = Truth(cfg, sc.seed)
+        self.vehicle = cfg.vehicle
+        self.sensors = SensorSuite(self.vehicle.sensors)
+        # Independent stream for the sensors (the truth draws its own from the seed).
+        self.sensor_rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 1]))
+        self.ideal_sensors = sc.ideal
+        self._first_measurement = True
+        self.delta_v_mps = 0.0
+        self.cone_violations = 0
+        self.cone_half_angle = self.vehicle.cone_half_angle_rad
+        snap = self.truth.snapshot()
+        self.min_range_m = float(snap.range_m)
+        self._snap = snap
+
+    @property
+    def t(self) -> float:
+        return float(self.truth.t)
+
+    # -- sensors -> frames -----------------------------------------------------------------
+    def measure(self) -> Measurement:
+        s = self._snap
+        if self.ideal_sensors:
+            # Perfect sensors (as in [B21] Table 6); the suite still follows the range band.
+            suite = select_suite(float(s.range_m), self.vehicle.sensors)
+            return Measurement(s.t_s, suite, True, s.rho_m.copy(), s.rho_dot_mps.copy(), float(s.range_m),
+                               s.q_cl.copy(), s.w_ci_body_rps.copy(), suite is Suite.WAC, s.q_ct.copy())
+        first, self._first_measurement = self._first_measurement, False
+        return self.sensors.measure(s, self.sensor_rng, hold_point_switch=first)
+
+    def sensor_frames(self, icd: Icd) -> list[tuple[int, bytes]]:
+        m = self.measure()
+        suite = SUITE_CODES[m.suite.value]
+        frames = [
+            icd.encode("SNS_POS_XY", {"pos_x": m.rho_m[0], "pos_y": m.rho_m[1]}),
+            icd.encode("SNS_POS_Z", {"pos_z": m.rho_m[2], "suite": suite, "valid_pos": int(m.rho_valid),
+                                     "valid_vel": int(m.rho_valid), "valid_att": 1, "valid_rate": 1,
+                                     "valid_tgt_att": int(m.q_ct_valid)}),
+            icd.encode("SNS_VEL", dict(zip(("vel_x", "vel_y", "vel_z"), m.rho_dot_mps))),
+            icd.encode("SNS_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_cl)))),
+            icd.encode("SNS_RATE", dict(zip(("rate_x", "rate_y", "rate_z"), m.w_ci_body_rps))),
+            icd.encode("SNS_TGT_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_ct)))),
+        ]
+        return frames
+
+    # -- truth -------------------------------------------------------------------------------
+    def step(self, on_times_s: Arr, period_s: float) -> str | None:
+        res = self.truth.step(np.asarray(on_times_s, dtype=float), period_s)
+        self.delta_v_mps += float(res.delta_v_mps)
+        self._snap = self.truth.snapshot()
+        self.min_range_m = min(self.min_range_m, float(self._snap.range_m))
+        if self._outside_cone(self._snap):
+            self.cone_violations += 1
+        return res.events[0] if res.events else None
+
+    def _outside_cone(self, snap: TruthSnapshot) -> bool:
+        """Outside the approach cone (axis p = -x_T) within the scenario's cone-check range."""
+        limit = self.sc.success.cone_range_m
+        if limit <= 0.0 or snap.range_m > limit:
+            return False
+        rho_t = quat.dcm(snap.q_tl) @ snap.rho_m
+        cos_angle = -float(rho_t[0]) / max(float(np.linalg.norm(rho_t)), 1e-12)
+        return cos_angle < math.cos(self.cone_half_angle)
+
+    # -- telemetry and judgement -------------------------------------------------------------
+    def telemetry_row(self, k: int, status: dict[str, Any], torque: Arr, force: Arr, on_times: Arr) -> list[Any]:
+        s = self._snap
+        return [
+            k, self.t, int(status.get("mode", -1)), int(status.get("solver", -1)),
+            int(status.get("reason", -1)), int(status.get("sdre_iter", -1)),
+            *map(float, s.rho_m), *map(float, s.rho_dot_mps), float(s.range_m),
+            *map(float, quat.canonical(s.q_cl)), *map(float, s.w_cl_body_rps),
+            pointing_error_deg(s), relative_attitude_deg(s),
+            *map(float, torque), *map(float, force), *map(float, on_times), self.delta_v_mps,
+        ]
+
+    def final_errors(self) -> dict[str, float]:
+        s = self._snap
+        if self.sc.success.kind == "attitude":
+            att = pointing_error_deg(s)
+            rate = math.degrees(float(np.linalg.norm(s.w_cl_body_rps)))
+        else:
+            att = relative_attitude_deg(s)
+            w_ct = s.w_cl_body_rps - quat.dcm(s.q_ct) @ s.w_tl_body_rps
+            rate = math.degrees(float(np.linalg.norm(w_ct)))
+        return {
+            "pos_err_m": float(np.linalg.norm(s.rho_pp_m)),
+            "speed_mps": float(np.linalg.norm(s.rho_pp_dot_mps)),
+            "att_err_deg": att,
+            "rate_dps": rate,
+        }
+
+    def judge(self, final: dict[str, float]) -> str:
+        ok = self.sc.success
+        if ok.kind == "attitude":
+            return "completed" if final["att_err_deg"] <= ok.att_err_deg else "failed"
+        berthed = (final["pos_err_m"] <= ok.pos_err_m and final["speed_mps"] <= ok.speed_mps
+                   and final["att_err_deg"] <= ok.att_err_deg and final["rate_dps"] <= ok.rate_dps
+                   and self.cone_violations == 0)
+        return "berthed" if berthed else "timeout"

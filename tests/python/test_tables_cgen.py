@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ground_sim.tables import cgen
-from ground_sim.tables.generate import LUT_PATH, generate_lut, repo_root
+from ground_sim.tables.generate import GLS_PATH, LUT_PATH, XFER_PATH, generate_all, repo_root
 from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
 
 ROOT = repo_root(Path(__file__).parent)
@@ -28,20 +28,30 @@ def test_c_double_round_trips() -> None:
         cgen.c_double(float("nan"))
 
 
-def test_lut_file_has_not_drifted(tmp_path: Path) -> None:
-    for rel, text in generate_lut().items():
-        out = tmp_path / Path(rel).name
-        out.write_text(text)
-        committed = (ROOT / rel).read_bytes()
-        assert out.read_bytes() == committed, f"{rel} drifted: run `ground-sim tables generate`"
+@pytest.fixture(scope="module")
+def regenerated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Every table regenerated from its inputs into a temporary directory."""
+    out = tmp_path_factory.mktemp("tables")
+    files = {}
+    for rel, text in generate_all().items():
+        files[rel] = out / Path(rel).name
+        files[rel].write_text(text)
+    return files
 
 
-def test_provenance_sha256_covers_the_data() -> None:
-    text = (ROOT / LUT_PATH).read_text()
+def test_generated_files_have_not_drifted(regenerated: dict[str, Path]) -> None:
+    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH}
+    for rel, path in regenerated.items():
+        assert path.read_bytes() == (ROOT / rel).read_bytes(), f"{rel} drifted: run `ground-sim tables generate`"
+
+
+@pytest.mark.parametrize("rel", [LUT_PATH, GLS_PATH, XFER_PATH])
+def test_provenance_sha256_covers_the_data(rel: str) -> None:
+    text = (ROOT / rel).read_text()
     sha = re.search(r"sha256=([0-9a-f]{64})\"", text)
     assert sha is not None
     assert cgen.digest(cgen.split_data(text)) == sha.group(1)
-    assert "generator=ground_sim.tables" in text and "thruster_data_sha256" in text
+    assert "generator=ground_sim.tables" in text and "inputs={" in text
 
 
 HARNESS = r"""
@@ -89,3 +99,50 @@ def test_lut_compiles_with_flight_flags_and_round_trips(tmp_path: Path) -> None:
     assert vals["X"] == layout.positions_m.reshape(-1).tolist()
     assert vals["D"] == layout.directions.reshape(-1).tolist()
     assert int(out[0].split()[1]) == 8 * (2 * 96 + 2 * 48 + 1)
+
+
+MISSION_HARNESS = r"""
+#include <stdio.h>
+#include "glideslope_table.h"
+#include "transfer_table.h"
+int main(void)
+{
+    unsigned k;
+    int i, j;
+    printf("sizes %lu %lu\n", (unsigned long)sizeof gnc_gls_hp3_hp4, (unsigned long)sizeof gnc_xfer_legs);
+    for (k = 0; k < gnc_gls_hp3_hp4.node_count; ++k) {
+        for (i = 0; i < 3; ++i) { printf("G %.17g\n", gnc_gls_hp3_hp4.node[k].dv_mps[i]); }
+    }
+    for (k = 0; k < GNC_XFER_LEG_COUNT; ++k) {
+        for (i = 0; i < 6; ++i) { for (j = 0; j < 6; ++j) { printf("X %.17g\n", gnc_xfer_legs[k].x_f0[i][j]); } }
+        for (i = 0; i < 3; ++i) { printf("D %.17g\n", gnc_xfer_legs[k].dv1_mps[i]); }
+    }
+    printf("prov %s\n%s\n", gnc_gls_provenance, gnc_xfer_provenance);
+    return 0;
+}
+"""
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_mission_tables_compile_and_round_trip(tmp_path: Path) -> None:
+    from ground_sim.tables import mission as M
+
+    (tmp_path / "m.c").write_text(MISSION_HARNESS)
+    exe = tmp_path / "m"
+    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "m.c"), str(ROOT / GLS_PATH),
+                    str(ROOT / XFER_PATH), "-o", str(exe)], check=True, capture_output=True, text=True)
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.splitlines()
+    vals: dict[str, list[float]] = {}
+    for line in out[1:]:
+        key, _, rest = line.partition(" ")
+        if key in "GXD":
+            vals.setdefault(key, []).append(float(rest))
+    mission = M.default_mission()
+    legs = M.transfer_legs(mission)
+    assert vals["X"] == [float(x) for _, _, d in legs for x in d.x_f0.reshape(-1)]
+    assert vals["D"] == [float(x) for _, _, d in legs for x in d.dv1_mps]
+    _, _, plan = M.glideslope_leg(mission)
+    assert vals["G"] == [float(x) for x in plan.dv_mps.reshape(-1)]
+    gls_size, xfer_size = (int(x) for x in out[0].split()[1:])
+    assert xfer_size == 3 * (8 + 8 * (2 + 12 + 36 + 9 + 9 + 6))
+    assert gls_size >= 8 * (3 + 6 + 1 + 16 * 10 + 15 * 38)

@@ -83,10 +83,14 @@ def _plan_json(plan: GlideslopePlan) -> dict[str, Any]:
     return out
 
 
-def _elerm_model(args: argparse.Namespace) -> TransitionModel:
-    from ground_sim.tables import elerm  # needs the dynamics package; imported only when asked for
+def _elerm_model(args: argparse.Namespace, duration_s: float) -> TransitionModel:
+    from ground_sim.tables import mission as M  # needs the dynamics package; imported only when asked for
 
-    return elerm.model_for_scenario(args.scenario, t0_s=args.t0)
+    mission = M.mission_for(args.scenario)
+    t0 = mission.leg_epoch_s(3) if args.t0 is None else args.t0
+    if not (math.isfinite(t0) and t0 >= 0.0):
+        raise _ArgError(f"--t0: expected seconds >= 0 after the scenario epoch, got {t0}")
+    return M.leg_model(mission, t0, duration_s)
 
 
 def _cmd_glideslope(args: argparse.Namespace) -> int:
@@ -103,18 +107,18 @@ def _cmd_glideslope(args: argparse.Namespace) -> int:
 
 
 def _glideslope(args: argparse.Namespace) -> GlideslopePlan:
+    model: TransitionModel | None = None
     if args.model == "hcw":
         if args.mean_motion is None:
             raise _ArgError("--mean-motion: required with --model hcw (rad/s)")
         if args.scenario is not None:
             raise _ArgError("--scenario: only with --model elerm")
-        model: TransitionModel = HcwModel(args.mean_motion)
+        model = HcwModel(args.mean_motion)
     else:
         if args.scenario is None:
             raise _ArgError("--scenario: required with --model elerm")
         if args.mean_motion is not None:
             raise _ArgError("--mean-motion: not used with --model elerm (the scenario's orbit sets the dynamics)")
-        model = _elerm_model(args)
     if args.N < 1:
         raise _ArgError(f"--N: expected an integer >= 1, got {args.N}")
     rho0, rhof = _vec(args.rho0, "--rho0", 2), _vec(args.rhof, "--rhof", 2)
@@ -142,6 +146,8 @@ def _glideslope(args: argparse.Namespace) -> GlideslopePlan:
         if args.delta is None:
             raise _ArgError("--delta: required with --law lp (one excursion bound in m per arc)")
         delta = tuple(_vec(args.delta, "--delta", args.N).tolist())
+    if model is None:
+        model = _elerm_model(args, float(duration))
     if model.position_dim == 3:  # in-plane CLI inputs; y = 0 on the line
         def lift(v: np.ndarray) -> np.ndarray:
             return np.array([v[0], 0.0, v[1]])
@@ -172,8 +178,10 @@ def _add_glideslope(sub: Any) -> None:
     p.add_argument("--approach", choices=("vbar", "rbar"), required=True)
     p.add_argument("--model", choices=("hcw", "elerm"), default="hcw")
     p.add_argument("--mean-motion", type=float, help="target mean motion for HCW [rad/s]")
-    p.add_argument("--scenario", help="scenario (name or YAML path) whose target orbit sets the ELERM")
-    p.add_argument("--t0", type=float, default=None, help="ELERM: leg start, s from the scenario epoch")
+    p.add_argument("--scenario", help="ELERM: scenario (name or YAML path) whose target orbit is used, or "
+                   "'default' for the default mission (NRHO 9:2, HP0 at M = 113 deg)")
+    p.add_argument("--t0", type=float, default=None,
+                   help="ELERM: leg start in s after the scenario epoch (default: the HP3 epoch, 60 h)")
     p.add_argument("--rho0", required=True, help="x,z start [m]")
     p.add_argument("--rhof", required=True, help="x,z end [m]")
     p.add_argument("--v0", help="vx,vz before the first impulse [m/s] (default 0,0)")
@@ -190,6 +198,98 @@ def _add_glideslope(sub: Any) -> None:
     _accept_negative_lists(p)
 
 
+def _cmd_lut(args: argparse.Namespace) -> int:
+    from ground_sim.tables.thruster_lut import AXES, build_lut, layout_from_vehicle
+
+    try:
+        layout = layout_from_vehicle(args.vehicle)
+    except (ValueError, OSError) as exc:
+        print(f"ground-sim tables lut: {exc}", file=sys.stderr)
+        return EXIT_BAD_ARGS
+    lut = build_lut(layout)
+    if args.json:
+        print(json.dumps({"axes": list(AXES), "force_n": layout.force_n, "pos": lut.pos.tolist(),
+                          "neg": lut.neg.tolist(), "b_matrix": layout.b_matrix().tolist()}))
+        return EXIT_OK
+    for name, table in (("+", lut.pos), ("-", lut.neg)):
+        for i, axis in enumerate(AXES):
+            cells = " ".join(f"{x:7.4f}" if x else "      ." for x in table[i])
+            print(f"{name}{axis}: {cells}   sum {table[i].sum():.6f}")
+    return EXIT_OK
+
+
+def _cmd_transfer(args: argparse.Namespace) -> int:
+    from ground_sim.tables import mission as M
+    from ground_sim.tables.transfer import forward_transfer
+
+    try:
+        mission = M.mission_for(args.scenario)
+    except (ValueError, OSError) as exc:
+        print(f"ground-sim tables transfer: {exc}", file=sys.stderr)
+        return EXIT_BAD_ARGS
+    legs = []
+    for k, t0, adj in M.transfer_legs(mission):
+        fwd = forward_transfer(M.leg_model(mission, t0, adj.duration_s), adj.duration_s, adj.rho0_m,
+                               adj.rhodot0_mps, adj.rhof_m, adj.rhodotf_mps)
+        rel = float(max(np.max(np.abs(adj.dv1_mps - fwd.dv1_mps)), np.max(np.abs(adj.dv2_mps - fwd.dv2_mps)))
+                    / max(np.linalg.norm(fwd.dv1_mps), np.linalg.norm(fwd.dv2_mps)))
+        legs.append({"from_hp": k, "to_hp": k + 1, "leg_epoch_s": t0, "duration_s": adj.duration_s,
+                     "dv1_mps": adj.dv1_mps.tolist(), "dv2_mps": adj.dv2_mps.tolist(),
+                     "dv_total_mps": adj.total_dv_mps(), "adjoint_vs_forward_rel": rel})
+    if args.json:
+        print(json.dumps({"mission": mission.label, "legs": legs}))
+    else:
+        print(f"mission: {mission.label}")
+        for lg in legs:
+            print(f"HP{lg['from_hp']} -> HP{lg['to_hp']}: TOF {lg['duration_s'] / 3600:.1f} h, "
+                  f"dv1 {np.round(lg['dv1_mps'], 5)} dv2 {np.round(lg['dv2_mps'], 5)} m/s, "
+                  f"total {lg['dv_total_mps']:.5f} m/s, adjoint-forward {lg['adjoint_vs_forward_rel']:.1e}")
+    return EXIT_OK
+
+
+def _cmd_generate(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ground_sim.tables.generate import generate_all, repo_root
+
+    root = Path(args.root) if args.root else repo_root()
+    files = generate_all()
+    drift = []
+    for rel, text in files.items():
+        target = (Path(args.out_dir) / Path(rel).name) if args.out_dir else root / rel
+        if args.check:
+            if not target.exists() or target.read_text() != text:
+                drift.append(str(target))
+            continue
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp = target.with_suffix(target.suffix + ".tmp")
+        tmp.write_text(text)
+        tmp.replace(target)
+        print(f"wrote {target} ({len(text)} bytes)")
+    if drift:
+        print("drifted (regenerate with `ground-sim tables generate`): " + ", ".join(drift), file=sys.stderr)
+        return 1
+    if args.check:
+        print(f"{len(files)} tables match their generators")
+    return EXIT_OK
+
+
+def _add_others(sub: Any) -> None:
+    p = sub.add_parser("lut", help="thruster look-up table ([B21] eq 33 per signed unit demand)")
+    p.add_argument("--vehicle", help="vehicle YAML (default: the packaged HERACLES LAE)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_lut)
+    p = sub.add_parser("transfer", help="two-impulse HP0->HP3 transfer data (adjoint and forward ELERM STM)")
+    p.add_argument("--scenario", help="scenario whose target orbit is used (default: the default mission)")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_transfer)
+    p = sub.add_parser("generate", help="write the generated C tables under flight_sw/src/tables/")
+    p.add_argument("--check", action="store_true", help="compare with the files instead of writing; exit 1 on drift")
+    p.add_argument("--out-dir", help="write (or compare) in this directory instead of the repository")
+    p.add_argument("--root", help="repository root (default: found from the working directory)")
+    p.set_defaults(func=_cmd_generate)
+
+
 def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("tables", help="offline guidance tables (glideslope LP, transfers, thruster LUT)")
     sub = parser.add_subparsers(dest="tables_command", required=True, metavar="TABLE")
@@ -198,4 +298,4 @@ def register(subparsers: Any) -> None:
         extra(sub)
 
 
-_EXTRA_REGISTRARS: list[Any] = []
+_EXTRA_REGISTRARS: list[Any] = [_add_others]

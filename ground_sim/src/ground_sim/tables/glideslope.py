@@ -146,8 +146,13 @@ def _blocks(phi: Matrix, p: int) -> tuple[Matrix, Matrix, Matrix, Matrix]:
 
 
 def hump_excursion(model: TransitionModel, spec: GlideslopeSpec, k: int, rho_k: NDArray[np.float64],
-                   v_plus_k: NDArray[np.float64], grid: int = EXCURSION_GRID) -> tuple[float, float]:
-    """(max |eps|, tau at the max) over hump k, by propagating the plan densely and polishing the peak."""
+                   v_plus_k: NDArray[np.float64], grid: int = EXCURSION_GRID,
+                   polish_above_m: float = 0.0) -> tuple[float, float]:
+    """(max |eps|, tau at the max) over hump k, by propagating the plan densely and polishing the peak.
+
+    The polish (a bounded scalar search around the grid maximum) runs only when the grid maximum exceeds
+    ``polish_above_m``: far below its bound a hump cannot need a cut (the grid is accurate to ~1e-5 relative).
+    """
     p = model.position_dim
     times = spec.node_times()
     t0, dt = float(times[k]), float(times[k + 1] - times[k])
@@ -163,7 +168,7 @@ def hump_excursion(model: TransitionModel, spec: GlideslopeSpec, k: int, rho_k: 
     j = int(np.argmax(vals))
     best_tau, best = float(taus[j]), float(vals[j])
     lo, hi = float(taus[max(j - 1, 0)]), float(taus[min(j + 1, grid - 1)])
-    if hi > lo:
+    if hi > lo and best > polish_above_m:
         res = minimize_scalar(lambda tau: -eps_at(model.transition(t0, t0 + tau)), bounds=(lo, hi),
                               method="bounded", options={"xatol": 1e-9 * dt})
         if -float(res.fun) > best:
@@ -321,7 +326,7 @@ def _solve_once(model: TransitionModel, spec: GlideslopeSpec, delta: Sequence[fl
         exc = np.zeros(n)
         added = False
         for k in range(n):
-            e, tau = hump_excursion(model, spec, k, rho[k], vp[k])
+            e, tau = hump_excursion(model, spec, k, rho[k], vp[k], polish_above_m=0.999 * delta[k])
             exc[k] = e
             known = any(abs(tau - t) <= 1e-9 * float(times[1]) for t in samples[k])
             if e > delta[k] + CUT_TOL_M and rounds < MAX_EXCHANGE_ROUNDS and not known:

@@ -106,7 +106,7 @@ test-c: $(BUILD)/bin/unit_tests
 	@python3 scripts/compare-digests.py build/host/unit_tests.log $(BUILD)/unit_tests.log
 
 size-report: $(BUILD)/size-report.txt
-$(BUILD)/size-report.txt: $(BUILD)/bin/unit_tests scripts/size-report.py
+$(BUILD)/size-report.txt: $(BUILD)/bin/unit_tests scripts/size-report.py $(wildcard $(BUILD)/unit_tests.log)
 	python3 scripts/size-report.py --target $(TARGET) --size $(SIZE) --objdump $(OBJDUMP) \
 	  --image $(BUILD)/bin/unit_tests --lib $(CORE_LIB) $(if $(KLU_DEPS),--lib $(KLU_DEPS)) \
 	  --su-dir $(BUILD) --log $(BUILD)/unit_tests.log --out $@

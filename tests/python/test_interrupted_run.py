@@ -1,0 +1,52 @@
+"""An interrupted run never leaves a summary that looks complete (SIL, no bus needed)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+GROUND_SIM = Path(sys.executable).with_name("ground-sim")
+
+
+def _start(out: Path) -> subprocess.Popen[str]:
+    return subprocess.Popen([str(GROUND_SIM), "run", "--scenario", "attitude_slew", "--mode", "sil",
+                             "--no-progress", "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_rows(partial: Path, rows: int, timeout_s: float = 60.0) -> None:
+    end = time.monotonic() + timeout_s
+    tel = partial / "telemetry.csv"
+    while time.monotonic() < end:
+        if tel.exists() and tel.read_text().count("\n") > rows:
+            return
+        time.sleep(0.05)
+    raise AssertionError("run did not produce telemetry")
+
+
+def test_sigint_finishes_as_failed_and_keeps_telemetry(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _start(out)
+    _wait_for_rows(tmp_path / "run.partial", 10)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"] == "failed" and s["reason"] == "interrupted"
+    assert 10 <= s["cycles"] < 300
+    assert (out / "telemetry.csv").read_text().count("\n") == s["cycles"] + 1
+
+
+def test_sigkill_leaves_no_summary_and_no_final_folder(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = _start(out)
+    _wait_for_rows(tmp_path / "run.partial", 5)
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert not out.exists()
+    assert not (tmp_path / "run.partial" / "summary.json").exists()
+    assert (tmp_path / "run.partial" / "telemetry.csv").exists()

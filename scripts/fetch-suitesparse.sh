@@ -59,10 +59,11 @@ if [ ! -f "$dsc" ]; then
   apt-get source -q --download-only "suitesparse=$want"
 fi
 
-# 3. Unpack with dpkg-source (verifies the checksums in the .dsc and applies
+# 3. Unpack with dpkg-source (checks the sizes and checksums listed in the .dsc,
+#    which apt verified against the signed archive index, and applies
 #    Debian's patch series), then keep only what the KLU build reads.
 rm -rf "$dest" "suitesparse-$upver"
-dpkg-source --no-check -x "$dsc" "suitesparse-$upver" >/dev/null
+dpkg-source -x "$dsc" "suitesparse-$upver" >/dev/null
 mkdir -p "$dest"
 for d in SuiteSparse_config AMD COLAMD BTF KLU; do
   mv "suitesparse-$upver/$d" "$dest/$d"

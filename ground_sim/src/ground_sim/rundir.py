@@ -58,7 +58,7 @@ class TelemetryWriter:
             raise ValueError(f"telemetry row has {len(row)} fields, expected {len(self.columns)}")
         self._write_line(row)
         self.rows += 1
-        if self.rows % 200 == 0:
+        if self.rows % 10 == 0:  # a crash keeps all but the last few rows
             self._file.flush()
 
     def close(self) -> str:

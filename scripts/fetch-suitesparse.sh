@@ -63,7 +63,12 @@ fi
 #    which apt verified against the signed archive index, and applies
 #    Debian's patch series), then keep only what the KLU build reads.
 rm -rf "$dest" "suitesparse-$upver"
-dpkg-source -x "$dsc" "suitesparse-$upver" >/dev/null
+# Its output goes to a log: without debian-keyring it warns that it cannot check
+# the .dsc's own signature, which is expected (apt's index is signed).
+if ! dpkg-source -x "$dsc" "suitesparse-$upver" >"$src/dpkg-source.log" 2>&1; then
+  cat "$src/dpkg-source.log" >&2
+  exit 1
+fi
 mkdir -p "$dest"
 for d in SuiteSparse_config AMD COLAMD BTF KLU; do
   mv "suitesparse-$upver/$d" "$dest/$d"

@@ -1,0 +1,74 @@
+"""Mission tables in the ELERM (G18): the HP3->HP4 glideslope, table-vs-fresh re-plan, LUT fuel on a history."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ground_sim.dynamics.relative import propagate_relative_si
+from ground_sim.tables import mission as M
+from ground_sim.tables.demand_history import demand_history, setup_from_vehicle
+from ground_sim.tables.elerm import TargetTrack
+from ground_sim.tables.glideslope import hump_excursion
+from ground_sim.tables.table_vs_fresh import compare
+from ground_sim.tables.thruster_lut import (build_lut, fuel_delta_v, layout_from_vehicle, lut_allocation,
+                                            optimal_allocation)
+
+
+@pytest.fixture(scope="module")
+def leg():  # type: ignore[no-untyped-def]
+    mission = M.default_mission()
+    model, spec, plan = M.glideslope_leg(mission)
+    return mission, model, spec, plan
+
+
+def test_elerm_glideslope_is_optimal_and_inside_its_corridor(leg) -> None:  # type: ignore[no-untyped-def]
+    _, model, spec, plan = leg
+    assert plan.status == "optimal" and len(plan.dv_mps) == M.GLS_ARCS + 1
+    for k in range(M.GLS_ARCS):
+        exc, _ = hump_excursion(model, spec, k, plan.rho_m[k], plan.v_plus_mps[k], grid=1201)
+        assert exc <= spec.delta_m[k] + 1e-6
+    np.testing.assert_allclose(plan.rho_m[:, 1:], 0.0, atol=1e-12)  # nodes on the V-bar line
+
+
+def test_elerm_plan_open_loop_arrives(leg) -> None:  # type: ignore[no-untyped-def]
+    # Executed with the dynamics package's own ELERM propagation (independent of our STM integration).
+    mission, _, _, plan = leg
+    t0 = mission.leg_epoch_s(3)
+    track = TargetTrack.propagate(mission.moon, mission.target_epoch_si, t0, t0 + M.GLS_DURATION_S)
+    x = np.concatenate([plan.rho_m[0], plan.dv_mps[0]])
+    for k in range(M.GLS_ARCS):
+        ta, tb = t0 + plan.times_s[k], t0 + plan.times_s[k + 1]
+        _, x = propagate_relative_si("elerm", ta, tb, track.state_si(ta), x, mission.moon)
+        x[3:] += plan.dv_mps[k + 1]
+    np.testing.assert_allclose(x[:3], M.GLS_HANDOVER_M, atol=1e-7)
+    np.testing.assert_allclose(x[3:], 0.0, atol=1e-12)
+
+
+def test_table_lookup_versus_fresh_lp(leg) -> None:  # type: ignore[no-untyped-def]
+    mission, model, _, plan = leg
+    nominal = compare(mission, model, plan, 0.0, (0.0, 0.0, 0.0), 0.0)
+    assert nominal.table.dv_1norm_mps == pytest.approx(nominal.fresh.dv_1norm_mps, rel=1e-6)
+    dispersed = compare(mission, model, plan)  # 2 m along V-bar, 1 mm/s per axis, 10 min late
+    for out in (dispersed.table, dispersed.fresh):
+        assert out.arrival_pos_err_m < 1e-3 and out.arrival_vel_err_mps < 1e-9
+    # The fresh LP is optimal for the actual state and epoch: the table can only cost more (to ENERM noise).
+    assert dispersed.fresh.dv_1norm_mps <= dispersed.table.dv_1norm_mps * (1 + 1e-4)
+
+
+def test_lut_costs_more_than_optimal_on_a_final_approach_history() -> None:
+    setup = dataclasses.replace(setup_from_vehicle(), duration_s=240.0)
+    history = demand_history(setup, seed=1)
+    layout = layout_from_vehicle()
+    lut = build_lut(layout)
+    opt = [optimal_allocation(layout, tau) for tau in history]
+    tab = [lut_allocation(lut, tau) for tau in history]
+    assert all(a.scale == 1.0 and b.scale == 1.0 for a, b in zip(opt, tab))
+    for tau, a, b in zip(history[::40], opt[::40], tab[::40]):
+        np.testing.assert_allclose(layout.wrench(a.duty), tau, atol=1e-8)
+        np.testing.assert_allclose(layout.wrench(b.duty), tau, atol=1e-12)
+    f_opt = fuel_delta_v(layout, np.array([a.duty for a in opt]), setup.period_s, setup.mass_kg)
+    f_lut = fuel_delta_v(layout, np.array([b.duty for b in tab]), setup.period_s, setup.mass_kg)
+    assert f_lut > 1.05 * f_opt  # [B21] Table 5's direction, by a clear margin

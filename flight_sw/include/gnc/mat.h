@@ -7,7 +7,8 @@
 /// nothing here allocates, recurses or loops without a bound (every loop is
 /// bounded by the dimensions passed in).
 ///
-/// Output buffers must not alias inputs unless a function says otherwise.
+/// Output buffers must not alias inputs unless a function says otherwise (the products
+/// declare it with `restrict`). Products skip zero factors: the GNC matrices are sparse.
 /// Pointer arguments are programming contracts checked with GNC_ASSERT;
 /// numerical failures (zero pivot, not positive definite) are return values.
 #ifndef GNC_MAT_H
@@ -29,13 +30,15 @@ void mat_copy(double *dst, const double *src, size_t rows, size_t cols);
 void mat_transpose(double *at, const double *a, size_t rows, size_t cols);
 
 /// c = a b with a m x k, b k x n, c m x n.
-void mat_mul(double *c, const double *a, const double *b, size_t m, size_t k, size_t n);
+void mat_mul(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k, size_t n);
 
 /// c = a' b with a k x m, b k x n, c m x n.
-void mat_mul_at_b(double *c, const double *a, const double *b, size_t k, size_t m, size_t n);
+void mat_mul_at_b(double *restrict c, const double *restrict a, const double *restrict b, size_t k, size_t m,
+                  size_t n);
 
 /// c = a b' with a m x k, b n x k, c m x n.
-void mat_mul_a_bt(double *c, const double *a, const double *b, size_t m, size_t k, size_t n);
+void mat_mul_a_bt(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k,
+                  size_t n);
 
 /// c = a + b (any of the three may alias).
 void mat_add(double *c, const double *a, const double *b, size_t rows, size_t cols);

@@ -147,6 +147,8 @@ typedef struct {
     // Work matrices.
     double g[RICCATI_N_MAX * RICCATI_N_MAX];
     double qs[RICCATI_N_MAX * RICCATI_N_MAX];  ///< symmetrised Q of the current solve
+    double q_norm;                             ///< ||Q||_F of the current solve
+    double y[RICCATI_M_MAX * RICCATI_N_MAX];   ///< W'X, W = B L^-T
     double rchol[RICCATI_M_MAX * RICCATI_M_MAX];
     double x[2][RICCATI_N_MAX * RICCATI_N_MAX];
     double gx[2][RICCATI_N_MAX * RICCATI_N_MAX];

@@ -1,6 +1,7 @@
 // Small dense matrix routines (see gnc/mat.h). Row-major, caller-owned buffers.
 #include "gnc/mat.h"
 
+#include <float.h>
 #include <math.h>
 
 #include "gnc/gnc_assert.h"
@@ -41,14 +42,19 @@ void mat_transpose(double *at, const double *a, size_t rows, size_t cols)
     }
 }
 
-void mat_mul(double *c, const double *a, const double *b, size_t m, size_t k, size_t n)
+void mat_mul(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k, size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
     mat_zero(c, m, n);
-    // i-p-j order: the inner loop runs along contiguous rows of b and c.
+    // i-p-j order: the inner loop runs along contiguous rows of b and c. Zero factors are
+    // skipped (the GNC matrices are sparse); with finite b that changes no result bit
+    // except the sign of an exact zero.
     for (size_t i = 0U; i < m; i++) {
         for (size_t p = 0U; p < k; p++) {
             const double aip = a[i * k + p];
+            if (aip == 0.0) {
+                continue;
+            }
             for (size_t j = 0U; j < n; j++) {
                 c[i * n + j] += aip * b[p * n + j];
             }
@@ -56,13 +62,17 @@ void mat_mul(double *c, const double *a, const double *b, size_t m, size_t k, si
     }
 }
 
-void mat_mul_at_b(double *c, const double *a, const double *b, size_t k, size_t m, size_t n)
+void mat_mul_at_b(double *restrict c, const double *restrict a, const double *restrict b, size_t k, size_t m,
+                  size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
     mat_zero(c, m, n);
     for (size_t p = 0U; p < k; p++) {
         for (size_t i = 0U; i < m; i++) {
             const double api = a[p * m + i];
+            if (api == 0.0) {
+                continue;  // as in mat_mul
+            }
             for (size_t j = 0U; j < n; j++) {
                 c[i * n + j] += api * b[p * n + j];
             }
@@ -70,7 +80,8 @@ void mat_mul_at_b(double *c, const double *a, const double *b, size_t k, size_t 
     }
 }
 
-void mat_mul_a_bt(double *c, const double *a, const double *b, size_t m, size_t k, size_t n)
+void mat_mul_a_bt(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k,
+                  size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
     for (size_t i = 0U; i < m; i++) {
@@ -155,11 +166,13 @@ double mat_dot(const double *a, const double *b, size_t count)
 double mat_norm_fro(const double *a, size_t rows, size_t cols)
 {
     GNC_ASSERT(a != NULL);
-    // Two passes: find the largest magnitude, then sum squares scaled by it
-    // (no overflow for entries near DBL_MAX, no underflow for tiny ones).
+    // Plain sum of squares first; only if it overflowed or underflowed, a second pass
+    // scaled by the largest magnitude (safe for entries near DBL_MAX or DBL_MIN).
+    double s = 0.0;
     double amax = 0.0;
     for (size_t i = 0U; i < rows * cols; i++) {
         const double v = fabs(a[i]);
+        s += v * v;
         if (!(v <= amax)) {  // also catches NaN
             amax = v;
         }
@@ -167,7 +180,10 @@ double mat_norm_fro(const double *a, size_t rows, size_t cols)
     if ((amax == 0.0) || !isfinite(amax)) {
         return amax;
     }
-    double s = 0.0;
+    if (isfinite(s) && (s >= DBL_MIN) && (s >= (amax * amax))) {
+        return sqrt(s);
+    }
+    s = 0.0;
     for (size_t i = 0U; i < rows * cols; i++) {
         const double v = a[i] / amax;
         s += v * v;

@@ -411,13 +411,16 @@ typedef struct {
 
 static double relative(resid_t r) { return r.norm / ((r.scale > 0.0) ? r.scale : 1.0); }
 
-// res = A'X + XA - XGX + Q, gx = GX.
+// res = A'X + XA - XGX + Q, gx = GX. With G = W W' (W = B L^-T, n x m, as sparse as B):
+// Y = W'X, GX = W Y, XGX = Y'Y: O(n^2 m) instead of O(n^3), and XGX exactly symmetric.
 static resid_t residual(riccati_solver_t *s, const double *a, const double *x, double *gx, double *res)
 {
     const size_t n = s->cfg.n;
-    mat_mul(gx, s->g, x, n, n, n);
+    const size_t m = s->cfg.m;
+    mat_mul_at_b(s->y, s->bw, x, n, m, n);
+    mat_mul(gx, s->bw, s->y, n, m, n);
     mat_mul_at_b(s->t1, a, x, n, n, n);
-    mat_mul(s->t2, x, gx, n, n, n);
+    mat_mul_at_b(s->t2, s->y, s->y, m, n, n);
     for (size_t i = 0U; i < n; i++) {
         for (size_t j = 0U; j < n; j++) {
             res[i * n + j] = s->t1[i * n + j] + s->t1[j * n + i] + s->qs[i * n + j] - s->t2[i * n + j];
@@ -426,7 +429,7 @@ static resid_t residual(riccati_solver_t *s, const double *a, const double *x, d
     mat_symmetrize(res, n);
     resid_t out;
     out.norm = mat_norm_fro(res, n, n);
-    out.scale = mat_norm_fro(s->qs, n, n) + (2.0 * mat_norm_fro(s->t1, n, n)) + mat_norm_fro(s->t2, n, n);
+    out.scale = s->q_norm + (2.0 * mat_norm_fro(s->t1, n, n)) + mat_norm_fro(s->t2, n, n);
     return out;
 }
 
@@ -542,8 +545,8 @@ static riccati_status_t newton(riccati_solver_t *s, const double *a, bool warm, 
         double t = 1.0;
         if (fresh) {
             // Residual along the step: (1-t) Res - t^2 V with V = N G N.
-            mat_mul(s->t1, s->g, s->step, n, n, n);
-            mat_mul(s->t2, s->step, s->t1, n, n, n);
+            mat_mul_at_b(s->y, s->bw, s->step, n, s->cfg.m, n);
+            mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // N G N = (W'N)'(W'N)
             const double al = mat_dot(s->res[c], s->res[c], n * n);
             const double be = mat_dot(s->res[c], s->t2, n * n);
             const double ga = mat_dot(s->t2, s->t2, n * n);
@@ -582,7 +585,8 @@ static bool stabilising(riccati_solver_t *s, const double *a, size_t c, riccati_
     const size_t n = s->cfg.n;
     mat_copy(s->t1, s->x[c], n, n);
     const bool x_pd = mat_chol_factor(s->t1, n);
-    mat_mul(s->t2, s->x[c], s->gx[c], n, n, n);
+    mat_mul_at_b(s->y, s->bw, s->x[c], n, s->cfg.m, n);
+    mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // XGX
     mat_add(s->t2, s->t2, s->qs, n, n);
     mat_symmetrize(s->t2, n);
     if (x_pd && mat_chol_factor(s->t2, n)) {
@@ -753,6 +757,7 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
     }
     mat_copy(s->qs, q, n, n);
     mat_symmetrize(s->qs, n);
+    s->q_norm = mat_norm_fro(s->qs, n, n);
     size_t c = 0U;
     riccati_status_t st = RICCATI_NOT_RUN;
     if (x0 != NULL) {

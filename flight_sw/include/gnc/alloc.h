@@ -1,0 +1,56 @@
+/// @file alloc.h
+/// Look-up-table thruster allocation with PWM quantisation (seed notes G10).
+///
+/// For a demand tau = [Fx, Fy, Fz, Nx, Ny, Nz] (body axes, N and N.m) and a table of duty
+/// vectors per unit positive / negative demand on each axis:
+///   delta = sum_i max(tau_i, 0) L_i+ + max(-tau_i, 0) L_i-       (16 duty cycles)
+///   if max(delta) > 1: delta /= max(delta)                        (uniform scaling keeps the direction)
+///   t_on,j = round(delta_j T_PWM / q) q, q = 0.125 ms             (the ICD resolution)
+///   t_on,j < t_min  ->  t_on,j = 0                                (minimum impulse bit)
+/// The minimum-impulse rule drops (never rounds up) pulses shorter than t_min: the valve cannot
+/// make them repeatably, and dropping keeps the delivered impulse <= the demand. The cost is a
+/// dead band of about t_min/T_PWM of the axis authority. Every duty stays in [0, 1].
+/// On-times are returned as integer ticks of q, the unit the ICD carries.
+#ifndef GNC_ALLOC_H
+#define GNC_ALLOC_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#define GNC_ALLOC_THRUSTERS 16U  ///< Thrusters on the chaser.
+#define GNC_ALLOC_DOF 6U         ///< Demand axes Fx, Fy, Fz [N], Nx, Ny, Nz [N.m].
+#define GNC_ALLOC_TICK_S 0.000125  ///< On-time resolution of the ICD [s].
+
+/// A duty table: pos[i][j] / neg[i][j] = duty of thruster j per unit positive / negative demand
+/// on axis i [1/N or 1/(N.m)]. Points at constant data (e.g. the generated thruster_lut.h arrays).
+typedef struct {
+    const double (*pos)[GNC_ALLOC_THRUSTERS];  ///< [GNC_ALLOC_DOF][GNC_ALLOC_THRUSTERS]
+    const double (*neg)[GNC_ALLOC_THRUSTERS];  ///< [GNC_ALLOC_DOF][GNC_ALLOC_THRUSTERS]
+} gnc_alloc_table_t;
+
+/// Constant parameters.
+typedef struct {
+    double pwm_period_s;  ///< T_PWM, the control period the on-times start from [s] (> 0, <= 1.0238 s).
+    double min_on_s;      ///< Minimum on-time; shorter pulses are dropped [s] (>= 0).
+} gnc_alloc_config_t;
+
+/// Result of one allocation.
+typedef struct {
+    uint16_t on_ticks[GNC_ALLOC_THRUSTERS];  ///< On-time from the period start, in GNC_ALLOC_TICK_S.
+    double duty[GNC_ALLOC_THRUSTERS];        ///< Duty after scaling, before quantisation, in [0, 1].
+    double scale;                            ///< Uniform scale applied (1 if not saturated).
+    uint8_t dropped;                         ///< Thrusters zeroed by the minimum-impulse rule.
+} gnc_alloc_output_t;
+
+/// True if the table entries are finite and >= 0 and the config is usable.
+bool gnc_alloc_check(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg);
+
+/// Allocates `tau` (non-finite components are treated as 0 and reported by the return value:
+/// false if any was). Table and config must pass `gnc_alloc_check` (asserted on the config).
+bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
+                   const double tau[GNC_ALLOC_DOF], gnc_alloc_output_t *out);
+
+/// The flight table: the generated flight_sw/tables/thruster_lut.h (ground LP, [B21] eq 33).
+const gnc_alloc_table_t *gnc_alloc_flight_table(void);
+
+#endif

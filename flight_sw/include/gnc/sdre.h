@@ -122,7 +122,7 @@ typedef struct {
 } sdre_state_t;
 
 /// Defaults: HERACLES LAE inertia (seed notes G8), Bryson-rule weights for the final
-/// approach (1 m, 0.05 m/s, 1 deg, 0.01 rad/s; 0.02 m/s^2, 1 N m), beta = 25 deg,
+/// approach (10 m, 0.1 m/s, 1 deg, 0.01 rad/s; 0.02 m/s^2, 1 N m), beta = 25 deg,
 /// w0 = 100 s^2/m^2, d_ref = 10 m, limits 0.04 m/s^2 and 30 N m, hold 5 cycles.
 sdre_config_t sdre_config_default(void);
 

@@ -23,8 +23,8 @@ sdre_config_t sdre_config_default(void)
     const double deg = 3.14159265358979323846 / 180.0;
     const double xi_ref = sin(0.5 * deg);  // 1 deg attitude error
     for (size_t i = 0U; i < 3U; i++) {
-        c.q_diag[IX_RHO + i] = 1.0;                       // 1 m
-        c.q_diag[IX_VEL + i] = 1.0 / (0.05 * 0.05);       // 0.05 m/s
+        c.q_diag[IX_RHO + i] = 1.0 / (10.0 * 10.0);       // 10 m
+        c.q_diag[IX_VEL + i] = 1.0 / (0.1 * 0.1);         // 0.1 m/s
         c.q_diag[IX_XI + i] = 1.0 / (xi_ref * xi_ref);    // 1 deg
         c.q_diag[IX_OMG + i] = 1.0 / (0.01 * 0.01);       // 0.01 rad/s
         c.r_diag[i] = 1.0 / (0.02 * 0.02);                // 0.02 m/s^2

@@ -9,6 +9,7 @@ same dispersed start; the differences in delta-v and arrival error are what the 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from ground_sim.dynamics.relative import propagate_relative_si
 from ground_sim.tables import mission as M
 from ground_sim.tables.elerm import TargetTrack
 from ground_sim.tables.glideslope import GlideslopePlan, solve_lp
+from ground_sim.tables.transition import TransitionModel
 
 Arr = NDArray[np.float64]
 
@@ -40,7 +42,7 @@ class Comparison:
 
 
 def _fly(track: TargetTrack, epoch_s: float, plan_times: Arr, x0: Arr,
-         impulse: "callable[[int, Arr], Arr]") -> LegOutcome:  # type: ignore[valid-type]
+         impulse: Callable[[int, Arr], Arr]) -> LegOutcome:
     x = x0.copy()
     dvs = []
     n = len(plan_times) - 1
@@ -56,7 +58,7 @@ def _fly(track: TargetTrack, epoch_s: float, plan_times: Arr, x0: Arr,
                       float(np.linalg.norm(x[:3] - np.array(M.GLS_HANDOVER_M))), float(np.linalg.norm(x[3:])))
 
 
-def compare(mission: M.Mission, table_model: object, table_plan: GlideslopePlan, d_rho_x_m: float = 2.0,
+def compare(mission: M.Mission, table_model: TransitionModel, table_plan: GlideslopePlan, d_rho_x_m: float = 2.0,
             dv0_mps: tuple[float, float, float] = (1e-3, -1e-3, 1e-3), epoch_shift_s: float = 600.0) -> Comparison:
     """Dispersed start (along-line offset, velocity error) and a late leg start versus the plan's epoch."""
     epoch = mission.leg_epoch_s(3) + epoch_shift_s
@@ -65,8 +67,7 @@ def compare(mission: M.Mission, table_model: object, table_plan: GlideslopePlan,
     duration = float(table_plan.times_s[-1])
     track = TargetTrack.propagate(mission.moon, mission.target_epoch_si, epoch, epoch + duration)
     times = table_plan.times_s
-    phis = [table_model.transition(float(times[k]), float(times[k + 1]))  # type: ignore[attr-defined]
-            for k in range(len(times) - 1)]
+    phis = [table_model.transition(float(times[k]), float(times[k + 1])) for k in range(len(times) - 1)]
 
     def table_law(k: int, x: Arr) -> Arr:
         if k == len(times) - 1:

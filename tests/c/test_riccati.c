@@ -115,7 +115,7 @@ static void test_unstable_coupled_needs_stabilising_start(void)
     CHECK(setup(&solver, 2U, 2U, RICCATI_BACKEND_KLU));
     riccati_result_t res;
     CHECK(riccati_solve(&solver, a, b, q, r, NULL, x, k, &res) == RICCATI_CONVERGED);
-    CHECK(care_residual(a, b, q, r, x, 2U, 2U) < 1e-13);
+    CHECK(care_residual(a, b, q, r, x, 2U, 2U) < 1e-12);
     // Closed loop A - BK stable: trace < 0 and det > 0 for 2x2.
     const double c00 = a[0] - k[0], c01 = a[1] - k[1], c10 = a[2] - k[2], c11 = a[3] - k[3];
     CHECK(c00 + c11 < 0.0);

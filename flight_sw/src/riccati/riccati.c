@@ -11,6 +11,7 @@
 
 #define RICCATI_MAGIC 0x52494343UL  // "RICC": marks an initialised solver
 #define LINE_SEARCH_BISECTIONS 100U
+#define LINE_SEARCH_T_MIN 0.1
 
 // ---------------------------------------------------------------------------------------------
 // Configuration and indexing
@@ -551,6 +552,9 @@ static riccati_status_t newton(riccati_solver_t *s, const double *a, bool warm, 
             const double be = mat_dot(s->res[c], s->t2, n * n);
             const double ga = mat_dot(s->t2, s->t2, n * n);
             t = (ga > al) ? line_search(al, be, ga) : 1.0;
+            // A tiny step means the residual is a poor merit function here (far from X*, e.g.
+            // after an aggressive start); the full Kleinman step still decreases X monotonically.
+            t = (t < LINE_SEARCH_T_MIN) ? 1.0 : t;
         }
         mat_copy(s->x[o], s->x[c], n, n);
         mat_axpy(s->x[o], t, s->step, n * n);
@@ -608,27 +612,41 @@ static bool stabilising(riccati_solver_t *s, const double *a, size_t c, riccati_
 // Stabilising start (Bass), then the first Kleinman iterate X1 into s->x[0].
 
 // beta must exceed -min Re(lambda(A)) so that A + beta I is anti-stable; the closed-loop poles of
-// Bass's gain then sit at real part -beta. beta is also kept at least at the LQR bandwidth
-// estimate sqrt(||G|| ||Q||) (exact for a scalar integrator), so the first Lyapunov operator is
-// well away from singular and the Newton iterates start near the right scale.
-static double bass_shift(const riccati_solver_t *s, const double *a)
+// Bass's gain then sit at real part -beta. Z (hence K0 and the first iterate) grows very fast
+// with beta (about 10x per unit for a random 14-state case), so beta is kept as small as the
+// bound Re(lambda(A)) >= lambda_min((A + A')/2) allows: sigma = -lambda_min is found by
+// bisection on the positive definiteness of (A + A')/2 + sigma I (Cholesky), then a margin of
+// 0.1 sqrt(||G|| ||Q||) (the LQR bandwidth scale) keeps the operator away from singular.
+#define SHIFT_BISECTIONS 60U
+static double bass_shift(riccati_solver_t *s, const double *a)
 {
     const size_t n = s->cfg.n;
-    // Re(lambda(A)) >= lambda_min((A + A')/2) >= min_i (s_ii - sum_j |s_ij|) (Gershgorin).
-    double worst = 0.0;
+    double hi = 0.0;  // Gershgorin: S + hi I is positive definite
     for (size_t i = 0U; i < n; i++) {
         double rad = 0.0;
         for (size_t j = 0U; j < n; j++) {
             rad += (j == i) ? 0.0 : fabs(0.5 * (a[i * n + j] + a[j * n + i]));
         }
         const double sh = rad - a[i * n + i];
-        worst = (sh > worst) ? sh : worst;
+        hi = (sh > hi) ? sh : hi;
+    }
+    double lo = 0.0;
+    for (uint32_t it = 0U; (it < SHIFT_BISECTIONS) && (hi > 0.0); it++) {
+        const double mid = 0.5 * (lo + hi);
+        for (size_t i = 0U; i < n; i++) {
+            for (size_t j = 0U; j < n; j++) {
+                s->t2[i * n + j] = (0.5 * (a[i * n + j] + a[j * n + i])) + ((i == j) ? mid : 0.0);
+            }
+        }
+        if (mat_chol_factor(s->t2, n)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
     }
     const double bw = sqrt(mat_norm_fro(s->g, n, n) * mat_norm_fro(s->qs, n, n));
-    const double floor = 1e-6 * (1.0 + mat_norm_inf(a, n, n));
-    double beta = 1.01 * worst;
-    beta = (bw > beta) ? bw : beta;
-    return (floor > beta) ? floor : beta;
+    const double margin = (0.1 * bw) + (1e-6 * (1.0 + mat_norm_inf(a, n, n)));
+    return (1.01 * hi) + margin;
 }
 
 static riccati_status_t cold_start(riccati_solver_t *s, const double *a, const double *b, const double *r,

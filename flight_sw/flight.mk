@@ -71,13 +71,14 @@ $(SIL_LIB): $(patsubst %.c,$(BUILD)/pic/%.o,$(CORE_SRC)) $(KLU_DEPS)
 	@mkdir -p $(dir $@)
 	$(CC) -shared -o $@ $^ $(KLU_LIBS) -lm
 
-$(BUILD)/bin/%: $(FSW)/app/%.c $(LINUX_OBJ) $(CORE_LIB) $(KLU_DEPS)
+# Programs: compiled to objects first, so the .su/.ci files stay next to the objects.
+$(BUILD)/bin/%: $(BUILD)/obj/$(FSW)/app/%.o $(LINUX_OBJ) $(CORE_LIB) $(KLU_DEPS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
+	$(CC) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
 
-$(BUILD)/bin/%: $(FSW)/tools/%.c $(LINUX_OBJ) $(CORE_LIB) $(KLU_DEPS)
+$(BUILD)/bin/%: $(BUILD)/obj/$(FSW)/tools/%.o $(LINUX_OBJ) $(CORE_LIB) $(KLU_DEPS)
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS_ALL) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
+	$(CC) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm
 
 # The unit-test runner: one binary (one bare-metal image) with every suite.
 $(BUILD)/gen/suites.h: $(TEST_SRC)

@@ -24,7 +24,7 @@ Frame = tuple[int, bytes]
 
 #: Frames from the flight side: IDs 0x200..0x2FF (kernel filter on the ground's socket).
 FLIGHT_FILTER = [{"can_id": 0x200, "can_mask": 0x700, "extended": False}]
-TICK_ID = 0x100
+GNC_RX_TICK = 1  # gnc_rx_result_t (flight_sw/include/gnc/rx.h): a valid tick, a cycle is due
 
 
 class Link(Protocol):
@@ -87,7 +87,7 @@ class SilLink:
         lib = ctypes.CDLL(str(library))
         lib.gnc_node_sizeof.restype = ctypes.c_size_t
         lib.gnc_node_sizeof.argtypes = []
-        lib.gnc_node_init.restype = None
+        lib.gnc_node_init.restype = ctypes.c_bool
         lib.gnc_node_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         lib.gnc_node_receive.restype = ctypes.c_int
         lib.gnc_node_receive.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame)]
@@ -95,7 +95,8 @@ class SilLink:
         lib.gnc_node_cycle.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame), ctypes.c_size_t]
         self._lib = lib
         self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
-        lib.gnc_node_init(self._node, None)
+        if not lib.gnc_node_init(self._node, None):
+            raise RuntimeError(f"{library}: gnc_node_init rejected its configuration")
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
 
@@ -103,8 +104,7 @@ class SilLink:
         for fid, data in frames:
             f = _GncFrame(fid, len(data), (ctypes.c_uint8 * 8)(*data.ljust(8, b"\0")[:8]))
             self.tx += 1
-            self._lib.gnc_node_receive(self._node, ctypes.byref(f))
-            if fid == TICK_ID:
+            if self._lib.gnc_node_receive(self._node, ctypes.byref(f)) == GNC_RX_TICK:
                 # The flight process runs one cycle per accepted tick; so does SIL.
                 n = int(self._lib.gnc_node_cycle(self._node, self._out, self.OUT_CAP))
                 for i in range(n):

@@ -1,0 +1,99 @@
+/// @file rx.h
+/// Frame validation and the latest decoded measurements, with freshness (docs/icd.md).
+///
+/// Every frame is checked in this order and dropped on the first failure, counting the kind:
+///   1. ID outside the ground->flight block 0x100..0x1FF: not ours, `ignored` (not a reject);
+///   2. ID in the block but not in the ICD: `unknown_id`;  3. DLC != 8: `dlc`;
+///   4. CRC mismatch: `crc`;  5. counter != last+1 (mod 16): `counter` (then resynchronised).
+/// An accepted frame is decoded with the generated codec and stored. A decoded value that
+/// cannot be a measurement (an attitude vector part with |v| > 1) is dropped and counted in
+/// `bad_value` (not an ICD reject kind).
+/// At each cycle `gnc_rx_snapshot` hands GNC the measurements: a sensor frame not received since
+/// the previous snapshot is `stale` (counted once per frame kind per cycle) and its data are
+/// marked invalid. Validity also needs the sensor's flag in the latest accepted SNS_POS_Z.
+#ifndef GNC_RX_H
+#define GNC_RX_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "gnc/e2e.h"
+#include "gnc/frame.h"
+
+#define GNC_RX_FIRST_ID 0x100U  ///< First ID of the ground->flight block.
+#define GNC_RX_LAST_ID 0x1FFU   ///< Last ID of the ground->flight block.
+#define GNC_RX_ICD_IDS 8U       ///< ICD frames 0x100 (tick) .. 0x107 (command).
+
+/// Sensor frames that must arrive every cycle.
+typedef enum {
+    GNC_RX_POS_XY = 0,
+    GNC_RX_POS_Z = 1,
+    GNC_RX_VEL = 2,
+    GNC_RX_ATT = 3,
+    GNC_RX_RATE = 4,
+    GNC_RX_TGT_ATT = 5,
+    GNC_RX_SENSOR_KINDS = 6,
+} gnc_rx_sensor_t;
+
+/// What one received frame was.
+typedef enum {
+    GNC_RX_ACCEPTED = 0,  ///< Valid, stored.
+    GNC_RX_TICK = 1,      ///< A valid GND_TICK: a cycle is due (lockstep).
+    GNC_RX_REJECTED = 2,  ///< Dropped and counted (one of the reject kinds, or bad_value).
+    GNC_RX_IGNORED = 3,   ///< Not in our block: dropped, counted in `ignored`.
+} gnc_rx_result_t;
+
+/// Rejected frames by kind since reset (the GNC_TLM_RX frame carries them).
+typedef struct {
+    uint32_t unknown_id;
+    uint32_t dlc;
+    uint32_t crc;
+    uint32_t counter;
+    uint32_t stale;
+} gnc_rx_rejects_t;
+
+/// Measurements handed to GNC at one cycle. SI units, frames as in the ICD.
+typedef struct {
+    double pos_m[3];     ///< rho: chaser CoM w.r.t. target CoM, LVLH [m].
+    double vel_mps[3];   ///< d(rho)/dt seen in LVLH, LVLH axes [m/s].
+    double q_c_l[4];     ///< Chaser attitude w.r.t. LVLH, unit, eta >= 0.
+    double w_c_i[3];     ///< Gyro rate w.r.t. inertial, body axes [rad/s].
+    double q_c_t[4];     ///< Chaser attitude w.r.t. target (camera), unit, eta >= 0.
+    bool pos_valid;
+    bool vel_valid;
+    bool att_valid;
+    bool rate_valid;
+    bool tgt_att_valid;
+    uint8_t suite;       ///< Active relative sensor suite (ICD VAL_ table).
+    uint32_t tick_cycle;     ///< Cycle index of the latest accepted tick.
+    double tick_time_s;      ///< Simulation time of the latest accepted tick [s].
+    uint32_t ticks;          ///< Ticks accepted since the previous snapshot (1 in lockstep).
+    bool command_new;        ///< A GND_CMD was accepted since the previous snapshot.
+    uint8_t command;         ///< Its command (ICD VAL_ table).
+    uint8_t command_seq;     ///< Its sequence number.
+} gnc_meas_t;
+
+/// Receiver state. Reset with `gnc_rx_reset` (all-zero plus identity attitudes).
+typedef struct {
+    gnc_e2e_rx_t e2e[GNC_RX_ICD_IDS];
+    gnc_meas_t latest;                      ///< Latest decoded values (validity not yet applied).
+    bool fresh[GNC_RX_SENSOR_KINDS];        ///< Received since the previous snapshot.
+    bool flag[GNC_RX_SENSOR_KINDS];         ///< Validity flags of the latest SNS_POS_Z (XY/Z share valid_pos).
+    gnc_rx_rejects_t rejects;
+    uint32_t frames;     ///< Every frame offered.
+    uint32_t accepted;   ///< Accepted and stored.
+    uint32_t ignored;    ///< Outside the block.
+    uint32_t bad_value;  ///< Passed E2E but not a possible measurement.
+} gnc_rx_t;
+
+/// Resets the receiver (counters synchronise again on the next frame of each ID).
+void gnc_rx_reset(gnc_rx_t *rx);
+/// Validates one frame and stores its content (see the file comment).
+gnc_rx_result_t gnc_rx_frame(gnc_rx_t *rx, const gnc_frame_t *frame);
+/// The measurements for the cycle that starts now; applies staleness and validity, then starts
+/// a new freshness period.
+void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out);
+/// Total of all reject kinds.
+uint32_t gnc_rx_reject_total(const gnc_rx_t *rx);
+
+#endif

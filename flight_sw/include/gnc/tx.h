@@ -1,0 +1,53 @@
+/// @file tx.h
+/// Encoding of one cycle's flight->ground frames with the generated codec, saturation and E2E.
+///
+/// cantools encoders wrap on overflow, so every physical value is first checked: a NaN or
+/// infinity is replaced by 0 and counted in `nan`; a value outside its DBC signal range is
+/// clamped to the range and counted in `saturated`. Counters (reject counts, deadline misses,
+/// status fields) saturate at their field maximum; the echoed cycle index wraps at 2^24 as the
+/// tick's does. Each frame then gets its rolling counter and CRC (gnc/e2e.h).
+#ifndef GNC_TX_H
+#define GNC_TX_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "gnc/alloc.h"
+#include "gnc/frame.h"
+#include "gnc/rx.h"
+
+#define GNC_TX_FRAMES 10U  ///< Frames per cycle: THR_A..D, TLM_TORQUE, TLM_FORCE, TLM_ATT_ERR, TLM_RX, TLM_TIMING, STATUS.
+
+/// Everything one cycle reports.
+typedef struct {
+    uint32_t cycle;       ///< Echoed tick cycle index.
+    uint8_t mode;         ///< GNC_STATUS.mode (ICD VAL_ table).
+    uint8_t solver;       ///< GNC_STATUS.solver.
+    uint8_t reason;       ///< GNC_STATUS.reason.
+    uint8_t sdre_iter;    ///< Newton-Kleinman iterations this cycle.
+    double torque_nm[3];  ///< Commanded torque, body axes [N.m].
+    double force_n[3];    ///< Commanded force, body axes [N].
+    double q_e[4];        ///< Attitude error quaternion (vector part is sent).
+    uint16_t on_ticks[GNC_ALLOC_THRUSTERS];  ///< On-times in 0.125 ms ticks.
+    gnc_rx_rejects_t rejects;  ///< Receiver rejects since start.
+    double cycle_time_s;       ///< Duration of the previous cycle (platform) [s].
+    uint32_t deadline_misses;  ///< Real-time deadline misses since start (platform).
+} gnc_tx_outputs_t;
+
+/// Transmitter state: one rolling counter per flight->ground frame. Reset = memset 0.
+typedef struct {
+    uint8_t counter[GNC_TX_FRAMES];
+    uint32_t frames;     ///< Frames encoded.
+    uint32_t nan;        ///< Non-finite values replaced by 0.
+    uint32_t saturated;  ///< Values clamped to their signal range.
+    uint32_t pack_errors;  ///< Codec pack failures (none expected; counted, never ignored).
+} gnc_tx_t;
+
+/// Resets the transmitter.
+void gnc_tx_reset(gnc_tx_t *tx);
+
+/// Encodes the cycle's frames into out[0..GNC_TX_FRAMES-1], GNC_STATUS last.
+/// Returns the number written: GNC_TX_FRAMES, or 0 if cap < GNC_TX_FRAMES (nothing written).
+size_t gnc_tx_encode(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out, size_t cap);
+
+#endif

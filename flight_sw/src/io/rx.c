@@ -1,0 +1,207 @@
+// Frame validation, decoding and freshness of the ground->flight frames (see gnc/rx.h).
+#include "gnc/rx.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <string.h>
+
+#include "gnc/gnc_assert.h"
+#include "gnc/quat.h"
+#include "io/generated/gnc_icd.h"
+
+// |v|^2 of a decoded attitude vector part may exceed 1 by quantisation (3 x 2^-17 per component);
+// beyond this it is not an attitude.
+static const double ATT_NORM2_SLACK = 1e-3;
+
+void gnc_rx_reset(gnc_rx_t *rx)
+{
+    GNC_ASSERT(rx != NULL);
+    memset(rx, 0, sizeof *rx);
+    gnc_q_identity(rx->latest.q_c_l);
+    gnc_q_identity(rx->latest.q_c_t);
+}
+
+// Scalar part from the vector part (scalar >= 0 by the ICD); false if |v| > 1 beyond rounding.
+static bool att_from_vector(double vx, double vy, double vz, double q[4])
+{
+    const double n2 = (vx * vx) + (vy * vy) + (vz * vz);
+    if (!(n2 <= (1.0 + ATT_NORM2_SLACK))) {
+        return false;
+    }
+    const double raw[4] = {sqrt(fmax(0.0, 1.0 - n2)), vx, vy, vz};
+    return gnc_q_normalize(raw, q);
+}
+
+static void on_tick(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_tick_t m;
+    (void)gnc_icd_gnd_tick_unpack(&m, d, 8U);  // cannot fail: size is 8
+    rx->latest.tick_cycle = m.cycle;
+    rx->latest.tick_time_s = gnc_icd_gnd_tick_sim_time_decode(m.sim_time);
+    rx->latest.ticks++;
+}
+
+static void on_pos_xy(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_pos_xy_t m;
+    (void)gnc_icd_sns_pos_xy_unpack(&m, d, 8U);
+    rx->latest.pos_m[0] = gnc_icd_sns_pos_xy_pos_x_decode(m.pos_x);
+    rx->latest.pos_m[1] = gnc_icd_sns_pos_xy_pos_y_decode(m.pos_y);
+    rx->fresh[GNC_RX_POS_XY] = true;
+}
+
+static void on_pos_z(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_pos_z_t m;
+    (void)gnc_icd_sns_pos_z_unpack(&m, d, 8U);
+    rx->latest.pos_m[2] = gnc_icd_sns_pos_z_pos_z_decode(m.pos_z);
+    rx->latest.suite = m.suite;
+    rx->flag[GNC_RX_POS_XY] = (m.valid_pos != 0U);
+    rx->flag[GNC_RX_POS_Z] = (m.valid_pos != 0U);
+    rx->flag[GNC_RX_VEL] = (m.valid_vel != 0U);
+    rx->flag[GNC_RX_ATT] = (m.valid_att != 0U);
+    rx->flag[GNC_RX_RATE] = (m.valid_rate != 0U);
+    rx->flag[GNC_RX_TGT_ATT] = (m.valid_tgt_att != 0U);
+    rx->fresh[GNC_RX_POS_Z] = true;
+}
+
+static void on_vel(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_vel_t m;
+    (void)gnc_icd_sns_vel_unpack(&m, d, 8U);
+    rx->latest.vel_mps[0] = gnc_icd_sns_vel_vel_x_decode(m.vel_x);
+    rx->latest.vel_mps[1] = gnc_icd_sns_vel_vel_y_decode(m.vel_y);
+    rx->latest.vel_mps[2] = gnc_icd_sns_vel_vel_z_decode(m.vel_z);
+    rx->fresh[GNC_RX_VEL] = true;
+}
+
+static bool on_att(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_att_t m;
+    (void)gnc_icd_sns_att_unpack(&m, d, 8U);
+    double q[4];
+    if (!att_from_vector(gnc_icd_sns_att_q_x_decode(m.q_x), gnc_icd_sns_att_q_y_decode(m.q_y),
+                         gnc_icd_sns_att_q_z_decode(m.q_z), q)) {
+        return false;
+    }
+    gnc_q_copy(q, rx->latest.q_c_l);
+    rx->fresh[GNC_RX_ATT] = true;
+    return true;
+}
+
+static void on_rate(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_rate_t m;
+    (void)gnc_icd_sns_rate_unpack(&m, d, 8U);
+    rx->latest.w_c_i[0] = gnc_icd_sns_rate_rate_x_decode(m.rate_x);
+    rx->latest.w_c_i[1] = gnc_icd_sns_rate_rate_y_decode(m.rate_y);
+    rx->latest.w_c_i[2] = gnc_icd_sns_rate_rate_z_decode(m.rate_z);
+    rx->fresh[GNC_RX_RATE] = true;
+}
+
+static bool on_tgt_att(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_tgt_att_t m;
+    (void)gnc_icd_sns_tgt_att_unpack(&m, d, 8U);
+    double q[4];
+    if (!att_from_vector(gnc_icd_sns_tgt_att_q_x_decode(m.q_x), gnc_icd_sns_tgt_att_q_y_decode(m.q_y),
+                         gnc_icd_sns_tgt_att_q_z_decode(m.q_z), q)) {
+        return false;
+    }
+    gnc_q_copy(q, rx->latest.q_c_t);
+    rx->fresh[GNC_RX_TGT_ATT] = true;
+    return true;
+}
+
+static void on_cmd(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_cmd_t m;
+    (void)gnc_icd_gnd_cmd_unpack(&m, d, 8U);
+    rx->latest.command = m.command;
+    rx->latest.command_seq = m.seq;
+    rx->latest.command_new = true;
+}
+
+// Decodes an E2E-valid frame of a known ID; false if its values are impossible.
+static bool store(gnc_rx_t *rx, uint32_t id, const uint8_t *d)
+{
+    bool ok = true;
+    switch (id) {
+    case GNC_ICD_GND_TICK_FRAME_ID: on_tick(rx, d); break;
+    case GNC_ICD_SNS_POS_XY_FRAME_ID: on_pos_xy(rx, d); break;
+    case GNC_ICD_SNS_POS_Z_FRAME_ID: on_pos_z(rx, d); break;
+    case GNC_ICD_SNS_VEL_FRAME_ID: on_vel(rx, d); break;
+    case GNC_ICD_SNS_ATT_FRAME_ID: ok = on_att(rx, d); break;
+    case GNC_ICD_SNS_RATE_FRAME_ID: on_rate(rx, d); break;
+    case GNC_ICD_SNS_TGT_ATT_FRAME_ID: ok = on_tgt_att(rx, d); break;
+    case GNC_ICD_GND_CMD_FRAME_ID: on_cmd(rx, d); break;
+    default: GNC_ASSERT(false); break;  // the caller checked the ID
+    }
+    return ok;
+}
+
+gnc_rx_result_t gnc_rx_frame(gnc_rx_t *rx, const gnc_frame_t *frame)
+{
+    GNC_ASSERT((rx != NULL) && (frame != NULL));
+    rx->frames++;
+    const uint32_t id = frame->id;
+    if ((id < GNC_RX_FIRST_ID) || (id > GNC_RX_LAST_ID)) {
+        rx->ignored++;
+        return GNC_RX_IGNORED;
+    }
+    const uint32_t slot = id - GNC_RX_FIRST_ID;
+    if (slot >= GNC_RX_ICD_IDS) {
+        rx->rejects.unknown_id++;
+        return GNC_RX_REJECTED;
+    }
+    if (frame->dlc != GNC_E2E_PAYLOAD) {
+        rx->rejects.dlc++;
+        return GNC_RX_REJECTED;
+    }
+    const gnc_e2e_result_t e2e = gnc_e2e_check(&rx->e2e[slot], id, frame->data);
+    if (e2e == GNC_E2E_BAD_CRC) {
+        rx->rejects.crc++;
+        return GNC_RX_REJECTED;
+    }
+    if (e2e == GNC_E2E_BAD_COUNTER) {
+        rx->rejects.counter++;
+        return GNC_RX_REJECTED;
+    }
+    if (!store(rx, id, frame->data)) {
+        rx->bad_value++;
+        return GNC_RX_REJECTED;
+    }
+    rx->accepted++;
+    return (id == GNC_ICD_GND_TICK_FRAME_ID) ? GNC_RX_TICK : GNC_RX_ACCEPTED;
+}
+
+static bool usable(gnc_rx_t *rx, gnc_rx_sensor_t kind)
+{
+    return rx->fresh[kind] && rx->flag[kind];
+}
+
+void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out)
+{
+    GNC_ASSERT((rx != NULL) && (out != NULL));
+    for (unsigned k = 0U; k < (unsigned)GNC_RX_SENSOR_KINDS; k++) {
+        if (!rx->fresh[k]) {
+            rx->rejects.stale++;
+        }
+    }
+    *out = rx->latest;
+    out->pos_valid = usable(rx, GNC_RX_POS_XY) && usable(rx, GNC_RX_POS_Z);
+    out->vel_valid = usable(rx, GNC_RX_VEL);
+    out->att_valid = usable(rx, GNC_RX_ATT);
+    out->rate_valid = usable(rx, GNC_RX_RATE);
+    out->tgt_att_valid = usable(rx, GNC_RX_TGT_ATT);
+    memset(rx->fresh, 0, sizeof rx->fresh);
+    rx->latest.ticks = 0U;
+    rx->latest.command_new = false;
+}
+
+uint32_t gnc_rx_reject_total(const gnc_rx_t *rx)
+{
+    GNC_ASSERT(rx != NULL);
+    const gnc_rx_rejects_t *r = &rx->rejects;
+    return r->unknown_id + r->dlc + r->crc + r->counter + r->stale;
+}

@@ -1,0 +1,117 @@
+// Test support: ground->flight frames built with the generated codec and E2E, as ground_sim does.
+#ifndef TEST_GROUND_FRAMES_H
+#define TEST_GROUND_FRAMES_H
+
+#include <string.h>
+
+#include "gnc/e2e.h"
+#include "gnc/frame.h"
+#include "io/generated/gnc_icd.h"
+
+typedef struct {
+    uint8_t counter[8];  // per ID 0x100..0x107
+} ground_tx_t;
+
+static gnc_frame_t ground_finish(ground_tx_t *g, uint32_t id, gnc_frame_t f)
+{
+    f.id = id;
+    f.dlc = 8U;
+    gnc_e2e_protect(id, f.data, g->counter[id - 0x100U]);
+    g->counter[id - 0x100U] = (uint8_t)((g->counter[id - 0x100U] + 1U) & 0x0FU);
+    return f;
+}
+
+static gnc_frame_t ground_tick(ground_tx_t *g, uint32_t cycle, double t)
+{
+    struct gnc_icd_gnd_tick_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.cycle = cycle;
+    m.sim_time = gnc_icd_gnd_tick_sim_time_encode(t);
+    (void)gnc_icd_gnd_tick_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_TICK_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_pos_xy(ground_tx_t *g, double x, double y)
+{
+    struct gnc_icd_sns_pos_xy_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.pos_x = gnc_icd_sns_pos_xy_pos_x_encode(x);
+    m.pos_y = gnc_icd_sns_pos_xy_pos_y_encode(y);
+    (void)gnc_icd_sns_pos_xy_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_POS_XY_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_pos_z(ground_tx_t *g, double z, uint8_t valid_bits)
+{
+    struct gnc_icd_sns_pos_z_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.pos_z = gnc_icd_sns_pos_z_pos_z_encode(z);
+    m.suite = 3U;
+    m.valid_pos = (uint8_t)(valid_bits & 1U);
+    m.valid_vel = (uint8_t)((valid_bits >> 1U) & 1U);
+    m.valid_att = (uint8_t)((valid_bits >> 2U) & 1U);
+    m.valid_rate = (uint8_t)((valid_bits >> 3U) & 1U);
+    m.valid_tgt_att = (uint8_t)((valid_bits >> 4U) & 1U);
+    (void)gnc_icd_sns_pos_z_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_POS_Z_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_vel(ground_tx_t *g, const double v[3])
+{
+    struct gnc_icd_sns_vel_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.vel_x = gnc_icd_sns_vel_vel_x_encode(v[0]);
+    m.vel_y = gnc_icd_sns_vel_vel_y_encode(v[1]);
+    m.vel_z = gnc_icd_sns_vel_vel_z_encode(v[2]);
+    (void)gnc_icd_sns_vel_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_VEL_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_att(ground_tx_t *g, uint32_t id, const double qv[3])
+{
+    struct gnc_icd_sns_att_t m;  // SNS_ATT and SNS_TGT_ATT share one layout
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.q_x = gnc_icd_sns_att_q_x_encode(qv[0]);
+    m.q_y = gnc_icd_sns_att_q_y_encode(qv[1]);
+    m.q_z = gnc_icd_sns_att_q_z_encode(qv[2]);
+    (void)gnc_icd_sns_att_pack(f.data, &m, 8U);
+    return ground_finish(g, id, f);
+}
+
+static gnc_frame_t ground_rate(ground_tx_t *g, const double w[3])
+{
+    struct gnc_icd_sns_rate_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.rate_x = gnc_icd_sns_rate_rate_x_encode(w[0]);
+    m.rate_y = gnc_icd_sns_rate_rate_y_encode(w[1]);
+    m.rate_z = gnc_icd_sns_rate_rate_z_encode(w[2]);
+    (void)gnc_icd_sns_rate_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_RATE_FRAME_ID, f);
+}
+
+// The six sensor frames of one cycle: rho, rho_dot, q_c/l vector part, gyro rate, q_c/t.
+static void ground_sensors(ground_tx_t *g, const double rho[3], const double v[3], const double qv[3],
+                           const double w[3], gnc_frame_t out[6])
+{
+    const double zero[3] = {0.0, 0.0, 0.0};
+    out[0] = ground_pos_xy(g, rho[0], rho[1]);
+    out[1] = ground_pos_z(g, rho[2], 0x1FU);
+    out[2] = ground_vel(g, v);
+    out[3] = ground_att(g, GNC_ICD_SNS_ATT_FRAME_ID, qv);
+    out[4] = ground_rate(g, w);
+    out[5] = ground_att(g, GNC_ICD_SNS_TGT_ATT_FRAME_ID, zero);
+}
+
+#endif

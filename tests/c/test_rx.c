@@ -1,0 +1,141 @@
+// Unit tests: frame validation order, reject counting, decoding, staleness and validity.
+#include <math.h>
+#include <string.h>
+
+#include "check.h"
+#include "ground_frames.h"
+#include "gnc/rx.h"
+
+void suite_rx(void);
+
+static const double RHO[3] = {-120.5, 3.25, -7.0};
+static const double VEL[3] = {0.05, -0.01, 0.002};
+static const double QV[3] = {0.01, 0.2, -0.05};
+static const double W[3] = {0.001, -0.002, 0.0005};
+
+static void feed_cycle(gnc_rx_t *rx, ground_tx_t *g, uint32_t k)
+{
+    gnc_frame_t f[6];
+    ground_sensors(g, RHO, VEL, QV, W, f);
+    for (unsigned i = 0U; i < 6U; i++) {
+        CHECK(gnc_rx_frame(rx, &f[i]) == GNC_RX_ACCEPTED);
+    }
+    const gnc_frame_t t = ground_tick(g, k, 0.5 * k);
+    CHECK(gnc_rx_frame(rx, &t) == GNC_RX_TICK);
+}
+
+static void test_decodes_measurements_within_resolution(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    feed_cycle(&rx, &g, 41U);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.pos_valid && m.vel_valid && m.att_valid && m.rate_valid && m.tgt_att_valid);
+    CHECK(m.tick_cycle == 41U && m.ticks == 1U);
+    CHECK_NEAR(m.tick_time_s, 20.5, 0.005);
+    for (unsigned i = 0U; i < 3U; i++) {
+        CHECK_NEAR(m.pos_m[i], RHO[i], 0.001);
+        CHECK_NEAR(m.vel_mps[i], VEL[i], 0.000125);
+        CHECK_NEAR(m.q_c_l[1U + i], QV[i], 2e-5);
+        CHECK_NEAR(m.w_c_i[i], W[i], 2.5e-6);
+    }
+    CHECK_NEAR(m.q_c_l[0], sqrt(1.0 - (QV[0] * QV[0]) - (QV[1] * QV[1]) - (QV[2] * QV[2])), 2e-5);
+    CHECK(rx.rejects.stale == 0U && gnc_rx_reject_total(&rx) == 0U);
+}
+
+static void test_each_reject_kind_is_counted_and_dropped(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    feed_cycle(&rx, &g, 0U);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    const double far[3] = {-1.5, 0.0, 0.0};
+    gnc_frame_t good = ground_vel(&g, far);
+    // Unknown ID in our block: rejected before anything else (even with a bad DLC).
+    gnc_frame_t unknown = good;
+    unknown.id = 0x1F0U;
+    unknown.dlc = 3U;
+    CHECK(gnc_rx_frame(&rx, &unknown) == GNC_RX_REJECTED);
+    // Wrong DLC (checked before the CRC: a short frame has no CRC byte).
+    gnc_frame_t short_frame = good;
+    short_frame.dlc = 7U;
+    CHECK(gnc_rx_frame(&rx, &short_frame) == GNC_RX_REJECTED);
+    // Bad CRC.
+    gnc_frame_t corrupt = good;
+    corrupt.data[0] ^= 0x40U;
+    CHECK(gnc_rx_frame(&rx, &corrupt) == GNC_RX_REJECTED);
+    // Not ours at all: ignored, not a reject.
+    gnc_frame_t foreign = good;
+    foreign.id = 0x210U;
+    CHECK(gnc_rx_frame(&rx, &foreign) == GNC_RX_IGNORED);
+    CHECK(rx.rejects.unknown_id == 1U && rx.rejects.dlc == 1U && rx.rejects.crc == 1U && rx.ignored == 1U);
+    CHECK(rx.rejects.counter == 0U);
+    // None of them touched the stored velocity; the good frame still goes through afterwards.
+    CHECK_NEAR(rx.latest.vel_mps[0], VEL[0], 0.000125);
+    CHECK(gnc_rx_frame(&rx, &good) == GNC_RX_ACCEPTED);
+    CHECK_NEAR(rx.latest.vel_mps[0], -1.5, 1e-12);
+    // Repeated frame: counter reject, data not stored again.
+    CHECK(gnc_rx_frame(&rx, &good) == GNC_RX_REJECTED);
+    CHECK(rx.rejects.counter == 1U);
+    CHECK(gnc_rx_reject_total(&rx) == 4U);
+}
+
+static void test_stale_frames_counted_once_per_kind_per_cycle(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);  // nothing received yet: all six sensor kinds stale
+    CHECK(rx.rejects.stale == 6U);
+    CHECK(!m.pos_valid && !m.att_valid && !m.rate_valid && m.ticks == 0U);
+    feed_cycle(&rx, &g, 1U);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(rx.rejects.stale == 6U && m.att_valid);
+    // Next cycle only the gyro and attitude arrive (twice each: still one freshness).
+    gnc_frame_t f[6];
+    ground_sensors(&g, RHO, VEL, QV, W, f);
+    CHECK(gnc_rx_frame(&rx, &f[3]) == GNC_RX_ACCEPTED);
+    CHECK(gnc_rx_frame(&rx, &f[4]) == GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(rx.rejects.stale == 10U);  // pos_xy, pos_z, vel, tgt_att
+    CHECK(!m.pos_valid && !m.vel_valid && !m.tgt_att_valid && m.att_valid && m.rate_valid);
+}
+
+static void test_validity_flags_and_impossible_attitudes(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    gnc_frame_t f[6];
+    ground_sensors(&g, RHO, VEL, QV, W, f);
+    f[1] = ground_pos_z(&g, 0.0, 0x1FU & ~0x04U);  // valid_att cleared (re-encoded: counter +1)
+    for (unsigned i = 0U; i < 6U; i++) {
+        (void)gnc_rx_frame(&rx, &f[i]);
+    }
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.pos_valid && !m.att_valid && m.rate_valid);
+    // A vector part longer than 1 is not an attitude: dropped and counted, previous value kept.
+    const double big[3] = {0.9, 0.9, 0.0};
+    const gnc_frame_t bad = ground_att(&g, GNC_ICD_SNS_ATT_FRAME_ID, big);
+    CHECK(gnc_rx_frame(&rx, &bad) == GNC_RX_REJECTED);
+    CHECK(rx.bad_value == 1U);
+    CHECK_NEAR(rx.latest.q_c_l[2], QV[1], 2e-5);
+}
+
+void suite_rx(void)
+{
+    RUN_TEST(test_decodes_measurements_within_resolution);
+    RUN_TEST(test_each_reject_kind_is_counted_and_dropped);
+    RUN_TEST(test_stale_frames_counted_once_per_kind_per_cycle);
+    RUN_TEST(test_validity_flags_and_impossible_attitudes);
+}

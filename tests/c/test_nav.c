@@ -41,9 +41,9 @@ static gnc_nav_input_t wac_input(double t, const double rho[3], const double vel
 static void test_elerm_matches_ground(void)
 {
     const gnc_nav_config_t cfg = gnc_nav_config_default();
-    for (size_t p = 0U; p < 3U; p++) {
+    for (size_t p = 0U; p < MG_EPH_COUNT; p++) {
         gnc_ephem_t e;
-        ephem_from_sample(mg_a_pick[p], &e);
+        ephem_from_sample(p, &e);
         double a[36];
         CHECK(gnc_nav_elerm_matrix(&cfg, &e, a));
         double worst = 0.0;

@@ -1,0 +1,165 @@
+/// @file guidance.h
+/// Hold-point sequencer and translational guidance: HP0..HP4 of [B21] §7, two-impulse transfers and
+/// the glideslope plan from the constant tables, station keeping, the SAFE retreat, arrival and
+/// berthing checks. The mode manager (gnc/modes.h) decides the mode; this module executes it and
+/// raises the progress events the manager needs. The final approach (FINAL) is flown by the SDRE
+/// (gnc/sdre.h) in the mission composition; here FINAL only checks the berthing conditions.
+///
+/// Command: an acceleration in LVLH [m/s^2], to be applied over the next control period.
+/// Impulses are executed as finite burns at the acceleration limit: each cycle commands
+/// a = dv_rem / dt, scaled down so that no axis exceeds a_max (the direction is kept, so a burn
+/// costs |dv| like the impulse), and subtracts a dt from dv_rem (open loop on the commanded
+/// acceleration; the navigation filter sees the same acceleration as its input).
+///
+/// Per mode (on entry, then every cycle):
+///   HOLD AT_HP      target = the current hold point. Entered from INIT: the nearest of HP0..HP3.
+///   HOLD IN_PLACE   target = the estimate at entry; the next hold point of the interrupted leg is
+///                   remembered for a resume.
+///   HOLD RESUME     target = that next hold point (reached by the station-keeping law).
+///     Station keeping (all modes of HOLD): with e = rho - target and the box b = max(box_min_m,
+///     box_frac |target|), v_des = -sat(kp dz(e, b), v_max) per axis (dz: the part of e outside the
+///     box) and a = sat(kv (v_des - rho_dot), a_max), commanded only on the axes where
+///     |v_des - rho_dot| > v_deadband_mps (otherwise 0: no chattering on navigation noise).
+///     Arrived = |e| <= max(arrive_min_m, arrive_frac |target|) and |rho_dot| <= arrive_vel_mps.
+///     Departure due = at a hold point, arrived, t >= planned departure of that HP and at least
+///     hold_min_s since the hold began (time for the filter to converge).
+///   TRANSFER        leg HPk -> HPk+1 of the transfer table (k = 0..2), x0 = the estimate at entry:
+///                     d1 = y_rho_inv (rho_f - X_rho x0) at once; at t0 + duration:
+///                     d2 = rhodot_f - rho_dot (the estimate then, which nulls the arrival velocity).
+///                   Leg complete when the second burn is done; the arrival error against HPk+1 is
+///                   checked then (counted ok / missed) and the hold point becomes HPk+1.
+///   GLIDESLOPE      the HP3 -> hand-over plan, closed-loop node targeting at node k (time t0 + t_k):
+///                     dv = phi_rv_inv[k] (rho_{k+1} - phi_rr[k] rho) - rho_dot   (k < N),
+///                     dv = v_final - rho_dot                                     (k = N),
+///                   components below gls_dv_deadband_mps dropped (below the impulse bit).
+///                   Plan complete when the last burn is done; the hold point becomes HP4.
+///   FINAL           no command here (SDRE); berthed when |rho - berth_rho| <= berth_pos_tol_m and
+///                   |rho_dot| <= berth_vel_tol_mps.
+///   SAFE RETREAT    one burn dv = (-retreat_speed, 0, 0) - rho_dot at entry, then coast.
+///   SAFE STOP, INIT, BERTHED: no command.
+/// A leg started after its planned epoch flies with the planned transition data (the error grows
+/// with the delay; counted as a late start).
+#ifndef GNC_GUIDANCE_H
+#define GNC_GUIDANCE_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "gnc/modes.h"
+#include "glideslope_table.h"
+#include "transfer_table.h"
+
+#define GNC_HP_COUNT 5U  ///< HP0..HP4 (HP4 = berthing)
+
+/// Configuration. SI units, LVLH.
+typedef struct {
+    double hp_m[GNC_HP_COUNT][3];          ///< hold points [m] ([B21] §7)
+    double hp_depart_s[GNC_HP_COUNT - 1U]; ///< planned departure from HP0..HP3 after the epoch [s]
+    const gnc_xfer_leg_t *legs;            ///< GNC_XFER_LEG_COUNT legs HP0->HP1->HP2->HP3
+    const gnc_gls_plan_t *plan;            ///< HP3 -> hand-over glideslope plan
+    double dt_s;                           ///< control period the command is applied over [s]
+    double accel_max_mps2;                 ///< burn and station-keeping acceleration limit per axis [m/s^2]
+    double box_frac;                       ///< station-keeping box, fraction of the HP range [-]
+    double box_min_m;                      ///< smallest box half-width [m]
+    double arrive_frac;                    ///< arrival position tolerance, fraction of the HP range [-]
+    double arrive_min_m;                   ///< smallest arrival position tolerance [m]
+    double arrive_vel_mps;                 ///< arrival speed tolerance [m/s]
+    double kp_per_s;                       ///< station keeping: velocity demand per metre outside the box [1/s]
+    double v_max_mps;                      ///< station keeping: speed limit [m/s]
+    double kv_per_s;                       ///< station keeping: acceleration per m/s of velocity error [1/s]
+    double v_deadband_mps;                 ///< station keeping: velocity-error dead band [m/s]
+    double hold_min_s;                     ///< shortest hold before an automatic departure [s]
+    double gls_dv_deadband_mps;            ///< glideslope: smaller dv components are not flown [m/s]
+    double berth_rho_m[3];                 ///< chaser CoM w.r.t. target CoM when berthed [m]
+    double berth_pos_tol_m;                ///< berthing: position tolerance [m]
+    double berth_vel_tol_mps;              ///< berthing: speed tolerance [m/s]
+    double retreat_speed_mps;              ///< SAFE retreat speed along -V-bar [m/s]
+} gnc_guid_config_t;
+
+/// Inputs of one cycle.
+typedef struct {
+    double t_s;                 ///< tick time [s]
+    gnc_mode_t mode;            ///< from the mode manager, this cycle
+    bool entered;               ///< the mode changed this cycle
+    gnc_hold_kind_t hold_kind;
+    gnc_safe_action_t safe_action;
+    double x[6];                ///< estimate [rho m, rho_dot m/s], LVLH
+    bool nav_usable;            ///< false: no command is computed (0)
+} gnc_guid_input_t;
+
+/// Outputs of one cycle.
+typedef struct {
+    double accel_mps2[3];       ///< commanded acceleration, LVLH [m/s^2]
+    double target_m[3];         ///< current hold target (HOLD) or aim point (TRANSFER, GLIDESLOPE) [m]
+    uint32_t hp_index;          ///< current / destination hold point
+    bool burn_active;           ///< an impulse is being executed
+    bool at_hp_arrived;         ///< holding at a hold point and arrived
+    bool off_hp_hold;           ///< holding off a hold point
+    bool departure_due;
+    bool leg_complete;
+    bool plan_complete;
+    bool berthed;
+    double arrival_error_m;     ///< |rho - target| in HOLD, or at the last arrival [m]
+} gnc_guid_output_t;
+
+/// Counters since gnc_guid_reset().
+typedef struct {
+    uint32_t legs_started;
+    uint32_t legs_late;          ///< started more than 60 s after the planned epoch
+    uint32_t arrivals_ok;        ///< leg ends inside the arrival tolerance
+    uint32_t arrivals_missed;
+    uint32_t burns;              ///< impulses commanded
+    uint32_t gls_nodes;          ///< glideslope nodes executed
+    uint32_t no_estimate_cycles; ///< cycles with a mode that needs an estimate but none usable
+} gnc_guid_counters_t;
+
+/// State; private.
+typedef struct {
+    uint32_t hp;
+    uint32_t resume_hp;
+    bool on_hp;
+    double target[3];
+    double t_hold_start_s;
+    double t0_s;                 ///< leg or plan start [s]
+    uint32_t leg;
+    uint32_t stage;              ///< TRANSFER: 0 burn 1, 1 coast, 2 burn 2, 3 done; GLIDESLOPE: next node
+    bool burning;
+    double dv_rem[3];
+    gnc_mode_t mode_prev;        ///< mode of the previous cycle
+    gnc_mode_t entry_from;       ///< mode left at the pending entry
+    bool entry_pending;          ///< a mode entry waits for a usable estimate
+    double last_arrival_error_m;
+    gnc_guid_counters_t counters;
+} gnc_guid_state_t;
+
+/// Defaults: [B21] §7 hold points, the generated transfer and glideslope tables (departure epochs
+/// from them), dt 0.5 s, a_max 0.02 m/s^2 (20 N on 1000 kg), box 2 % (>= 1 m), arrival 5 % (>= 2 m)
+/// and 5 mm/s, kp 1/1000 s, v_max 0.5 m/s, kv 0.1/s, dead band 2 mm/s, hold >= 600 s, glideslope dead
+/// band 1e-4 m/s, berth at rho = (-2.9, 0, 0) m (target port -2.5 m, chaser port +0.4 m on the x axes)
+/// within 0.1 m and 0.02 m/s, retreat 0.1 m/s.
+gnc_guid_config_t gnc_guid_config_default(void);
+
+/// True if the config is usable (tables present, gains and limits positive and finite).
+bool gnc_guid_config_ok(const gnc_guid_config_t *cfg);
+
+/// Clears the state (hold point 0, no leg).
+void gnc_guid_reset(gnc_guid_state_t *st);
+
+/// One cycle. `cfg` must pass gnc_guid_config_ok (asserted).
+void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                     gnc_guid_output_t *out);
+
+/// First impulse of a transfer leg for the departure state x0 (table formula, see the file comment).
+void gnc_guid_transfer_dv1(const gnc_xfer_leg_t *leg, const double x0[6], double dv1[3]);
+
+/// Glideslope node-targeting impulse at node k for the state x (see the file comment).
+void gnc_guid_gls_dv(const gnc_gls_plan_t *plan, uint32_t k, const double x[6], double dv[3]);
+
+/// Approach-cone function of [B21] A34, l = -rho_T . p + |rho| cos(beta) = rho_T,x + |rho| cos(beta),
+/// with rho_T = R_tl(q_t/l) rho and p = [-1, 0, 0] in target axes; l > 0 is outside the cone.
+double gnc_guid_cone_l(const double rho_m[3], const double q_t_l[4], double cos_beta);
+
+/// Counters since the last reset.
+gnc_guid_counters_t gnc_guid_counters(const gnc_guid_state_t *st);
+
+#endif

@@ -1,0 +1,385 @@
+// Hold-point sequencer and translational guidance (see gnc/guidance.h).
+#include "gnc/guidance.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "gnc/gnc_assert.h"
+#include "gnc/quat.h"
+#include "gnc/vec3.h"
+
+#define LATE_START_S 60.0
+
+gnc_guid_config_t gnc_guid_config_default(void)
+{
+    gnc_guid_config_t c;
+    (void)memset(&c, 0, sizeof(c));
+    static const double hp[GNC_HP_COUNT][3] = {{-50000.0, -7602.4, 5994.6},
+                                               {-11457.3, -7602.4, 5994.6},
+                                               {-900.3, -1909.7, 477.7},
+                                               {-100.0, 0.0, 0.0},
+                                               {0.0, 0.0, 0.0}};
+    (void)memcpy(c.hp_m, hp, sizeof(hp));
+    c.legs = gnc_xfer_legs;
+    c.plan = &gnc_gls_hp3_hp4;
+    for (size_t k = 0U; k < (size_t)GNC_XFER_LEG_COUNT; k++) {
+        c.hp_depart_s[k] = gnc_xfer_legs[k].leg_epoch_s;
+    }
+    c.hp_depart_s[3] = gnc_gls_hp3_hp4.leg_epoch_s;
+    c.dt_s = 0.5;
+    c.accel_max_mps2 = 0.02;
+    c.box_frac = 0.02;
+    c.box_min_m = 1.0;
+    c.arrive_frac = 0.05;
+    c.arrive_min_m = 2.0;
+    c.arrive_vel_mps = 0.005;
+    c.kp_per_s = 1.0e-3;
+    c.v_max_mps = 0.5;
+    c.kv_per_s = 0.1;
+    c.v_deadband_mps = 0.002;
+    c.hold_min_s = 600.0;
+    c.gls_dv_deadband_mps = 1.0e-4;
+    gnc_v3_set(c.berth_rho_m, -2.9, 0.0, 0.0);
+    c.berth_pos_tol_m = 0.1;
+    c.berth_vel_tol_mps = 0.02;
+    c.retreat_speed_mps = 0.1;
+    return c;
+}
+
+static bool positive(double v)
+{
+    return (v > 0.0) && isfinite(v);
+}
+
+bool gnc_guid_config_ok(const gnc_guid_config_t *cfg)
+{
+    if ((cfg == NULL) || (cfg->legs == NULL) || (cfg->plan == NULL)) {
+        return false;
+    }
+    bool ok = (cfg->plan->node_count >= 2U) && (cfg->plan->node_count <= (uint32_t)GNC_GLS_MAX_NODES);
+    for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
+        ok = ok && gnc_v3_is_finite(cfg->hp_m[k]);
+    }
+    for (size_t k = 0U; k + 1U < GNC_HP_COUNT; k++) {
+        ok = ok && isfinite(cfg->hp_depart_s[k]);
+    }
+    ok = ok && positive(cfg->dt_s) && positive(cfg->accel_max_mps2) && (cfg->box_frac >= 0.0);
+    ok = ok && positive(cfg->box_min_m) && (cfg->arrive_frac >= 0.0) && positive(cfg->arrive_min_m);
+    ok = ok && positive(cfg->arrive_vel_mps) && positive(cfg->kp_per_s) && positive(cfg->v_max_mps);
+    ok = ok && positive(cfg->kv_per_s) && (cfg->v_deadband_mps >= 0.0) && (cfg->hold_min_s >= 0.0);
+    ok = ok && (cfg->gls_dv_deadband_mps >= 0.0) && gnc_v3_is_finite(cfg->berth_rho_m);
+    ok = ok && positive(cfg->berth_pos_tol_m) && positive(cfg->berth_vel_tol_mps) && positive(cfg->retreat_speed_mps);
+    return ok;
+}
+
+void gnc_guid_reset(gnc_guid_state_t *st)
+{
+    GNC_ASSERT(st != NULL);
+    (void)memset(st, 0, sizeof(*st));
+}
+
+gnc_guid_counters_t gnc_guid_counters(const gnc_guid_state_t *st)
+{
+    GNC_ASSERT(st != NULL);
+    return st->counters;
+}
+
+void gnc_guid_transfer_dv1(const gnc_xfer_leg_t *leg, const double x0[6], double dv1[3])
+{
+    GNC_ASSERT((leg != NULL) && (x0 != NULL) && (dv1 != NULL));
+    double miss[3];
+    for (size_t i = 0U; i < 3U; i++) {
+        double xr = 0.0;
+        for (size_t j = 0U; j < 6U; j++) {
+            xr += leg->x_f0[i][j] * x0[j];
+        }
+        miss[i] = leg->rhof_m[i] - xr;
+    }
+    for (size_t i = 0U; i < 3U; i++) {
+        dv1[i] = leg->y_rho_inv[i][0] * miss[0] + leg->y_rho_inv[i][1] * miss[1] + leg->y_rho_inv[i][2] * miss[2];
+    }
+}
+
+void gnc_guid_gls_dv(const gnc_gls_plan_t *plan, uint32_t k, const double x[6], double dv[3])
+{
+    GNC_ASSERT((plan != NULL) && (x != NULL) && (dv != NULL) && (k < plan->node_count));
+    if ((k + 1U) >= plan->node_count) {
+        gnc_v3_sub(plan->v_final_mps, &x[3], dv);
+        return;
+    }
+    const gnc_gls_arc_t *arc = &plan->arc[k];
+    double miss[3];
+    for (size_t i = 0U; i < 3U; i++) {
+        miss[i] = plan->node[k + 1U].rho_m[i] -
+                  (arc->phi_rr[i][0] * x[0] + arc->phi_rr[i][1] * x[1] + arc->phi_rr[i][2] * x[2]);
+    }
+    for (size_t i = 0U; i < 3U; i++) {
+        const double v = arc->phi_rv_inv[i][0] * miss[0] + arc->phi_rv_inv[i][1] * miss[1] +
+                         arc->phi_rv_inv[i][2] * miss[2];
+        dv[i] = v - x[3U + i];
+    }
+}
+
+double gnc_guid_cone_l(const double rho_m[3], const double q_t_l[4], double cos_beta)
+{
+    GNC_ASSERT((rho_m != NULL) && (q_t_l != NULL));
+    double rho_t[3];
+    gnc_q_rotate(q_t_l, rho_m, rho_t);
+    return rho_t[0] + gnc_v3_norm(rho_m) * cos_beta;
+}
+
+static double sat(double v, double lim)
+{
+    return (v > lim) ? lim : ((v < -lim) ? -lim : v);
+}
+
+static void start_burn(gnc_guid_state_t *st, const double dv[3])
+{
+    gnc_v3_copy(dv, st->dv_rem);
+    st->burning = gnc_v3_norm(dv) > 0.0;
+    st->counters.burns += st->burning ? 1U : 0U;
+}
+
+// One cycle of a finite burn; returns true while it continues. The whole vector is scaled so that
+// no axis exceeds the limit: the burn keeps its direction and costs |dv| (2-norm), as the impulse.
+static bool burn_step(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, double a[3])
+{
+    gnc_v3_set(a, 0.0, 0.0, 0.0);
+    if (!st->burning) {
+        return false;
+    }
+    const double m = fmax(fabs(st->dv_rem[0]), fmax(fabs(st->dv_rem[1]), fabs(st->dv_rem[2]))) / cfg->dt_s;
+    const double s = (m > cfg->accel_max_mps2) ? (cfg->accel_max_mps2 / m) : 1.0;
+    for (size_t i = 0U; i < 3U; i++) {
+        a[i] = s * st->dv_rem[i] / cfg->dt_s;
+        st->dv_rem[i] = (s < 1.0) ? (st->dv_rem[i] - a[i] * cfg->dt_s) : 0.0;
+    }
+    st->burning = s < 1.0;
+    return true;
+}
+
+static uint32_t nearest_hp(const gnc_guid_config_t *cfg, const double rho[3], uint32_t last)
+{
+    uint32_t best = 0U;
+    double best_d = INFINITY;
+    for (uint32_t k = 0U; k <= last; k++) {
+        double e[3];
+        gnc_v3_sub(rho, cfg->hp_m[k], e);
+        const double d = gnc_v3_norm(e);
+        if (d < best_d) {
+            best_d = d;
+            best = k;
+        }
+    }
+    return best;
+}
+
+static void begin_hold(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                       gnc_mode_t prev)
+{
+    st->t_hold_start_s = in->t_s;
+    st->burning = false;
+    if (in->hold_kind == GNC_HOLD_IN_PLACE) {
+        // resume toward the destination of what was interrupted (HP3 for the glideslope and FINAL)
+        st->resume_hp = (prev == GNC_MODE_TRANSFER) ? (st->hp + 1U) : nearest_hp(cfg, in->x, 3U);
+        st->resume_hp = ((prev == GNC_MODE_GLIDESLOPE) || (prev == GNC_MODE_FINAL)) ? 3U : st->resume_hp;
+        st->on_hp = false;
+        gnc_v3_copy(in->x, st->target);
+        return;
+    }
+    if (in->hold_kind == GNC_HOLD_RESUME) {
+        st->hp = st->resume_hp;
+    } else if (prev == GNC_MODE_INIT) {
+        st->hp = nearest_hp(cfg, in->x, 3U);
+    } else {
+        // AT_HP after a leg: the hold point was advanced when the leg completed
+    }
+    st->on_hp = true;
+    gnc_v3_copy(cfg->hp_m[st->hp], st->target);
+}
+
+static void hold_law(const gnc_guid_config_t *cfg, const gnc_guid_state_t *st, const double x[6], double a[3])
+{
+    const double range = gnc_v3_norm(st->target);
+    const double box = fmax(cfg->box_min_m, cfg->box_frac * range);
+    for (size_t i = 0U; i < 3U; i++) {
+        const double e = x[i] - st->target[i];
+        const double out = (e > box) ? (e - box) : ((e < -box) ? (e + box) : 0.0);
+        const double v_des = -sat(cfg->kp_per_s * out, cfg->v_max_mps);
+        const double dv = v_des - x[3U + i];
+        a[i] = (fabs(dv) > cfg->v_deadband_mps) ? sat(cfg->kv_per_s * dv, cfg->accel_max_mps2) : 0.0;
+    }
+}
+
+static void hold_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                        gnc_guid_output_t *out)
+{
+    hold_law(cfg, st, in->x, out->accel_mps2);
+    double e[3];
+    gnc_v3_sub(in->x, st->target, e);
+    const double err = gnc_v3_norm(e);
+    const double tol = fmax(cfg->arrive_min_m, cfg->arrive_frac * gnc_v3_norm(st->target));
+    const bool arrived = (err <= tol) && (gnc_v3_norm(&in->x[3]) <= cfg->arrive_vel_mps);
+    out->arrival_error_m = err;
+    out->at_hp_arrived = st->on_hp && arrived;
+    out->off_hp_hold = !st->on_hp;
+    out->departure_due = out->at_hp_arrived && (st->hp <= 3U) && (in->t_s >= cfg->hp_depart_s[st->hp]) &&
+                         (in->t_s - st->t_hold_start_s >= cfg->hold_min_s);
+}
+
+static void transfer_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                            gnc_guid_output_t *out)
+{
+    const gnc_xfer_leg_t *leg = &cfg->legs[st->leg];
+    if ((st->stage == 1U) && (in->t_s >= st->t0_s + leg->duration_s)) {
+        double dv2[3];
+        gnc_v3_sub(leg->rhodotf_mps, &in->x[3], dv2);
+        start_burn(st, dv2);
+        st->stage = 2U;
+    }
+    const bool burning = burn_step(cfg, st, out->accel_mps2);
+    if (!st->burning && (st->stage == 0U)) {
+        st->stage = 1U;
+    } else if (!st->burning && (st->stage == 2U)) {
+        st->stage = 3U;
+        st->hp = leg->to_hp;
+        double e[3];
+        gnc_v3_sub(in->x, cfg->hp_m[st->hp], e);
+        st->last_arrival_error_m = gnc_v3_norm(e);
+        const double tol = fmax(cfg->arrive_min_m, cfg->arrive_frac * gnc_v3_norm(cfg->hp_m[st->hp]));
+        if (st->last_arrival_error_m <= tol) {
+            st->counters.arrivals_ok++;
+        } else {
+            st->counters.arrivals_missed++;
+        }
+        out->leg_complete = true;
+    } else {
+        // burning or coasting
+    }
+    out->burn_active = burning;
+    gnc_v3_copy(leg->rhof_m, out->target_m);
+    out->arrival_error_m = st->last_arrival_error_m;
+}
+
+static void gls_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                       gnc_guid_output_t *out)
+{
+    const gnc_gls_plan_t *plan = cfg->plan;
+    const uint32_t k = st->stage;
+    if (!st->burning && (k < plan->node_count) && (in->t_s >= st->t0_s + plan->node[k].t_s)) {
+        double dv[3];
+        gnc_guid_gls_dv(plan, k, in->x, dv);
+        for (size_t i = 0U; i < 3U; i++) {
+            dv[i] = (fabs(dv[i]) < cfg->gls_dv_deadband_mps) ? 0.0 : dv[i];
+        }
+        start_burn(st, dv);
+        st->stage = k + 1U;
+        st->counters.gls_nodes++;
+    }
+    out->burn_active = burn_step(cfg, st, out->accel_mps2);
+    if (!st->burning && (st->stage >= plan->node_count)) {
+        st->hp = 4U;
+        out->plan_complete = true;
+    }
+    const uint32_t aim = (st->stage < plan->node_count) ? st->stage : (plan->node_count - 1U);
+    gnc_v3_copy(plan->node[aim].rho_m, out->target_m);
+}
+
+static void on_entry(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in, gnc_mode_t prev)
+{
+    st->burning = false;
+    st->stage = 0U;
+    switch (in->mode) {
+    case GNC_MODE_HOLD:
+        begin_hold(cfg, st, in, prev);
+        break;
+    case GNC_MODE_TRANSFER: {
+        st->leg = (st->hp < (uint32_t)GNC_XFER_LEG_COUNT) ? st->hp : ((uint32_t)GNC_XFER_LEG_COUNT - 1U);
+        const gnc_xfer_leg_t *leg = &cfg->legs[st->leg];
+        st->t0_s = in->t_s;
+        st->counters.legs_started++;
+        st->counters.legs_late += (in->t_s > leg->leg_epoch_s + LATE_START_S) ? 1U : 0U;
+        double dv1[3];
+        gnc_guid_transfer_dv1(leg, in->x, dv1);
+        start_burn(st, dv1);
+        break;
+    }
+    case GNC_MODE_GLIDESLOPE:
+        st->t0_s = in->t_s;
+        st->counters.legs_started++;
+        st->counters.legs_late += (in->t_s > cfg->plan->leg_epoch_s + LATE_START_S) ? 1U : 0U;
+        break;
+    case GNC_MODE_SAFE:
+        if (in->safe_action == GNC_SAFE_RETREAT) {
+            const double v_aim[3] = {-cfg->retreat_speed_mps, 0.0, 0.0};
+            double dv[3];
+            gnc_v3_sub(v_aim, &in->x[3], dv);
+            start_burn(st, dv);
+        }
+        break;
+    case GNC_MODE_INIT:
+    case GNC_MODE_FINAL:
+    case GNC_MODE_BERTHED:
+    case GNC_MODE_ATTITUDE:
+    default:
+        break;
+    }
+}
+
+void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                     gnc_guid_output_t *out)
+{
+    GNC_ASSERT((cfg != NULL) && (st != NULL) && (in != NULL) && (out != NULL));
+    GNC_ASSERT(gnc_guid_config_ok(cfg));
+    (void)memset(out, 0, sizeof(*out));
+    const bool needs_nav = (in->mode == GNC_MODE_HOLD) || (in->mode == GNC_MODE_TRANSFER) ||
+                           (in->mode == GNC_MODE_GLIDESLOPE) || (in->mode == GNC_MODE_FINAL);
+    const bool x_ok = in->nav_usable && gnc_v3_is_finite(in->x) && gnc_v3_is_finite(&in->x[3]);
+    if (in->entered) {
+        st->entry_pending = true;
+        st->entry_from = st->mode_prev;
+    }
+    st->mode_prev = in->mode;
+    if (needs_nav && !x_ok) {
+        // The mode manager goes to SAFE on a persistent loss; meanwhile coast (no command). A burn
+        // in progress is paused, not lost: it resumes when the estimate returns.
+        st->counters.no_estimate_cycles++;
+        out->hp_index = st->hp;
+        return;
+    }
+    if (st->entry_pending) {
+        st->entry_pending = false;
+        on_entry(cfg, st, in, st->entry_from);
+    }
+    out->hp_index = st->hp;
+    gnc_v3_copy(st->target, out->target_m);
+    switch (in->mode) {
+    case GNC_MODE_HOLD:
+        hold_update(cfg, st, in, out);
+        break;
+    case GNC_MODE_TRANSFER:
+        transfer_update(cfg, st, in, out);
+        break;
+    case GNC_MODE_GLIDESLOPE:
+        gls_update(cfg, st, in, out);
+        break;
+    case GNC_MODE_FINAL: {
+        double e[3];
+        gnc_v3_sub(in->x, cfg->berth_rho_m, e);
+        out->arrival_error_m = gnc_v3_norm(e);
+        out->berthed = (out->arrival_error_m <= cfg->berth_pos_tol_m) &&
+                       (gnc_v3_norm(&in->x[3]) <= cfg->berth_vel_tol_mps);
+        gnc_v3_copy(cfg->berth_rho_m, out->target_m);
+        break;
+    }
+    case GNC_MODE_SAFE:
+        out->burn_active = burn_step(cfg, st, out->accel_mps2);
+        break;
+    case GNC_MODE_INIT:
+    case GNC_MODE_BERTHED:
+    case GNC_MODE_ATTITUDE:
+    default:
+        break;
+    }
+    out->hp_index = st->hp;
+}

@@ -47,6 +47,7 @@ static gnc_node_t node;
 static gnc_cycle_stats_t stats;
 static gnc_can_t can_if;
 static gnc_timer_t timer;
+static char stdout_buffer[4096];  // stdio would malloc its buffer at the first printf otherwise
 
 static void on_signal(int sig)
 {
@@ -236,6 +237,7 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
 
 int main(int argc, char **argv)
 {
+    (void)setvbuf(stdout, stdout_buffer, _IOFBF, sizeof stdout_buffer);
     options_t o;
     const int pr = parse(argc, argv, &o);
     if (pr != 0) {

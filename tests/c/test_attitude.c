@@ -103,6 +103,30 @@ static void test_small_error_is_linear_pd_with_correct_sign(void)
     CHECK(st.integral[2] > 0.0);  // inside the 2 deg zone: integrating
 }
 
+static void test_line_of_sight_rate_feed_forward(void)
+{
+    // Chaser at -100 m on V-bar moving +y at 1 m/s: the line of sight (+x) turns toward -y, i.e.
+    // about -z at |v|/r = 0.01 rad/s. Tracking that rate exactly needs no torque; at rest the law
+    // pushes toward it.
+    const gnc_attitude_config_t cfg = default_cfg();
+    gnc_attitude_state_t st;
+    gnc_attitude_reset(&st);
+    const double q0[4] = {1.0, 0.0, 0.0, 0.0};
+    const double w_track[3] = {0.0, 0.0, -0.01};
+    gnc_attitude_input_t in = input_at(q0, w_track);
+    gnc_v3_set(in.rho_dot_mps, 0.0, 1.0, 0.0);
+    gnc_attitude_output_t out;
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK_NEAR(out.w_d_l[2], -0.01, 1e-15);
+    CHECK_NEAR(gnc_v3_norm(out.torque_nm), 0.0, 1e-12);
+    gnc_v3_set(in.w_c_i, 0.0, 0.0, 0.0);
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK_NEAR(out.torque_nm[2], -cfg.kd[2] * 0.01, 1e-12);
+    in.rho_dot_valid = false;  // no velocity: no feed-forward
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.w_d_l[2] == 0.0 && out.torque_nm[2] == 0.0);
+}
+
 static void test_saturation_keeps_direction_and_freezes_integral(void)
 {
     const gnc_attitude_config_t cfg = default_cfg();
@@ -287,6 +311,7 @@ void suite_attitude(void)
 {
     RUN_TEST(test_pointing_general_and_singular_cases);
     RUN_TEST(test_small_error_is_linear_pd_with_correct_sign);
+    RUN_TEST(test_line_of_sight_rate_feed_forward);
     RUN_TEST(test_saturation_keeps_direction_and_freezes_integral);
     RUN_TEST(test_integral_is_clamped);
     RUN_TEST(test_invalid_inputs_give_zero_torque_or_hold);

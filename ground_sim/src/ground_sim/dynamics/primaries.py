@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,12 +63,17 @@ class MoonOrbit:
         big_e += 2.0 * math.pi * turns
         return big_e - e * math.sin(big_e)
 
+    @cached_property
+    def _m0(self) -> float:
+        # The truth evaluates ν(t) ~10^3 times per second: compute the epoch's mean anomaly once.
+        return self.mean_anomaly0()
+
     def true_anomaly(self, t: float) -> float:
         """ν(t), rad, continuous in t (no 2π wrap)."""
         e = self.ecc
         if e == 0.0:
             return self.nu0 + t
-        m = self.mean_anomaly0() + t
+        m = self._m0 + t
         big_e = m + e * math.sin(m)
         for _ in range(_KEPLER_MAX_ITER):
             f = big_e - e * math.sin(big_e) - m
@@ -79,7 +85,8 @@ class MoonOrbit:
         # ν - E written without the tan(E/2) branch cut: smooth in E.
         return big_e + 2.0 * math.atan2(beta * math.sin(big_e), 1.0 - beta * math.cos(big_e))
 
-    def state(self, t: float) -> PrimaryState:
+    def scalars(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """(ν, ν̇, ν̈, ν⃛, r_em, ṙ_em) at t as plain floats (the truth's hot path; ``state`` wraps them)."""
         e = self.ecc
         nu = self.true_anomaly(t)
         s, c = math.sin(nu), math.cos(nu)
@@ -88,8 +95,10 @@ class MoonOrbit:
         nu_dot = k * k / p**1.5
         nu_ddot = -2.0 * e * s * k**3 / p**3
         nu_dddot = -2.0 * e * (c * k**3 - 3.0 * e * s * s * k * k) / p**3 * nu_dot
-        r = p / k
-        r_dot = e * s / math.sqrt(p)
+        return nu, nu_dot, nu_ddot, nu_dddot, p / k, e * s / math.sqrt(p)
+
+    def state(self, t: float) -> PrimaryState:
+        nu, nu_dot, nu_ddot, nu_dddot, r, r_dot = self.scalars(t)
         return PrimaryState(
             nu=nu, nu_dot=nu_dot, nu_ddot=nu_ddot, nu_dddot=nu_dddot, r_em=r, r_em_dot=r_dot,
             r_em_vec=np.array([-r, 0.0, 0.0]), r_em_vec_dot=np.array([-r_dot, 0.0, 0.0]),

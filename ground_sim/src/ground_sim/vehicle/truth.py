@@ -37,19 +37,20 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
+from scipy.integrate import DOP853
+from scipy.optimize import brentq
 
 from ground_sim import quaternion as quat
 from ground_sim import validate as v
-from ground_sim.dynamics.constants import AU_MPS2, DU_M, MOON_ECC_DEFAULT, MOON_RADIUS_M, TU_S, VU_MPS
-from ground_sim.dynamics.er3bp import accel_m, diff_gravity, frame_accel, jerk_m
+from ground_sim.dynamics.constants import DU_M, MOON_ECC_DEFAULT, MOON_RADIUS_M, TU_S, VU_MPS
+from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.lvlh import dcm_lm, kinematics_from, omega_li_only
 from ground_sim.dynamics.nrho import state_at_mean_anomaly
 from ground_sim.dynamics.primaries import MoonOrbit
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
-from ground_sim.vehicle.rigid_body import euler_rate
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
+from ground_sim.vehicle.truth_rhs import SegmentDynamics
 
 Arr = NDArray[np.float64]
 
@@ -57,6 +58,16 @@ RTOL: float = 1e-11
 # Absolute tolerances per state block (SI): r_t, v_t, δ, δ̇, q, ω.
 ATOL: Arr = np.array([1e-5] * 3 + [1e-8] * 3 + [1e-7] * 3 + [1e-10] * 3 + [1e-12] * 4 + [1e-12] * 3)
 _SCALE = np.array([DU_M] * 3 + [VU_MPS] * 3)
+_EPS = float(np.finfo(float).eps)
+_TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
+_IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
+
+
+def _impact_functions(y: Arr) -> tuple[float, float]:
+    """(|r_c| - R_moon, |r_t| - R_moon): the terminal events, falling through zero."""
+    cx, cy, cz = y[0] + y[6], y[1] + y[7], y[2] + y[8]
+    return (math.sqrt(cx * cx + cy * cy + cz * cz) - MOON_RADIUS_M,
+            math.sqrt(y[0] * y[0] + y[1] * y[1] + y[2] * y[2]) - MOON_RADIUS_M)
 
 
 @dataclass(frozen=True)
@@ -156,34 +167,35 @@ class Truth:
         return bool(self.events)
 
     # -- dynamics -------------------------------------------------------------------------------
-    def _rhs(self, t: float, y: Arr, seg: Segment) -> Arr:
-        prim = self._moon.state(t / TU_S)
-        r, vv = y[0:3] / DU_M, y[3:6] / VU_MPS
-        a_t = accel_m(r, vv, prim)
-        d, dd = y[6:9] / DU_M, y[9:12] / VU_MPS
-        a_rel = diff_gravity(r, d, prim) + frame_accel(d, dd, prim)
-        c_lm, w_li = omega_li_only(r, vv, a_t, prim)
-        q, w = y[12:16], y[16:19]
-        rcl = quat.dcm(q)
-        force, torque = seg.force_torque(t)
-        a_thr = c_lm.T @ (rcl.T @ force) / self._mass
-        w_cl = w - rcl @ (w_li / TU_S)
-        out = np.empty(19)
-        out[0:3] = y[3:6]
-        out[3:6] = a_t * AU_MPS2
-        out[6:9] = y[9:12]
-        out[9:12] = a_rel * AU_MPS2 + a_thr
-        out[12:16] = quat.derivative(q, w_cl)
-        out[16:19] = euler_rate(self._inertia, self._inertia_inv, w, torque)
-        return out
+    def _segment(self, a: float, b: float, y: Arr, seg: Segment) -> tuple[float, Arr, str | None]:
+        """Integrate one breakpoint-free segment; returns (t reached, state, impact event or None).
 
-    @staticmethod
-    def _ev_chaser(t: float, y: Arr, seg: Segment) -> float:
-        return float(np.linalg.norm(y[0:3] + y[6:9])) - MOON_RADIUS_M
-
-    @staticmethod
-    def _ev_target(t: float, y: Arr, seg: Segment) -> float:
-        return float(np.linalg.norm(y[0:3])) - MOON_RADIUS_M
+        scipy's DOP853 stepped directly (solve_ivp's per-call and per-step bookkeeping cost more
+        than the right-hand side here); the impact events are located as solve_ivp does: a sign
+        change g >= 0 -> g <= 0 over a step, then brentq on the step's dense output.
+        """
+        dyn = SegmentDynamics(self._moon, self._mass, self._inertia, self._inertia_inv, seg)
+        # The segment variables make the forcing smooth enough that a whole segment is usually one step;
+        # a rise/fall tail still couples into ω × Iω for a few T, so start those with 8 T.
+        h0 = min(b - a, _TAIL_FIRST_STEP_T * seg.time_constant_s) if dyn.transient else b - a
+        solver = DOP853(dyn.rhs, a, y, b, rtol=self._rtol, atol=ATOL, max_step=self._max_step,
+                        first_step=min(h0, self._max_step))
+        g = _impact_functions(y)
+        while solver.status == "running":
+            msg = solver.step()
+            if solver.status == "failed":
+                raise RuntimeError(f"truth integration failed at t = {solver.t:.3f} s: {msg}")
+            g_new = _impact_functions(solver.y)
+            hits = [k for k in range(2) if g[k] >= 0.0 and g_new[k] <= 0.0]
+            if hits:
+                sol = solver.dense_output()
+                roots = [brentq(lambda t, k=k: _impact_functions(sol(t))[k], solver.t_old, solver.t,
+                                xtol=4 * _EPS, rtol=4 * _EPS) for k in hits]
+                first = int(np.argmin(roots))
+                t_hit = float(roots[first])
+                return t_hit, dyn.to_state(t_hit, sol(t_hit)), _IMPACT_EVENTS[hits[first]]
+            g = g_new
+        return b, dyn.to_state(b, solver.y), None
 
     def step(self, on_times_s: ArrayLike, period_s: float) -> StepResult:
         """Apply one PWM command over [t, t + period] and integrate (see module docstring)."""
@@ -195,25 +207,15 @@ class Truth:
         imp = np.zeros(N_THRUSTERS)
         y = self._y
         segments = 0
-        for ev in (self._ev_chaser, self._ev_target):
-            ev.terminal = True  # type: ignore[attr-defined]
-            ev.direction = -1.0  # type: ignore[attr-defined]
         for a, b in zip(bps[:-1], bps[1:]):
             seg = self.thrusters.segment(a, b)
-            sol = solve_ivp(self._rhs, (a, b), y, method="DOP853", rtol=self._rtol, atol=ATOL,
-                            max_step=self._max_step, args=(seg,), events=(self._ev_chaser, self._ev_target))
-            if sol.status < 0:
-                raise RuntimeError(f"truth integration failed at t = {a:.3f} s: {sol.message}")
+            t_reached, y, event = self._segment(a, b, y, seg)
             segments += 1
-            y = sol.y[:, -1].copy()
-            if sol.status == 1:
-                t_hit = float(sol.t[-1])
-                for name, te in zip(("chaser_moon_impact", "target_moon_impact"), sol.t_events):
-                    if len(te):
-                        self.events.append(name)
-                imp += Segment(a, t_hit, seg.time_constant_s, seg.force_a, seg.force_b, seg.torque_a,
+            if event is not None:
+                self.events.append(event)
+                imp += Segment(a, t_reached, seg.time_constant_s, seg.force_a, seg.force_b, seg.torque_a,
                                seg.torque_b, seg.mag_a, seg.mag_b).impulses()
-                t_end = t_hit
+                t_end = t_reached
                 break
             imp += seg.impulses()
         y[12:16] = quat.canonical(y[12:16])

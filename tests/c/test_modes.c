@@ -45,6 +45,7 @@ static void start_hold(uint32_t hp)
 {
     cfg = gnc_modes_config_default();
     cfg.auto_sequence = false;
+    cfg.sensor_loss_s = 10.0;
     gnc_modes_reset(&st);
     healthy(0.0);
     in.hp_index = hp;

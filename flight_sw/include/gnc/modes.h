@@ -151,7 +151,8 @@ typedef struct {
     gnc_modes_counters_t counters;
 } gnc_modes_state_t;
 
-/// Defaults: sensor loss 10 s, bad input 6 cycles (3 s), cone 4 cycles, keep-out 5 m, margin 1 m,
+/// Defaults: sensor loss 5 s (counted from the filter going STALE, itself 10 s after the last fused
+/// position), bad input 6 cycles (3 s), cone 4 cycles, keep-out 5 m, margin 1 m,
 /// retreat inside 2.5 km, auto_sequence on.
 gnc_modes_config_t gnc_modes_config_default(void);
 

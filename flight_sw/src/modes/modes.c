@@ -10,7 +10,7 @@ gnc_modes_config_t gnc_modes_config_default(void)
 {
     gnc_modes_config_t c;
     (void)memset(&c, 0, sizeof(c));
-    c.sensor_loss_s = 10.0;
+    c.sensor_loss_s = 5.0;  // after the filter's own 10 s to STALE: SAFE 15 s after the last fused position
     c.bad_input_cycles = 6U;
     c.cone_cycles = 4U;
     c.keepout_m = 5.0;  // target half-length 2.5 m + chaser radius 1.5 m + 1 m

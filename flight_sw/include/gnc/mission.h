@@ -1,0 +1,161 @@
+/// @file mission.h
+/// One GNC cycle of the rendezvous: the composition of navigation (gnc/nav.h), the mode manager
+/// (gnc/modes.h), guidance (gnc/guidance.h), the SDRE (gnc/sdre.h) and the attitude PID
+/// (gnc/attitude.h). The frame-level node calls gnc_mission_update() once per tick with this
+/// cycle's decoded measurements and flags, and allocates the returned body force and torque to
+/// the thrusters (gnc/alloc.h).
+///
+/// Cycle order (every step sees only this cycle's inputs and the previous cycle's outputs):
+///   1. validate the chaser attitude, gyro and relative attitude (finite, unit, in range; counted);
+///      hold the last good ephemeris for at most eph_max_age_s;
+///   2. navigation: propagate with the acceleration commanded last cycle, fuse the measurements;
+///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points);
+///   3. approach-cone check (GLIDESLOPE, FINAL) with the estimate relative to the berthing point
+///      and the target attitude q_t/l = q_c/l (x) q_c/t* (identity without a WAC measurement);
+///   4. mode manager with the guidance events of the previous cycle and the faults of this one;
+///   5. guidance (the translational acceleration, LVLH) or, in FINAL, the SDRE (acceleration and
+///      torque, regulating to the berthing point with the relative attitude q_c/t -> identity);
+///   6. outside FINAL the torque comes from the attitude PID pointing the camera at the target
+///      (HOLD, TRANSFER, GLIDESLOPE, SAFE retreat); SAFE stop, INIT and BERTHED command nothing;
+///   7. body force F = m R_cl(q_c/l) a, limited per axis (direction kept); no thrust without a
+///      valid attitude; a non-finite output is replaced by zero and counted.
+/// Bad inputs never reach the thrusters: a rejected measurement is not fused, a rejected command
+/// is not acted on, and both count toward the mode manager's persistent-bad-input rule.
+///
+/// Memory: the state holds the SDRE (and its Riccati solver): make it static. gnc_mission_reset()
+/// needs the SuiteSparse arena installed (arena_install()) and is the only call that allocates
+/// (from the arena, through klu_analyze / klu_factor); gnc_mission_update() allocates nothing.
+#ifndef GNC_MISSION_H
+#define GNC_MISSION_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "gnc/attitude.h"
+#include "gnc/guidance.h"
+#include "gnc/modes.h"
+#include "gnc/nav.h"
+#include "gnc/sdre.h"
+
+/// Configuration of the whole cycle. SI units.
+typedef struct {
+    gnc_nav_config_t nav;
+    gnc_guid_config_t guid;
+    gnc_modes_config_t modes;
+    sdre_config_t sdre;
+    gnc_attitude_config_t att;
+    double mass_kg;                 ///< chaser mass [kg]
+    double force_max_n;             ///< per-axis body force limit [N]
+    double torque_max_nm;           ///< per-axis body torque limit [N m]
+    double eph_max_age_s;           ///< an ephemeris older than this is not used [s]
+    double att_hold_s;              ///< the last good attitude may be used this long [s]
+    double rate_max_radps;          ///< gyro readings beyond this are rejected [rad/s]
+    double quat_norm_tol;           ///< | |q| - 1 | accepted for a measured quaternion [-]
+    double cone_min_range_m;        ///< cone checked from this range to the berthing point... [m]
+    double cone_max_range_m;        ///< ...up to this one [m]
+    double cone_margin_m;           ///< l(x) above this counts as a violation [m]
+} gnc_mission_config_t;
+
+/// Inputs of one cycle: decoded frames with their flags. SI units.
+typedef struct {
+    double t_s;                     ///< tick time (GND_TICK.sim_time) [s]
+    gnc_nav_meas_t rel;             ///< SNS_POS_XY, SNS_POS_Z, SNS_VEL
+    double q_c_l[4];                ///< SNS_ATT, scalar first (eta recovered by the receiver)
+    bool att_valid;                 ///< SNS_POS_Z.valid_att
+    bool att_fresh;                 ///< SNS_ATT arrived this cycle
+    double w_c_i_radps[3];          ///< SNS_RATE, body axes [rad/s]
+    bool rate_valid;                ///< SNS_POS_Z.valid_rate
+    bool rate_fresh;                ///< SNS_RATE arrived this cycle
+    double q_c_t[4];                ///< SNS_TGT_ATT, scalar first
+    bool tgt_att_valid;             ///< SNS_POS_Z.valid_tgt_att
+    bool tgt_att_fresh;             ///< SNS_TGT_ATT arrived this cycle
+    gnc_ephem_t ephem;              ///< target ephemeris uplink (GND_EPH_* frames)
+    bool ephem_fresh;               ///< a complete ephemeris set arrived this cycle
+    uint8_t command;                ///< GND_CMD.command
+    uint8_t command_seq;            ///< GND_CMD.seq
+    bool command_fresh;             ///< GND_CMD arrived this cycle
+} gnc_mission_input_t;
+
+/// Outputs of one cycle.
+typedef struct {
+    double force_body_n[3];         ///< commanded force, chaser body axes [N]
+    double torque_body_nm[3];       ///< commanded torque, chaser body axes [N m]
+    double accel_lvlh_mps2[3];      ///< the translational command it came from, LVLH [m/s^2]
+    uint8_t mode;                   ///< GNC_STATUS.mode (gnc_mode_t)
+    uint8_t reason;                 ///< GNC_STATUS.reason (gnc_reason_t)
+    uint8_t solver;                 ///< GNC_STATUS.solver (riccati_status_t; NOT_RUN outside FINAL)
+    uint32_t sdre_iter;             ///< Newton steps this cycle (the node saturates it to the ICD's 15)
+    uint32_t hp_index;              ///< current / destination hold point
+    double nav_x[6];                ///< estimate [m, m/s]
+    double nav_p_diag[6];           ///< covariance diagonal [m^2, m^2/s^2]
+    uint8_t nav_status;             ///< gnc_nav_status_t
+    double q_e[4];                  ///< attitude error used this cycle (identity if none)
+    double cone_l_m;                ///< cone function (0 when not checked) [m]
+    bool thrust_inhibited;          ///< no valid attitude: force set to zero
+    bool bad_input;                 ///< some input was rejected this cycle
+} gnc_mission_output_t;
+
+/// Counters since gnc_mission_reset() (the modules keep their own too).
+typedef struct {
+    uint32_t cycles;
+    uint32_t att_rejects;           ///< attitude present but non-finite or not unit
+    uint32_t rate_rejects;          ///< gyro present but non-finite or out of range
+    uint32_t tgt_att_rejects;       ///< relative attitude present but non-finite or not unit
+    uint32_t ephem_rejects;         ///< ephemeris set non-finite or out of range
+    uint32_t ephem_stale_cycles;    ///< cycles without a usable ephemeris
+    uint32_t thrust_inhibited;      ///< cycles with the force zeroed for lack of attitude
+    uint32_t nonfinite_outputs;     ///< outputs replaced by zero (must stay 0)
+    uint32_t cone_violations;       ///< cycles with l(x) > margin
+    uint32_t force_limited;         ///< cycles with the force scaled to the axis limit
+} gnc_mission_counters_t;
+
+/// State; private. Large (SDRE and Riccati solver): static storage.
+typedef struct {
+    gnc_nav_state_t nav;
+    gnc_modes_state_t modes;
+    gnc_guid_state_t guid;
+    sdre_state_t sdre;
+    gnc_attitude_state_t att;
+    gnc_guid_output_t guid_prev;
+    sdre_output_t sdre_out;
+    bool sdre_fault;
+    double accel_prev[3];
+    gnc_ephem_t ephem;
+    bool have_ephem;
+    double t_ephem_s;
+    double q_c_l[4];
+    double t_att_s;
+    bool have_att;
+    double w_c_i[3];
+    double t_rate_s;
+    bool have_rate;
+    uint8_t mode_prev;
+    gnc_mission_counters_t counters;
+} gnc_mission_state_t;
+
+/// Defaults: every module's default, mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
+/// attitude hold 2 s, gyro limit 0.3 rad/s, quaternion norm 1e-3, cone from 1 m to 150 m from the
+/// berthing point with a 0.1 m margin.
+void gnc_mission_config_default(gnc_mission_config_t *cfg);
+
+/// True if every module's config is usable and the mission fields are in range.
+bool gnc_mission_config_ok(const gnc_mission_config_t *cfg);
+
+/// Result of gnc_mission_reset().
+typedef enum {
+    GNC_MISSION_RESET_OK = 0,
+    GNC_MISSION_RESET_BAD_CONFIG = -1,
+    GNC_MISSION_RESET_SDRE = -2      ///< sdre_reset failed (arena not installed or too small)
+} gnc_mission_reset_result_t;
+
+/// Resets every module (mode INIT). The only call that allocates (from the installed arena).
+gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st);
+
+/// One GNC cycle. `cfg` must be the one given to gnc_mission_reset().
+void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
+                        gnc_mission_output_t *out);
+
+/// Counters since the last reset.
+gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st);
+
+#endif

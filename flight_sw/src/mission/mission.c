@@ -1,0 +1,371 @@
+// One GNC cycle of the rendezvous: nav, modes, guidance, SDRE, attitude (see gnc/mission.h).
+#include "gnc/mission.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "gnc/gnc_assert.h"
+#include "gnc/mat.h"
+#include "gnc/quat.h"
+#include "gnc/vec3.h"
+
+void gnc_mission_config_default(gnc_mission_config_t *cfg)
+{
+    GNC_ASSERT(cfg != NULL);
+    (void)memset(cfg, 0, sizeof(*cfg));
+    cfg->nav = gnc_nav_config_default();
+    cfg->guid = gnc_guid_config_default();
+    cfg->modes = gnc_modes_config_default();
+    cfg->sdre = sdre_config_default();
+    cfg->mass_kg = 1000.0;
+    cfg->force_max_n = 30.0;
+    cfg->torque_max_nm = 30.0;
+    const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
+    gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, cfg->guid.dt_s);
+    cfg->eph_max_age_s = 600.0;
+    cfg->att_hold_s = 2.0;
+    cfg->rate_max_radps = 0.3;
+    cfg->quat_norm_tol = 1e-3;
+    cfg->cone_min_range_m = 1.0;
+    cfg->cone_max_range_m = 150.0;
+    cfg->cone_margin_m = 0.1;
+}
+
+static bool pos(double v)
+{
+    return (v > 0.0) && isfinite(v);
+}
+
+bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
+{
+    return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_guid_config_ok(&cfg->guid) &&
+           gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) && pos(cfg->mass_kg) &&
+           pos(cfg->force_max_n) && pos(cfg->torque_max_nm) && pos(cfg->eph_max_age_s) && pos(cfg->att_hold_s) &&
+           pos(cfg->rate_max_radps) && pos(cfg->quat_norm_tol) && (cfg->cone_min_range_m >= 0.0) &&
+           isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
+           isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12);
+}
+
+gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st)
+{
+    if ((st == NULL) || !gnc_mission_config_ok(cfg)) {
+        return GNC_MISSION_RESET_BAD_CONFIG;
+    }
+    // The SDRE keeps its solver (and KLU objects) across resets: release them before clearing.
+    if (st->sdre.solver.magic != 0U) {
+        riccati_release(&st->sdre.solver);
+    }
+    (void)memset(st, 0, sizeof(*st));
+    gnc_nav_reset(&st->nav);
+    gnc_modes_reset(&st->modes);
+    gnc_guid_reset(&st->guid);
+    gnc_attitude_reset(&st->att);
+    gnc_q_identity(st->q_c_l);
+    // First solution at a nominal hand-over point (the SDRE's example NRHO geometry, at rest 10 m out
+    // on the approach axis): FINAL then starts warm, and KLU's pivot sequence comes from a
+    // representative operator (a refactor far from it could need the allocating full factor).
+    sdre_inputs_t nominal;
+    sdre_example_inputs(&nominal);
+    gnc_v3_sub(cfg->guid.plan->node[cfg->guid.plan->node_count - 1U].rho_m, cfg->guid.berth_rho_m, nominal.rho_m);
+    gnc_v3_set(nominal.rho_dot_mps, 0.0, 0.0, 0.0);
+    gnc_q_identity(nominal.q_err);
+    gnc_v3_set(nominal.omega_radps, 0.0, 0.0, 0.0);
+    if (sdre_reset(&cfg->sdre, &st->sdre, &nominal) != SDRE_RESET_OK) {
+        return GNC_MISSION_RESET_SDRE;
+    }
+    return GNC_MISSION_RESET_OK;
+}
+
+gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st)
+{
+    GNC_ASSERT(st != NULL);
+    return st->counters;
+}
+
+static bool unit_quat(const gnc_mission_config_t *cfg, const double q[4], double out[4])
+{
+    if (!gnc_q_is_finite(q)) {
+        return false;
+    }
+    const double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    return (fabs(n - 1.0) <= cfg->quat_norm_tol) && gnc_q_normalize(q, out);
+}
+
+// Plausible ephemeris: finite, target 1e5..1e9 m from the Moon, Earth 1e8..1e9 m, rates < 1e-2 rad/s.
+static bool ephem_plausible(const gnc_ephem_t *e)
+{
+    const double r = gnc_v3_norm(e->r_target_moon_m);
+    const double re = gnc_v3_norm(e->r_earth_moon_m);
+    const double w = gnc_v3_norm(e->omega_li_radps);
+    const double wd = gnc_v3_norm(e->omega_li_dot_radps2);
+    return isfinite(r) && isfinite(re) && isfinite(w) && isfinite(wd) && (r > 1e5) && (r < 1e9) && (re > 1e8) &&
+           (re < 1e9) && (w < 1e-2) && (wd < 1e-4);
+}
+
+// Step 1: attitude, gyro, ephemeris. Returns true if something present was rejected.
+static bool validate_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in)
+{
+    bool bad = false;
+    if (in->att_valid && in->att_fresh) {
+        double q[4];
+        if (unit_quat(cfg, in->q_c_l, q)) {
+            gnc_q_copy(q, st->q_c_l);
+            st->t_att_s = in->t_s;
+            st->have_att = true;
+        } else {
+            st->counters.att_rejects++;
+            bad = true;
+        }
+    }
+    if (in->rate_valid && in->rate_fresh) {
+        const bool ok = gnc_v3_is_finite(in->w_c_i_radps) && (fabs(in->w_c_i_radps[0]) <= cfg->rate_max_radps) &&
+                        (fabs(in->w_c_i_radps[1]) <= cfg->rate_max_radps) &&
+                        (fabs(in->w_c_i_radps[2]) <= cfg->rate_max_radps);
+        if (ok) {
+            gnc_v3_copy(in->w_c_i_radps, st->w_c_i);
+            st->t_rate_s = in->t_s;
+            st->have_rate = true;
+        } else {
+            st->counters.rate_rejects++;
+            bad = true;
+        }
+    }
+    if (in->ephem_fresh) {
+        if (ephem_plausible(&in->ephem)) {
+            st->ephem = in->ephem;
+            st->t_ephem_s = in->t_s;
+            st->have_ephem = true;
+        } else {
+            st->counters.ephem_rejects++;
+            bad = true;
+        }
+    }
+    return bad;
+}
+
+static bool recent(bool have, double t_then, double t_now, double max_age)
+{
+    return have && (t_now - t_then <= max_age) && (t_now >= t_then);
+}
+
+// Target attitude w.r.t. LVLH: q_t/l = q_c/l (x) q_c/t* when the WAC measures q_c/t, else identity.
+static bool target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
+                            double q_t_l[4], double q_c_t[4], bool *bad)
+{
+    gnc_q_identity(q_t_l);
+    gnc_q_identity(q_c_t);
+    if (!(in->tgt_att_valid && in->tgt_att_fresh)) {
+        return false;
+    }
+    if (!unit_quat(cfg, in->q_c_t, q_c_t)) {
+        st->counters.tgt_att_rejects++;
+        gnc_q_identity(q_c_t);
+        *bad = true;
+        return false;
+    }
+    double conj[4];
+    gnc_q_conj(q_c_t, conj);
+    gnc_q_mul(st->q_c_l, conj, q_t_l);
+    gnc_q_positive(q_t_l, q_t_l);
+    return true;
+}
+
+// Step 7 helper: limits each axis to `lim`, scaling the vector (direction kept). True if limited.
+static bool limit_vec(double v[3], double lim)
+{
+    const double m = fmax(fabs(v[0]), fmax(fabs(v[1]), fabs(v[2])));
+    if (m > lim) {
+        gnc_v3_scale(v, lim / m, v);
+        return true;
+    }
+    return false;
+}
+
+static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
+                     bool eph_ok, const double q_t_l[4], const double q_c_t[4], const double w_c_l[3],
+                     gnc_mission_output_t *out)
+{
+    sdre_inputs_t si;
+    (void)memset(&si, 0, sizeof(si));
+    gnc_v3_sub(nav->x, cfg->guid.berth_rho_m, si.rho_m);
+    gnc_v3_copy(&nav->x[3], si.rho_dot_mps);
+    gnc_q_copy(q_c_t, si.q_err);  // berthing attitude: chaser axes along the target's (q_c/t = identity)
+    gnc_v3_copy(w_c_l, si.omega_radps);
+    gnc_q_copy(q_t_l, si.q_tl);
+    if (eph_ok) {  // without it the inputs are degenerate: the SDRE reports INVALID_INPUT and faults
+        gnc_v3_copy(st->ephem.omega_li_radps, si.omega_li_radps);
+        gnc_v3_copy(st->ephem.omega_li_dot_radps2, si.omega_li_dot_radps2);
+        gnc_v3_copy(st->ephem.r_target_moon_m, si.r_target_moon_m);
+        gnc_v3_copy(st->ephem.r_earth_moon_m, si.r_earth_moon_m);
+    }
+    sdre_update(&cfg->sdre, &st->sdre, &si, &st->sdre_out);
+    st->sdre_fault = st->sdre_out.fault;
+    out->solver = (uint8_t)st->sdre_out.solver_status;
+    out->sdre_iter = st->sdre_out.iterations;
+    gnc_v3_copy(st->sdre_out.u, out->accel_lvlh_mps2);
+    gnc_v3_copy(&st->sdre_out.u[3], out->torque_body_nm);
+    gnc_q_copy(si.q_err, out->q_e);
+}
+
+static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
+                         bool att_ok, const double w_l_i[3], gnc_mission_output_t *out)
+{
+    gnc_attitude_input_t ai;
+    gnc_attitude_output_t ao;
+    (void)memset(&ai, 0, sizeof(ai));
+    gnc_v3_copy(nav->x, ai.rho_m);
+    gnc_v3_copy(&nav->x[3], ai.rho_dot_mps);
+    gnc_q_copy(st->q_c_l, ai.q_c_l);
+    gnc_v3_copy(st->w_c_i, ai.w_c_i);
+    gnc_v3_copy(w_l_i, ai.w_l_i);
+    ai.rho_valid = (nav->status == GNC_NAV_UPDATED) || (nav->status == GNC_NAV_PREDICT);
+    ai.rho_dot_valid = ai.rho_valid;
+    ai.att_valid = att_ok;
+    ai.rate_valid = att_ok;
+    gnc_attitude_update(&cfg->att, &st->att, &ai, &ao);
+    gnc_v3_copy(ao.torque_nm, out->torque_body_nm);
+    gnc_q_copy(ao.q_e, out->q_e);
+}
+
+static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_input_t *in, const gnc_nav_output_t *nav,
+                             bool nav_ok, bool att_ok, bool bad, bool cone_bad, gnc_modes_input_t *mi)
+{
+    (void)memset(mi, 0, sizeof(*mi));
+    const gnc_guid_output_t *g = &st->guid_prev;
+    mi->t_s = in->t_s;
+    mi->command = in->command;
+    mi->command_seq = in->command_seq;
+    mi->command_fresh = in->command_fresh;
+    mi->nav_usable = nav_ok;
+    mi->att_usable = att_ok;
+    mi->bad_input = bad;
+    mi->cone_violated = cone_bad;
+    mi->sdre_fault = st->sdre_fault;
+    mi->at_hp_arrived = g->at_hp_arrived;
+    mi->off_hp_hold = g->off_hp_hold;
+    mi->hp_index = g->hp_index;
+    mi->departure_due = g->departure_due;
+    mi->leg_complete = g->leg_complete;
+    mi->plan_complete = g->plan_complete;
+    mi->berthed = g->berthed;
+    gnc_v3_copy(nav->x, mi->rho_m);
+}
+
+static void finish(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, bool att_ok, gnc_mission_output_t *out)
+{
+    // Body force from the LVLH command: F_C = m R_cl(q_c/l) a_L.
+    double f[3];
+    gnc_q_rotate(st->q_c_l, out->accel_lvlh_mps2, f);
+    gnc_v3_scale(f, cfg->mass_kg, f);
+    if (!att_ok) {
+        gnc_v3_set(f, 0.0, 0.0, 0.0);
+        gnc_v3_set(out->torque_body_nm, 0.0, 0.0, 0.0);
+        out->thrust_inhibited = true;
+        st->counters.thrust_inhibited++;
+    }
+    st->counters.force_limited += limit_vec(f, cfg->force_max_n) ? 1U : 0U;
+    (void)limit_vec(out->torque_body_nm, cfg->torque_max_nm);
+    if (!gnc_v3_is_finite(f) || !gnc_v3_is_finite(out->torque_body_nm)) {
+        gnc_v3_set(f, 0.0, 0.0, 0.0);
+        gnc_v3_set(out->torque_body_nm, 0.0, 0.0, 0.0);
+        st->counters.nonfinite_outputs++;
+    }
+    gnc_v3_copy(f, out->force_body_n);
+    // What the filter will see as applied next cycle: the limited force back in LVLH.
+    double a_l[3];
+    double q_conj[4];
+    gnc_q_conj(st->q_c_l, q_conj);
+    gnc_q_rotate(q_conj, f, a_l);
+    gnc_v3_scale(a_l, 1.0 / cfg->mass_kg, st->accel_prev);
+    gnc_v3_copy(st->accel_prev, out->accel_lvlh_mps2);
+}
+
+void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
+                        gnc_mission_output_t *out)
+{
+    GNC_ASSERT((cfg != NULL) && (st != NULL) && (in != NULL) && (out != NULL));
+    (void)memset(out, 0, sizeof(*out));
+    gnc_q_identity(out->q_e);
+    st->counters.cycles++;
+    const double t = in->t_s;
+    bool bad = validate_attitude(cfg, st, in);
+    const bool att_ok = recent(st->have_att, st->t_att_s, t, cfg->att_hold_s) &&
+                        recent(st->have_rate, st->t_rate_s, t, cfg->att_hold_s);
+    const bool eph_ok = recent(st->have_ephem, st->t_ephem_s, t, cfg->eph_max_age_s);
+    st->counters.ephem_stale_cycles += eph_ok ? 0U : 1U;
+
+    // 2. navigation
+    gnc_nav_input_t ni;
+    gnc_nav_output_t nav;
+    ni.t_s = t;
+    ni.meas = in->rel;
+    gnc_v3_copy(st->accel_prev, ni.accel_applied_mps2);
+    ni.ephem = eph_ok ? &st->ephem : NULL;
+    ni.suite_change_allowed = (st->mode_prev == (uint8_t)GNC_MODE_HOLD);
+    gnc_nav_update(&cfg->nav, &st->nav, &ni, &nav);
+    bad = bad || nav.bad_input;
+    const bool nav_ok = (nav.status == GNC_NAV_UPDATED) || (nav.status == GNC_NAV_PREDICT);
+
+    // 3. cone (relative to the berthing point: the SDRE's regulation point and cone apex)
+    double q_t_l[4];
+    double q_c_t[4];
+    (void)target_attitude(cfg, st, in, q_t_l, q_c_t, &bad);
+    bool cone_bad = false;
+    const bool near = (st->mode_prev == (uint8_t)GNC_MODE_GLIDESLOPE) || (st->mode_prev == (uint8_t)GNC_MODE_FINAL);
+    double rel[3];
+    gnc_v3_sub(nav.x, cfg->guid.berth_rho_m, rel);
+    const double r_apex = gnc_v3_norm(rel);
+    if (near && nav_ok && (r_apex >= cfg->cone_min_range_m) && (r_apex <= cfg->cone_max_range_m)) {
+        out->cone_l_m = gnc_guid_cone_l(rel, q_t_l, cos(cfg->sdre.cone_half_angle_rad));
+        cone_bad = out->cone_l_m > cfg->cone_margin_m;
+        st->counters.cone_violations += cone_bad ? 1U : 0U;
+    }
+
+    // 4. modes
+    gnc_modes_input_t mi;
+    gnc_modes_output_t mo;
+    fill_modes_input(st, in, &nav, nav_ok, att_ok, bad, cone_bad, &mi);
+    gnc_modes_update(&cfg->modes, &st->modes, &mi, &mo);
+
+    // 5. guidance (every mode: it tracks entries and the hold-point sequence)
+    gnc_guid_input_t gi;
+    gi.t_s = t;
+    gi.mode = mo.mode;
+    gi.entered = mo.entered;
+    gi.hold_kind = mo.hold_kind;
+    gi.safe_action = mo.safe_action;
+    (void)memcpy(gi.x, nav.x, sizeof(gi.x));
+    gi.nav_usable = nav_ok;
+    gnc_guid_update(&cfg->guid, &st->guid, &gi, &st->guid_prev);
+    gnc_v3_copy(st->guid_prev.accel_mps2, out->accel_lvlh_mps2);
+    st->sdre_fault = (mo.mode == GNC_MODE_FINAL) ? st->sdre_fault : false;
+
+    // 5-6. FINAL by the SDRE, the other thrusting modes with the attitude PID
+    double w_l_i[3] = {0.0, 0.0, 0.0};
+    if (eph_ok) {
+        gnc_v3_copy(st->ephem.omega_li_radps, w_l_i);
+    }
+    double w_l_c[3];
+    double w_c_l[3];
+    gnc_q_rotate(st->q_c_l, w_l_i, w_l_c);
+    gnc_v3_sub(st->w_c_i, w_l_c, w_c_l);
+    const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action == GNC_SAFE_RETREAT);
+    if ((mo.mode == GNC_MODE_FINAL) && nav_ok && att_ok) {
+        run_sdre(cfg, st, &nav, eph_ok, q_t_l, q_c_t, w_c_l, out);
+    } else if ((mo.mode == GNC_MODE_HOLD) || (mo.mode == GNC_MODE_TRANSFER) || (mo.mode == GNC_MODE_GLIDESLOPE) ||
+               retreat) {
+        run_attitude(cfg, st, &nav, att_ok, w_l_i, out);
+    } else {
+        gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);  // INIT, SAFE stop, BERTHED, FINAL without inputs
+    }
+    finish(cfg, st, att_ok, out);
+
+    st->mode_prev = (uint8_t)mo.mode;
+    out->mode = (uint8_t)mo.mode;
+    out->reason = (uint8_t)mo.reason;
+    out->hp_index = st->guid_prev.hp_index;
+    (void)memcpy(out->nav_x, nav.x, sizeof(out->nav_x));
+    (void)memcpy(out->nav_p_diag, nav.p_diag, sizeof(out->nav_p_diag));
+    out->nav_status = (uint8_t)nav.status;
+    out->bad_input = bad || mo.command_rejected;
+}

@@ -1,0 +1,386 @@
+// Closed-loop tests of one GNC cycle (gnc/mission.h) in the ground simulator's ELERM: the end of the
+// glideslope, the SDRE final approach to berthing, and every fault path, with no heap after reset.
+#include <math.h>
+#include <string.h>
+#include <stdio.h>
+
+#include "check.h"
+#include "check_digest.h"
+#include "data/mission_harness.h"
+#include "gnc/arena.h"
+#include "gnc/mission.h"
+#include "gnc/quat.h"
+#include "gnc/vec3.h"
+
+void suite_mission(void);
+arena_t *test_shared_arena(void);  // test_arena.c
+
+#define DT 0.5
+
+static gnc_mission_config_t cfg;
+static gnc_mission_state_t st;
+static gnc_mission_state_t st_b;  // a second instance for A/B comparisons
+static gnc_gls_plan_t short_plan;
+
+/// Truth of the test world: relative state (ELERM), chaser attitude w.r.t. LVLH, its rate.
+typedef struct {
+    double t;
+    double x[6];
+    double q[4];
+    double w[3];
+    mh_rng_t rng;
+    unsigned k;
+    bool noise;
+} sim_t;
+
+// The last two nodes of the mission plan, flown from node `first`: a short leg ending at the hand-over.
+static void configure(uint32_t first)
+{
+    gnc_mission_config_default(&cfg);
+    const gnc_gls_plan_t *p = &gnc_gls_hp3_hp4;
+    short_plan = *p;
+    short_plan.node_count = p->node_count - first;
+    for (uint32_t k = 0U; k < short_plan.node_count; k++) {
+        short_plan.node[k] = p->node[first + k];
+        short_plan.node[k].t_s -= p->node[first].t_s;
+        if ((k + 1U) < short_plan.node_count) {
+            short_plan.arc[k] = p->arc[first + k];
+        }
+    }
+    short_plan.leg_epoch_s = p->leg_epoch_s + p->node[first].t_s;
+    short_plan.duration_s = p->duration_s - p->node[first].t_s;
+    cfg.guid.plan = &short_plan;
+    gnc_v3_copy(short_plan.node[0].rho_m, cfg.guid.hp_m[3]);
+    cfg.guid.hp_depart_s[3] = short_plan.leg_epoch_s;
+}
+
+static void sim_start(sim_t *s, const double rho[3], double t)
+{
+    (void)memset(s, 0, sizeof(*s));
+    s->t = t;
+    gnc_v3_copy(rho, s->x);
+    gnc_q_identity(s->q);  // body x along LVLH x: the camera looks at the target from -V-bar
+    s->rng.s = 0x9E3779B97F4A7C15ULL;
+    s->noise = true;
+}
+
+static void sim_measure(sim_t *s, gnc_mission_input_t *in)
+{
+    (void)memset(in, 0, sizeof(*in));
+    in->t_s = s->t;
+    const double r = gnc_v3_norm(s->x);
+    const double sp = 0.005 + 0.02 * r;
+    const double sv = 1e-4 + 0.01 * 1.7320508075688772 * sp;
+    for (size_t i = 0U; i < 3U; i++) {
+        in->rel.rho_m[i] = s->x[i] + (s->noise ? sp * mh_normal(&s->rng) : 0.0);
+        in->rel.rho_dot_mps[i] = s->x[3U + i] + (s->noise ? sv * mh_normal(&s->rng) : 0.0);
+    }
+    in->rel.suite = (uint8_t)GNC_SUITE_WAC;
+    in->rel.pos_valid = in->rel.pos_fresh = in->rel.vel_valid = in->rel.vel_fresh = true;
+    gnc_q_copy(s->q, in->q_c_l);
+    gnc_ephem_t e;
+    mh_ephem(s->t, &e);
+    double wl[3];
+    gnc_q_rotate(s->q, e.omega_li_radps, wl);
+    gnc_v3_add(s->w, wl, in->w_c_i_radps);  // gyro: w_c/i = w_c/l + R_cl w_l/i
+    in->att_valid = in->att_fresh = in->rate_valid = in->rate_fresh = true;
+    gnc_q_copy(s->q, in->q_c_t);  // the target holds the LVLH attitude: q_c/t = q_c/l
+    in->tgt_att_valid = in->tgt_att_fresh = true;
+    in->ephem = e;
+    in->ephem_fresh = (s->k % 20U) == 0U;  // uplinked every 10 s
+}
+
+// Applies one cycle's command over the period (ideal thrusters) and advances the truth.
+static void sim_advance(sim_t *s, const gnc_mission_output_t *out)
+{
+    double qc[4];
+    double a[3];
+    gnc_q_conj(s->q, qc);
+    gnc_q_rotate(qc, out->force_body_n, a);  // body -> LVLH
+    gnc_v3_scale(a, 1.0 / cfg.mass_kg, a);
+    mh_step(s->t, DT, a, s->x);
+    const double *j = cfg.sdre.inertia_kgm2;
+    for (unsigned k = 0U; k < 10U; k++) {  // Euler's equations and the kinematics, 0.05 s steps
+        const double h = DT / 10.0;
+        const double jw[3] = {j[0] * s->w[0], j[1] * s->w[1], j[2] * s->w[2]};
+        double wxjw[3];
+        gnc_v3_cross(s->w, jw, wxjw);
+        double qd[4];
+        gnc_q_derivative(s->q, s->w, qd);
+        for (size_t i = 0U; i < 3U; i++) {
+            s->w[i] += h * (out->torque_body_nm[i] - wxjw[i]) / j[i];
+        }
+        for (size_t i = 0U; i < 4U; i++) {
+            s->q[i] += h * qd[i];
+        }
+        (void)gnc_q_normalize(s->q, s->q);
+    }
+    s->t += DT;
+    s->k++;
+}
+
+static bool out_finite(const gnc_mission_output_t *o)
+{
+    return gnc_v3_is_finite(o->force_body_n) && gnc_v3_is_finite(o->torque_body_nm) && gnc_v3_is_finite(o->nav_x) &&
+           gnc_v3_is_finite(&o->nav_x[3]) && gnc_v3_is_finite(o->nav_p_diag) && gnc_v3_is_finite(&o->nav_p_diag[3]);
+}
+
+static void reset_ok(gnc_mission_state_t *s)
+{
+    (void)test_shared_arena();
+    CHECK(gnc_mission_reset(&cfg, s) == GNC_MISSION_RESET_OK);
+}
+
+// HOLD at the (shortened) HP3, automatic departure, glideslope to the hand-over, SDRE to berthing.
+static void test_glideslope_final_berthing(void)
+{
+    configure(9U);
+    reset_ok(&st);
+    const uint64_t requests_after_reset = arena_stats(arena_installed()).requests;
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 700.0);
+    gnc_mission_input_t in;
+    gnc_mission_output_t out;
+    bool finite = true;
+    bool seen[8] = {false};
+    double t_final = -1.0;
+    unsigned final_cycles = 0U;
+    uint32_t iter_max = 0U;
+    double min_cone = INFINITY;
+    for (unsigned k = 0U; k < 12000U; k++) {
+        sim_measure(&s, &in);
+        gnc_mission_update(&cfg, &st, &in, &out);
+        finite = finite && out_finite(&out);
+        seen[out.mode & 7U] = true;
+        if (out.mode == (uint8_t)GNC_MODE_FINAL) {
+            t_final = (t_final < 0.0) ? s.t : t_final;
+            final_cycles++;
+            iter_max = (out.sdre_iter > iter_max) ? out.sdre_iter : iter_max;
+            CHECK(out.solver == (uint8_t)RICCATI_CONVERGED);
+        }
+        if (out.cone_l_m != 0.0) {
+            min_cone = fmin(min_cone, -out.cone_l_m);
+        }
+        if (out.mode == (uint8_t)GNC_MODE_BERTHED || out.mode == (uint8_t)GNC_MODE_SAFE) {
+            break;
+        }
+        sim_advance(&s, &out);
+    }
+    CHECK(finite);
+    CHECK(seen[GNC_MODE_HOLD] && seen[GNC_MODE_GLIDESLOPE] && seen[GNC_MODE_FINAL]);
+    CHECK(out.mode == (uint8_t)GNC_MODE_BERTHED && out.reason == (uint8_t)GNC_REASON_NONE);
+    double e[3];
+    gnc_v3_sub(s.x, cfg.guid.berth_rho_m, e);
+    CHECK(gnc_v3_norm(e) < 0.2 && gnc_v3_norm(&s.x[3]) < 0.03);  // truth at the berthing point
+    CHECK(gnc_q_angle(s.q) < 3.0 * 3.14159265358979323846 / 180.0);  // ports aligned within 3 deg
+    CHECK(min_cone > 0.0);  // inside the cone throughout
+    const gnc_mission_counters_t c = gnc_mission_counters(&st);
+    CHECK(c.nonfinite_outputs == 0U && c.cone_violations == 0U && c.thrust_inhibited == 0U);
+    // Zero allocations after reset over the whole run (the SDRE's KLU included).
+    CHECK(arena_stats(arena_installed()).requests == requests_after_reset);
+    CHECK(final_cycles > 0U && iter_max <= 40U);
+    const riccati_counters_t rc = riccati_counters(&st.sdre.solver);
+    CHECK(rc.not_converged == 0U && rc.singular == 0U);
+    printf("mission: berthed %.1f s after FINAL entry (%u SDRE cycles, <= %u Newton steps), truth error %.3f m, "
+           "%.4f m/s, %u KLU full factors (all at reset)\n",
+           s.t - t_final, final_cycles, (unsigned)iter_max, gnc_v3_norm(e), gnc_v3_norm(&s.x[3]), (unsigned)rc.full_factors);
+    CHECK_DIGEST("mission_berthing_truth", s.x, 6U);
+}
+
+// Bad inputs never reach the thrusters: a run fed corrupted measurements commands exactly what a
+// run with those measurements missing commands, until the persistent rule sends it to SAFE.
+static void test_bad_inputs_never_reach_thrusters(void)
+{
+    configure(9U);
+    reset_ok(&st);
+    reset_ok(&st_b);
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 200.0);
+    s.x[0] += 1.0;  // off the hold point: station keeping thrusts
+    gnc_mission_input_t in;
+    gnc_mission_input_t in_b;
+    gnc_mission_output_t out;
+    gnc_mission_output_t out_b;
+    bool same = true;
+    unsigned corrupted = 0U;
+    for (unsigned k = 0U; k < 400U; k++) {
+        sim_measure(&s, &in);
+        in_b = in;
+        const unsigned kind = k % 10U;
+        if ((k > 40U) && (kind >= 7U)) {  // 3 of every 10 cycles corrupted on B, missing on A
+            corrupted++;
+            in.rel.pos_fresh = in.rel.vel_fresh = false;
+            in.att_fresh = false;
+            if (kind == 7U) {
+                in_b.rel.rho_m[1] = NAN;
+                in_b.q_c_l[0] = INFINITY;
+            } else if (kind == 8U) {
+                in_b.rel.rho_m[0] = -1.0e6;  // beyond the WAC range gate
+                in_b.rel.rho_dot_mps[2] = NAN;
+                in_b.q_c_l[1] += 0.3;        // not a unit quaternion
+            } else {
+                in_b.rel.rho_m[2] += 40.0;   // outlier: fails the innovation gate
+                in_b.rel.vel_fresh = false;
+                in_b.q_c_l[2] = NAN;
+            }
+        }
+        gnc_mission_update(&cfg, &st, &in, &out);
+        gnc_mission_update(&cfg, &st_b, &in_b, &out_b);
+        same = same && (memcmp(out.force_body_n, out_b.force_body_n, sizeof(out.force_body_n)) == 0) &&
+               (memcmp(out.torque_body_nm, out_b.torque_body_nm, sizeof(out.torque_body_nm)) == 0) &&
+               (out.mode == out_b.mode);
+        sim_advance(&s, &out);
+    }
+    CHECK(corrupted > 100U && same);
+    const gnc_nav_counters_t nb = gnc_nav_counters(&st_b.nav);
+    CHECK(nb.rejects[GNC_NAV_REJ_NONFINITE] > 0U && nb.rejects[GNC_NAV_REJ_RANGE] > 0U &&
+          nb.rejects[GNC_NAV_REJ_INNOVATION] > 0U);
+    CHECK(gnc_mission_counters(&st_b).att_rejects == corrupted);
+    CHECK(out_b.mode == (uint8_t)GNC_MODE_HOLD);  // intermittent: counted, never SAFE
+    // Persistent: corrupted every cycle -> SAFE (BAD_INPUT) after 6 cycles, no thrust (nav unusable).
+    for (unsigned k = 0U; k < 8U; k++) {
+        sim_measure(&s, &in_b);
+        in_b.rel.rho_m[0] = NAN;
+        gnc_mission_update(&cfg, &st_b, &in_b, &out_b);
+        sim_advance(&s, &out_b);
+    }
+    CHECK(out_b.mode == (uint8_t)GNC_MODE_SAFE && out_b.reason == (uint8_t)GNC_REASON_BAD_INPUT);
+    CHECK(gnc_v3_norm(out_b.force_body_n) == 0.0 || out_b.accel_lvlh_mps2[0] < 0.0);  // stop, or retreat
+    CHECK(gnc_mission_counters(&st_b).nonfinite_outputs == 0U);
+}
+
+static void run_cycles(sim_t *s, gnc_mission_state_t *m, unsigned n, gnc_mission_output_t *out)
+{
+    gnc_mission_input_t in;
+    for (unsigned k = 0U; k < n; k++) {
+        sim_measure(s, &in);
+        gnc_mission_update(&cfg, m, &in, out);
+        sim_advance(s, out);
+    }
+}
+
+// Missing frames -> SENSOR_LOSS with no thrust; missing attitude -> thrust inhibited, then SAFE.
+static void test_sensor_loss_paths(void)
+{
+    configure(9U);
+    reset_ok(&st);
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[3], 1000.0);
+    gnc_mission_output_t out;
+    run_cycles(&s, &st, 10U, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD && out.hp_index == 3U);
+    gnc_mission_input_t in;
+    for (unsigned k = 0U; k < 32U; k++) {  // 16 s without the relative navigation frames: stale at 10 s, SAFE 5 s later
+        sim_measure(&s, &in);
+        in.rel.pos_fresh = in.rel.vel_fresh = false;
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
+    CHECK(gnc_v3_norm(out.force_body_n) == 0.0 && gnc_v3_norm(out.torque_body_nm) == 0.0);
+    CHECK(out.nav_status == (uint8_t)GNC_NAV_STALE);
+
+    reset_ok(&st);
+    sim_start(&s, cfg.guid.hp_m[3], 1000.0);
+    s.x[0] -= 3.0;  // 3 m out: station keeping wants to thrust
+    run_cycles(&s, &st, 10U, &out);
+    sim_measure(&s, &in);
+    in.att_fresh = false;
+    in.rate_fresh = false;
+    for (unsigned k = 0U; k < 6U; k++) {  // 3 s without attitude: beyond att_hold_s
+        gnc_mission_update(&cfg, &st, &in, &out);
+        in.t_s += DT;
+    }
+    CHECK(out.thrust_inhibited && gnc_v3_norm(out.force_body_n) == 0.0 && out.mode == (uint8_t)GNC_MODE_HOLD);
+    for (unsigned k = 0U; k < 6U; k++) {  // attitude unusable since 2 s: SAFE 5 s later
+        gnc_mission_update(&cfg, &st, &in, &out);
+        in.t_s += DT;
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD);
+    for (unsigned k = 0U; k < 6U; k++) {
+        gnc_mission_update(&cfg, &st, &in, &out);
+        in.t_s += DT;
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
+}
+
+// Ground commands: ABORT in the glideslope retreats along -V-bar; a stale ephemeris in FINAL is a
+// solver fault; repeated GO while moving is contradictory and ends in SAFE.
+static void test_commands_and_solver_fault(void)
+{
+    configure(9U);
+    reset_ok(&st);
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 620.0);
+    gnc_mission_output_t out;
+    run_cycles(&s, &st, 1300U, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_GLIDESLOPE);
+    gnc_mission_input_t in;
+    sim_measure(&s, &in);
+    in.command = (uint8_t)GNC_CMD_ABORT;
+    in.command_seq = 1U;
+    in.command_fresh = true;
+    gnc_mission_update(&cfg, &st, &in, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_GROUND_ABORT);
+    CHECK(out.accel_lvlh_mps2[0] < 0.0);  // retreat along -V-bar (range 18 m: outside keep-out + margin)
+    sim_advance(&s, &out);
+    run_cycles(&s, &st, 40U, &out);
+    CHECK(s.x[3] < -0.09 && gnc_v3_norm(out.force_body_n) == 0.0);  // retreating, coasting
+
+    // Contradictory commands, persistently.
+    reset_ok(&st);
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 620.0);
+    run_cycles(&s, &st, 1300U, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_GLIDESLOPE);
+    for (unsigned k = 0U; k < 6U; k++) {
+        sim_measure(&s, &in);
+        in.command = (uint8_t)GNC_CMD_GO;
+        in.command_seq = (uint8_t)(10U + k);
+        in.command_fresh = true;
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_BAD_INPUT);
+
+    // Solver fault: FINAL with the ephemeris uplink stopped (stale after 30 s here).
+    cfg.eph_max_age_s = 30.0;
+    reset_ok(&st);
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 620.0);
+    s.noise = false;
+    unsigned k = 0U;
+    for (; (k < 8000U) && (out.mode != (uint8_t)GNC_MODE_FINAL); k++) {
+        run_cycles(&s, &st, 1U, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_FINAL);
+    for (k = 0U; (k < 1400U) && (out.mode == (uint8_t)GNC_MODE_FINAL); k++) {
+        sim_measure(&s, &in);
+        in.ephem_fresh = false;
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SOLVER);
+}
+
+static void test_reset_and_config(void)
+{
+    gnc_mission_config_default(&cfg);
+    CHECK(gnc_mission_config_ok(&cfg));
+    gnc_mission_config_t bad = cfg;
+    bad.mass_kg = NAN;
+    CHECK(gnc_mission_reset(&bad, &st) == GNC_MISSION_RESET_BAD_CONFIG);
+    bad = cfg;
+    bad.nav.gate_chi2 = -1.0;
+    CHECK(!gnc_mission_config_ok(&bad));
+    bad = cfg;
+    bad.att.dt_s = 1.0;  // the attitude period must be the control period
+    CHECK(!gnc_mission_config_ok(&bad));
+}
+
+void suite_mission(void)
+{
+    RUN_TEST(test_reset_and_config);
+    RUN_TEST(test_glideslope_final_berthing);
+    RUN_TEST(test_bad_inputs_never_reach_thrusters);
+    RUN_TEST(test_sensor_loss_paths);
+    RUN_TEST(test_commands_and_solver_fault);
+}

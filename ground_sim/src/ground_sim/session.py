@@ -33,6 +33,7 @@ class RunRequest:
     channel: str = "vcan0"
     inside_vm: bool = False
     progress: bool = True
+    report: bool = True       # render report/ (skipped inside the VM: the host renders it, much faster)
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
@@ -49,12 +50,15 @@ def native_vcan(channel: str) -> tuple[bool, str]:
     return proc.returncode == 0, proc.stderr.strip()
 
 
-def run_in_vm(argv: list[str]) -> int:
-    """Re-run this very command inside the micro-VM (same paths via 9p); returns its exit status."""
+def run_in_vm(argv: list[str], out: Path) -> int:
+    """Re-run this very command inside the micro-VM (same paths via 9p); render the report here after."""
     script = repo_root() / "hil" / "vm" / "run.sh"
     cmd = [str(script), "--", str(Path(sys.executable).with_name("ground-sim")), *argv, "--inside-vm"]
-    print(f"ground-sim: no native vcan on this host; running inside the micro-VM", file=sys.stderr)
-    return subprocess.call(cmd, cwd=os.getcwd())
+    print("ground-sim: no native vcan on this host; running inside the micro-VM", file=sys.stderr)
+    status = subprocess.call(cmd, cwd=os.getcwd())
+    if (out / "summary.json").exists() and status in (0, 1):
+        render_report(out)
+    return status
 
 
 def execute(req: RunRequest) -> tuple[int, Path]:
@@ -116,12 +120,17 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     extra["late_status"] = result.late_status
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)
-    from ground_sim import report  # matplotlib: only once the run is over
-
-    index = report.render(final)
-    print(f"run directory: {final}\nreport: {index}")
+    print(f"run directory: {final}")
+    if req.report:
+        render_report(final)
     outcome = _read_outcome(final)
     return (0 if outcome in ("berthed", "completed") else 1), final
+
+
+def render_report(run_dir: Path) -> None:
+    from ground_sim import report  # matplotlib: only once the run is over
+
+    print(f"report: {report.render(run_dir)}")
 
 
 def _read_outcome(path: Path) -> str:

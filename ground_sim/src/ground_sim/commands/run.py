@@ -43,9 +43,9 @@ def main(args: argparse.Namespace) -> int:
         ok, why = native_vcan(args.channel)
         if not ok:
             print(f"ground-sim run: native {args.channel} unavailable ({why})", file=sys.stderr)
-            return run_in_vm(sys.argv[2:] if sys.argv[1:2] == ["run"] else sys.argv[1:])
+            return run_in_vm(sys.argv[1:], args.out)  # the same command line, inside the VM
     req = RunRequest(scenario=sc, mode=args.mode, out=args.out, realtime=args.realtime, channel=args.channel,
-                     inside_vm=args.inside_vm, progress=not args.no_progress,
+                     inside_vm=args.inside_vm, progress=not args.no_progress, report=not args.inside_vm,
                      status_timeout_s=args.status_timeout)
     try:
         status, _ = execute(req)

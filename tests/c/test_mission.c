@@ -19,7 +19,6 @@ arena_t *test_shared_arena(void);  // test_arena.c
 
 static gnc_mission_config_t cfg;
 static gnc_mission_state_t st;
-static gnc_mission_state_t st_b;  // a second instance for A/B comparisons
 static gnc_gls_plan_t short_plan;
 
 /// Truth of the test world: relative state (ELERM), chaser attitude w.r.t. LVLH, its rate.
@@ -188,65 +187,85 @@ static void test_glideslope_final_berthing(void)
 }
 
 // Bad inputs never reach the thrusters: a run fed corrupted measurements commands exactly what a
-// run with those measurements missing commands, until the persistent rule sends it to SAFE.
+// run with those measurements missing commands (run A, recorded, then run B on the same world),
+// until the persistent rule sends it to SAFE.
+#define AB_CYCLES 400U
+static double ab_force[AB_CYCLES][6];
+static uint8_t ab_mode[AB_CYCLES];
+
+// Cycle k of the A/B world: B's inputs corrupted where A's are simply missing.
+static void ab_inputs(sim_t *s, unsigned k, bool corrupt, gnc_mission_input_t *in)
+{
+    sim_measure(s, in);
+    const unsigned kind = k % 10U;
+    if ((k <= 40U) || (kind < 7U)) {
+        return;
+    }
+    if (!corrupt) {
+        in->rel.pos_fresh = in->rel.vel_fresh = false;
+        in->att_fresh = false;
+    } else if (kind == 7U) {
+        in->rel.rho_m[1] = NAN;
+        in->q_c_l[0] = INFINITY;
+    } else if (kind == 8U) {
+        in->rel.rho_m[0] = -1.0e6;  // beyond the WAC range gate
+        in->rel.rho_dot_mps[2] = NAN;
+        in->q_c_l[1] += 0.3;        // not a unit quaternion
+    } else {
+        in->rel.rho_m[2] += 40.0;   // outlier: fails the innovation gate
+        in->rel.vel_fresh = false;
+        in->q_c_l[2] = NAN;
+    }
+}
+
 static void test_bad_inputs_never_reach_thrusters(void)
 {
     configure(9U);
-    reset_ok(&st);
-    reset_ok(&st_b);
-    sim_t s;
-    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 200.0);
-    s.x[0] += 1.0;  // off the hold point: station keeping thrusts
     gnc_mission_input_t in;
-    gnc_mission_input_t in_b;
     gnc_mission_output_t out;
-    gnc_mission_output_t out_b;
     bool same = true;
     unsigned corrupted = 0U;
-    for (unsigned k = 0U; k < 400U; k++) {
-        sim_measure(&s, &in);
-        in_b = in;
-        const unsigned kind = k % 10U;
-        if ((k > 40U) && (kind >= 7U)) {  // 3 of every 10 cycles corrupted on B, missing on A
-            corrupted++;
-            in.rel.pos_fresh = in.rel.vel_fresh = false;
-            in.att_fresh = false;
-            if (kind == 7U) {
-                in_b.rel.rho_m[1] = NAN;
-                in_b.q_c_l[0] = INFINITY;
-            } else if (kind == 8U) {
-                in_b.rel.rho_m[0] = -1.0e6;  // beyond the WAC range gate
-                in_b.rel.rho_dot_mps[2] = NAN;
-                in_b.q_c_l[1] += 0.3;        // not a unit quaternion
+    for (unsigned run = 0U; run < 2U; run++) {
+        reset_ok(&st);
+        sim_t s;
+        sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 200.0);
+        s.x[0] += 1.0;  // off the hold point: station keeping thrusts
+        for (unsigned k = 0U; k < AB_CYCLES; k++) {
+            ab_inputs(&s, k, run == 1U, &in);
+            gnc_mission_update(&cfg, &st, &in, &out);
+            if (run == 0U) {
+                gnc_v3_copy(out.force_body_n, ab_force[k]);
+                gnc_v3_copy(out.torque_body_nm, &ab_force[k][3]);
+                ab_mode[k] = out.mode;
             } else {
-                in_b.rel.rho_m[2] += 40.0;   // outlier: fails the innovation gate
-                in_b.rel.vel_fresh = false;
-                in_b.q_c_l[2] = NAN;
+                corrupted += in.rel.pos_fresh && !out_finite(&out) ? 1000U : 0U;
+                corrupted += ((k > 40U) && ((k % 10U) >= 7U)) ? 1U : 0U;
+                same = same && (memcmp(out.force_body_n, ab_force[k], 3U * sizeof(double)) == 0) &&
+                       (memcmp(out.torque_body_nm, &ab_force[k][3], 3U * sizeof(double)) == 0) &&
+                       (out.mode == ab_mode[k]);
             }
+            sim_advance(&s, &out);
         }
-        gnc_mission_update(&cfg, &st, &in, &out);
-        gnc_mission_update(&cfg, &st_b, &in_b, &out_b);
-        same = same && (memcmp(out.force_body_n, out_b.force_body_n, sizeof(out.force_body_n)) == 0) &&
-               (memcmp(out.torque_body_nm, out_b.torque_body_nm, sizeof(out.torque_body_nm)) == 0) &&
-               (out.mode == out_b.mode);
-        sim_advance(&s, &out);
+        if (run == 0U) {
+            continue;
+        }
+        CHECK(corrupted > 100U && corrupted < 1000U && same);
+        const gnc_nav_counters_t nb = gnc_nav_counters(&st.nav);
+        CHECK(nb.rejects[GNC_NAV_REJ_NONFINITE] > 0U && nb.rejects[GNC_NAV_REJ_RANGE] > 0U &&
+              nb.rejects[GNC_NAV_REJ_INNOVATION] > 0U);
+        CHECK(gnc_mission_counters(&st).att_rejects == corrupted);
+        CHECK(out.mode == (uint8_t)GNC_MODE_HOLD);  // intermittent: counted, never SAFE
+        // Persistent: corrupted every cycle -> SAFE (BAD_INPUT) after 6 cycles.
+        for (unsigned k = 0U; k < 8U; k++) {
+            sim_measure(&s, &in);
+            in.rel.rho_m[0] = NAN;
+            gnc_mission_update(&cfg, &st, &in, &out);
+            sim_advance(&s, &out);
+        }
+        CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_BAD_INPUT);
+        CHECK(gnc_v3_norm(out.force_body_n) == 0.0 || out.accel_lvlh_mps2[0] < 0.0);  // stop, or retreat
+        CHECK(gnc_mission_counters(&st).nonfinite_outputs == 0U);
     }
-    CHECK(corrupted > 100U && same);
-    const gnc_nav_counters_t nb = gnc_nav_counters(&st_b.nav);
-    CHECK(nb.rejects[GNC_NAV_REJ_NONFINITE] > 0U && nb.rejects[GNC_NAV_REJ_RANGE] > 0U &&
-          nb.rejects[GNC_NAV_REJ_INNOVATION] > 0U);
-    CHECK(gnc_mission_counters(&st_b).att_rejects == corrupted);
-    CHECK(out_b.mode == (uint8_t)GNC_MODE_HOLD);  // intermittent: counted, never SAFE
-    // Persistent: corrupted every cycle -> SAFE (BAD_INPUT) after 6 cycles, no thrust (nav unusable).
-    for (unsigned k = 0U; k < 8U; k++) {
-        sim_measure(&s, &in_b);
-        in_b.rel.rho_m[0] = NAN;
-        gnc_mission_update(&cfg, &st_b, &in_b, &out_b);
-        sim_advance(&s, &out_b);
-    }
-    CHECK(out_b.mode == (uint8_t)GNC_MODE_SAFE && out_b.reason == (uint8_t)GNC_REASON_BAD_INPUT);
-    CHECK(gnc_v3_norm(out_b.force_body_n) == 0.0 || out_b.accel_lvlh_mps2[0] < 0.0);  // stop, or retreat
-    CHECK(gnc_mission_counters(&st_b).nonfinite_outputs == 0U);
 }
 
 static void run_cycles(sim_t *s, gnc_mission_state_t *m, unsigned n, gnc_mission_output_t *out)

@@ -17,10 +17,12 @@
 ///                   remembered for a resume.
 ///   HOLD RESUME     target = that next hold point (reached by the station-keeping law).
 ///     Station keeping (all modes of HOLD): with e = rho - target and the box b = max(box_min_m,
-///     box_frac |target|), v_des = -sat(kp dz(e, b), v_max) per axis (dz: the part of e outside the
-///     box) and a = sat(kv (v_des - rho_dot), a_max), commanded only on the axes where
-///     |v_des - rho_dot| > v_deadband_mps (otherwise 0: no chattering on navigation noise).
-///     Arrived = |e| <= max(arrive_min_m, arrive_frac |target|) and |rho_dot| <= arrive_vel_mps.
+///     box_frac |target|) + 3 sigma_pos, v_des = -sat(kp dz(e, b), v_max) per axis (dz: the part of e
+///     outside the box) and a = sat(kv (v_des - rho_dot), a_max), commanded only on the axes where
+///     |v_des - rho_dot| > v_deadband_mps + 3 sigma_vel (otherwise 0: no chasing navigation noise).
+///     Arrived = |e| <= max(arrive_min_m, arrive_frac |target|) + 3 |sigma_pos| and
+///     |rho_dot| <= arrive_vel_mps + 3 |sigma_vel|: what the filter cannot resolve is not asked for
+///     (at 50 km the ISL leaves a velocity uncertainty of cm/s after an hour of hold).
 ///     Departure due = at a hold point, arrived, t >= planned departure of that HP and at least
 ///     hold_min_s since the hold began (time for the filter to converge).
 ///   TRANSFER        leg HPk -> HPk+1 of the transfer table (k = 0..2), x0 = the estimate at entry:
@@ -84,6 +86,7 @@ typedef struct {
     gnc_hold_kind_t hold_kind;
     gnc_safe_action_t safe_action;
     double x[6];                ///< estimate [rho m, rho_dot m/s], LVLH
+    double sigma[6];            ///< its 1-sigma per component (sqrt of the covariance diagonal) [m, m/s]
     bool nav_usable;            ///< false: no command is computed (0)
 } gnc_guid_input_t;
 

@@ -198,28 +198,31 @@ static void begin_hold(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const
     gnc_v3_copy(cfg->hp_m[st->hp], st->target);
 }
 
-static void hold_law(const gnc_guid_config_t *cfg, const gnc_guid_state_t *st, const double x[6], double a[3])
+static void hold_law(const gnc_guid_config_t *cfg, const gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                     double a[3])
 {
     const double range = gnc_v3_norm(st->target);
-    const double box = fmax(cfg->box_min_m, cfg->box_frac * range);
     for (size_t i = 0U; i < 3U; i++) {
-        const double e = x[i] - st->target[i];
+        const double box = fmax(cfg->box_min_m, cfg->box_frac * range) + 3.0 * in->sigma[i];
+        const double e = in->x[i] - st->target[i];
         const double out = (e > box) ? (e - box) : ((e < -box) ? (e + box) : 0.0);
         const double v_des = -sat(cfg->kp_per_s * out, cfg->v_max_mps);
-        const double dv = v_des - x[3U + i];
-        a[i] = (fabs(dv) > cfg->v_deadband_mps) ? sat(cfg->kv_per_s * dv, cfg->accel_max_mps2) : 0.0;
+        const double dv = v_des - in->x[3U + i];
+        const double db = cfg->v_deadband_mps + 3.0 * in->sigma[3U + i];
+        a[i] = (fabs(dv) > db) ? sat(cfg->kv_per_s * dv, cfg->accel_max_mps2) : 0.0;
     }
 }
 
 static void hold_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
                         gnc_guid_output_t *out)
 {
-    hold_law(cfg, st, in->x, out->accel_mps2);
+    hold_law(cfg, st, in, out->accel_mps2);
     double e[3];
     gnc_v3_sub(in->x, st->target, e);
     const double err = gnc_v3_norm(e);
-    const double tol = fmax(cfg->arrive_min_m, cfg->arrive_frac * gnc_v3_norm(st->target));
-    const bool arrived = (err <= tol) && (gnc_v3_norm(&in->x[3]) <= cfg->arrive_vel_mps);
+    const double tol = fmax(cfg->arrive_min_m, cfg->arrive_frac * gnc_v3_norm(st->target)) + 3.0 * gnc_v3_norm(in->sigma);
+    const double vtol = cfg->arrive_vel_mps + 3.0 * gnc_v3_norm(&in->sigma[3]);
+    const bool arrived = (err <= tol) && (gnc_v3_norm(&in->x[3]) <= vtol);
     out->arrival_error_m = err;
     out->at_hp_arrived = st->on_hp && arrived;
     out->off_hp_hold = !st->on_hp;
@@ -334,7 +337,8 @@ void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const g
     (void)memset(out, 0, sizeof(*out));
     const bool needs_nav = (in->mode == GNC_MODE_HOLD) || (in->mode == GNC_MODE_TRANSFER) ||
                            (in->mode == GNC_MODE_GLIDESLOPE) || (in->mode == GNC_MODE_FINAL);
-    const bool x_ok = in->nav_usable && gnc_v3_is_finite(in->x) && gnc_v3_is_finite(&in->x[3]);
+    const bool x_ok = in->nav_usable && gnc_v3_is_finite(in->x) && gnc_v3_is_finite(&in->x[3]) &&
+                      gnc_v3_is_finite(in->sigma) && gnc_v3_is_finite(&in->sigma[3]);
     if (in->entered) {
         st->entry_pending = true;
         st->entry_from = st->mode_prev;

@@ -335,6 +335,9 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gi.hold_kind = mo.hold_kind;
     gi.safe_action = mo.safe_action;
     (void)memcpy(gi.x, nav.x, sizeof(gi.x));
+    for (size_t i = 0U; i < 6U; i++) {
+        gi.sigma[i] = sqrt(fmax(nav.p_diag[i], 0.0));
+    }
     gi.nav_usable = nav_ok;
     gnc_guid_update(&cfg->guid, &st->guid, &gi, &st->guid_prev);
     gnc_v3_copy(st->guid_prev.accel_mps2, out->accel_lvlh_mps2);

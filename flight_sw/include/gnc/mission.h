@@ -11,7 +11,8 @@
 ///   2. navigation: propagate with the acceleration commanded last cycle, fuse the measurements;
 ///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points);
 ///   3. approach-cone check (GLIDESLOPE, FINAL) with the estimate relative to the berthing point
-///      and the target attitude q_t/l = q_c/l (x) q_c/t* (identity without a WAC measurement);
+///      and the target attitude q_t/l = q_c/l (x) q_c/t* (without a WAC measurement the target is
+///      taken to hold the LVLH attitude: q_t/l = identity, q_c/t = q_c/l);
 ///   4. mode manager with the guidance events of the previous cycle and the faults of this one;
 ///   5. guidance (the translational acceleration, LVLH) or, in FINAL, the SDRE (acceleration and
 ///      torque, regulating to the berthing point with the relative attitude q_c/t -> identity);

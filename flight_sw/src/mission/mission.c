@@ -148,21 +148,24 @@ static bool recent(bool have, double t_then, double t_now, double max_age)
     return have && (t_now - t_then <= max_age) && (t_now >= t_then);
 }
 
-// Target attitude w.r.t. LVLH: q_t/l = q_c/l (x) q_c/t* when the WAC measures q_c/t, else identity.
+// Target attitude w.r.t. LVLH: q_t/l = q_c/l (x) q_c/t* when the WAC measures q_c/t. Without it the
+// target is assumed to hold the LVLH attitude (its limit cycle is ~1 deg): q_t/l = identity and
+// q_c/t = q_c/l, so FINAL still regulates the chaser attitude.
 static bool target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                             double q_t_l[4], double q_c_t[4], bool *bad)
 {
     gnc_q_identity(q_t_l);
-    gnc_q_identity(q_c_t);
+    gnc_q_copy(st->q_c_l, q_c_t);
     if (!(in->tgt_att_valid && in->tgt_att_fresh)) {
         return false;
     }
-    if (!unit_quat(cfg, in->q_c_t, q_c_t)) {
+    double q[4];
+    if (!unit_quat(cfg, in->q_c_t, q)) {
         st->counters.tgt_att_rejects++;
-        gnc_q_identity(q_c_t);
         *bad = true;
         return false;
     }
+    gnc_q_copy(q, q_c_t);
     double conj[4];
     gnc_q_conj(q_c_t, conj);
     gnc_q_mul(st->q_c_l, conj, q_t_l);

@@ -33,7 +33,7 @@ SENSOR_VALUES = {
 def main(out: Path) -> int:
     binary = repo_root() / "build" / "host" / "bin" / "gnc_flight"
     log = out.with_suffix(".flight.log")
-    flight = FlightProcess(binary, "vcan0", realtime=False, period_s=0.5, log_path=log)
+    flight = FlightProcess(binary, "vcan0", realtime=False, period_s=0.5, log_path=log, start_mode="init")
     bus = can.Bus(interface="socketcan", channel="vcan0",
                   can_filters=[{"can_id": 0x200, "can_mask": 0x700, "extended": False}])
     tx, rx = Icd(), Icd()

@@ -28,8 +28,8 @@ class FlightProcess:
     READY_MARK = "ready"
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float,
-                 log_path: Path, ready_timeout_s: float = 30.0) -> None:
-        args = [str(binary), "--iface", channel]
+                 log_path: Path, start_mode: str = "init", ready_timeout_s: float = 30.0) -> None:
+        args = [str(binary), "--iface", channel, "--start-mode", start_mode]
         args += ["--realtime", "--period", repr(period_s)] if realtime else ["--lockstep"]
         self.args = args
         self.log_path = log_path

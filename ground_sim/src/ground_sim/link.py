@@ -25,6 +25,7 @@ Frame = tuple[int, bytes]
 #: Frames from the flight side: IDs 0x200..0x2FF (kernel filter on the ground's socket).
 FLIGHT_FILTER = [{"can_id": 0x200, "can_mask": 0x700, "extended": False}]
 GNC_RX_TICK = 1  # gnc_rx_result_t (flight_sw/include/gnc/rx.h): a valid tick, a cycle is due
+START_MODES = {"init": 0, "final": 4}  # GNC_STATUS.mode values the node can start in
 
 
 class Link(Protocol):
@@ -80,7 +81,7 @@ class SilLink:
 
     OUT_CAP = 64
 
-    def __init__(self, library: Path) -> None:
+    def __init__(self, library: Path, start_mode: str = "init") -> None:
         self.mode = "sil"
         self.tx = 0
         self.rx = 0
@@ -97,6 +98,10 @@ class SilLink:
         self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
         if not lib.gnc_node_init(self._node, None):
             raise RuntimeError(f"{library}: gnc_node_init rejected its configuration")
+        lib.gnc_node_set_start_mode.restype = ctypes.c_bool
+        lib.gnc_node_set_start_mode.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
+        if not lib.gnc_node_set_start_mode(self._node, START_MODES[start_mode]):
+            raise RuntimeError(f"{library}: start mode {start_mode!r} refused")
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
 

@@ -32,6 +32,7 @@ from ground_sim.world import World
 
 THRUSTERS = 16
 MAX_CONSECUTIVE_TIMEOUTS = 3
+REASONS = {0: "NONE", 1: "CONE", 2: "SENSOR_LOSS", 3: "SOLVER", 4: "GROUND_ABORT", 5: "BAD_INPUT"}
 MODES = {0: "INIT", 1: "HOLD", 2: "TRANSFER", 3: "GLIDESLOPE", 4: "FINAL", 5: "SAFE", 6: "BERTHED", 7: "ATTITUDE"}
 
 TELEMETRY_COLUMNS: tuple[str, ...] = (
@@ -42,7 +43,12 @@ TELEMETRY_COLUMNS: tuple[str, ...] = (
     + ("torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm", "force_cmd_x_n", "force_cmd_y_n", "force_cmd_z_n")
     + tuple(f"t_on_{j}_s" for j in range(THRUSTERS))
     + ("dv_cum_mps",)
+    + ("hp_index", "nav_status", "nav_x_m", "nav_y_m", "nav_z_m", "nav_vx_mps", "nav_vy_mps", "nav_vz_mps",
+       "nav_sig_pos_m", "nav_sig_vel_mps", "suite")
 )
+MODE_SAFE, MODE_BERTHED = 5, 6
+NAV_FIELDS = {"GNC_TLM_NAV_XY": ("nav_x", "nav_y"), "GNC_TLM_NAV_Z": ("nav_z", "hp_index", "nav_status"),
+              "GNC_TLM_NAV_VEL": ("nav_vx", "nav_vy", "nav_vz"), "GNC_TLM_NAV_SIG": ("sig_pos", "sig_vel")}
 
 
 @dataclass
@@ -55,6 +61,7 @@ class CycleOutput:
     force: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     timing: dict[str, Any] | None = None
     flight_rejects: dict[str, Any] | None = None
+    nav: dict[str, float] = field(default_factory=dict)
 
 
 def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
@@ -72,6 +79,9 @@ def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
         out.timing = sig
     elif name == "GNC_TLM_RX":
         out.flight_rejects = sig
+    elif name in NAV_FIELDS:
+        for key in NAV_FIELDS[name]:
+            out.nav[key] = float(sig[key])
 
 
 @dataclass
@@ -130,7 +140,7 @@ class Runner:
 
     def _record(self, k: int, out: CycleOutput) -> None:
         st = out.status or {}
-        row = self.world.telemetry_row(k, st, out.torque, out.force, out.on_times)
+        row = self.world.telemetry_row(k, st, out.torque, out.force, out.on_times, out.nav)
         self.telemetry.write(row)
         if out.timing is not None:
             cyc_us = float(out.timing["cycle_time"]) * 1e6
@@ -150,7 +160,7 @@ class Runner:
         t0_wall = time.monotonic()
         try:
             for k in range(self.sc.cycles):
-                frames = self.world.sensor_frames(self.icd)
+                frames = self.world.uplink_frames(self.icd, k)
                 frames.append(self.icd.encode("GND_TICK", {"cycle": k % (1 << 24), "sim_time": self.world.t}))
                 if self.lockstep:
                     t_call = time.perf_counter()
@@ -181,6 +191,11 @@ class Runner:
                         r.late_status += 1
                     out, pending = pending, out
                 self._record(k, out)
+                self.world.note_status(out.status)
+                if out.status is not None and int(out.status["mode"]) == MODE_BERTHED:
+                    r.cycles = k + 1
+                    r.reason = "flight reports BERTHED (contact)"
+                    break  # contact: the flight has berthed; judge the state at this instant
                 event = self.world.step(out.on_times, period)
                 r.cycles = k + 1
                 self.progress.update(k + 1)
@@ -223,7 +238,12 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
     outcome = result.outcome
     final = world.final_errors()
     if outcome == "completed":
-        outcome = world.judge(final)
+        mode = int(result.last_status.get("mode", -1)) if result.last_status else -1
+        if mode == MODE_SAFE:
+            outcome = "aborted"
+            result.reason = f"flight in SAFE, reason {REASONS.get(int(result.last_status['reason']), '?')}"
+        else:
+            outcome = world.judge(final)
     summary: dict[str, Any] = {
         "scenario": sc.name,
         "mode": mode,

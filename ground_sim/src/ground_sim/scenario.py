@@ -9,6 +9,7 @@ Scenarios shipped with the package live in ``ground_sim/scenarios/``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -20,7 +21,17 @@ import yaml
 from ground_sim import validate as v
 
 TOP_FIELDS = ("name", "description", "seed", "duration_s", "control_period_s", "ideal", "vehicle",
-              "truth", "sensors", "thrusters", "flight", "success")
+              "truth", "sensors", "thrusters", "flight", "commands", "success")
+START_MODES = ("init", "final")
+COMMANDS = {"GO": 1, "HOLD": 2, "ABORT": 3}
+
+
+@dataclass(frozen=True)
+class Command:
+    """A ground command (GND_CMD) sent at the first cycle whose time is >= t_s."""
+
+    t_s: float
+    command: str
 SUCCESS_KINDS = ("attitude", "berthing")
 
 
@@ -46,6 +57,8 @@ class Scenario:
     ideal: bool
     vehicle: str
     success: Success
+    start_mode: str
+    commands: tuple[Command, ...]
     source: Path
     raw: dict[str, Any] = field(repr=False)
 
@@ -99,6 +112,28 @@ def _success(node: Any) -> Success:
     )
 
 
+def _flight(node: Any) -> str:
+    path = "scenario.flight"
+    m = v.mapping(node, path)
+    v.reject_unknown(m, ("start_mode",), path)
+    return v.choice(m, "start_mode", path, START_MODES, "init")
+
+
+def _commands(node: Any) -> tuple[Command, ...]:
+    path = "scenario.commands"
+    if not isinstance(node, list):
+        raise v.ConfigError(path, f"expected a list of {{t_s, command}}, got {node!r}")
+    out = []
+    for i, item in enumerate(node):
+        p = f"{path}[{i}]"
+        m = v.mapping(item, p)
+        v.reject_unknown(m, ("t_s", "command"), p)
+        out.append(Command(t_s=v.number(m, "t_s", p, lo=0.0), command=v.choice(m, "command", p, tuple(COMMANDS))))
+    if any(b.t_s < a.t_s for a, b in zip(out, out[1:])):
+        raise v.ConfigError(path, "commands must be in time order")
+    return tuple(out)
+
+
 def load(name_or_path: str) -> Scenario:
     """Load and validate a scenario by name (packaged) or path; raises ConfigError naming the field."""
     path = resolve(name_or_path)
@@ -126,6 +161,8 @@ def load(name_or_path: str) -> Scenario:
         ideal=v.boolean(m, "ideal", p, False),
         vehicle=vehicle,
         success=_success(v.get(m, "success", p)),
+        start_mode=_flight(v.get(m, "flight", p, {})),
+        commands=_commands(v.get(m, "commands", p, [])),
         source=path,
         raw=dict(m),
     )
@@ -139,6 +176,4 @@ def with_duration(sc: Scenario, duration_s: float) -> Scenario:
     d = v.as_number(duration_s, "--duration", lo=sc.control_period_s)
     raw = dict(sc.raw)
     raw["duration_s"] = d
-    return Scenario(name=sc.name, description=sc.description, seed=sc.seed, duration_s=d,
-                    control_period_s=sc.control_period_s, ideal=sc.ideal, vehicle=sc.vehicle,
-                    success=sc.success, source=sc.source, raw=raw)
+    return dataclasses.replace(sc, duration_s=d, raw=raw)

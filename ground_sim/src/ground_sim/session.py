@@ -72,7 +72,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     wall0 = time.monotonic()
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        link = SilLink(lib)
+        link = SilLink(lib, sc.start_mode)
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
     else:
@@ -81,7 +81,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         candump = CanDump(req.channel, rd.file("can.log"))
         try:
             flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                                   log_path=rd.file("flight.log"))
+                                   log_path=rd.file("flight.log"), start_mode=sc.start_mode)
         except FlightProcessError:
             candump.stop()
             raise

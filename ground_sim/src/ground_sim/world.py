@@ -17,13 +17,15 @@ from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.icd import Icd
-from ground_sim.scenario import Scenario
+from ground_sim.scenario import COMMANDS, Scenario
 from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite, select_suite
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
 
 Arr = NDArray[np.float64]
 SUITE_CODES = {"NONE": 0, "ISL": 1, "NAC": 2, "WAC": 3}
+EPHEMERIS_EVERY_S = 10.0          # the target ephemeris uplink period (GND_EPH_*, DBC cycle time)
+MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE = 1, 2, 3
 
 
 def pointing_error_deg(snap: TruthSnapshot) -> float:
@@ -57,6 +59,13 @@ class World:
         self.sensor_rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 1]))
         self.ideal_sensors = sc.ideal
         self._first_measurement = True
+        self._hold_point_switch = False   # set when the flight reports arrival at a hold point
+        self._last_mode = -1
+        self._eph_set = 0
+        self._eph_every = max(1, int(round(EPHEMERIS_EVERY_S / sc.control_period_s)))
+        self._pending_commands = list(sc.commands)
+        self._cmd_seq = 0
+        self.commands_sent = 0
         self.delta_v_mps = 0.0
         self.cone_violations = 0
         self.cone_half_angle = self.vehicle.cone_half_angle_rad
@@ -76,8 +85,45 @@ class World:
             suite = select_suite(float(s.range_m), self.vehicle.sensors)
             return Measurement(s.t_s, suite, True, s.rho_m.copy(), s.rho_dot_mps.copy(), float(s.range_m),
                                s.q_cl.copy(), s.w_ci_body_rps.copy(), suite is Suite.WAC, s.q_ct.copy())
-        first, self._first_measurement = self._first_measurement, False
-        return self.sensors.measure(s, self.sensor_rng, hold_point_switch=first)
+        switch = self._first_measurement or self._hold_point_switch
+        self._first_measurement = self._hold_point_switch = False
+        return self.sensors.measure(s, self.sensor_rng, hold_point_switch=switch)
+
+    def note_status(self, status: dict[str, Any] | None) -> None:
+        """Sensors switch suites only at hold points ([B21] §5.1): on the flight's arrival in HOLD."""
+        if not status:
+            return
+        mode = int(status["mode"])
+        if mode == MODE_HOLD and self._last_mode in (MODE_TRANSFER, MODE_GLIDESLOPE):
+            self._hold_point_switch = True
+        self._last_mode = mode
+
+    def uplink_frames(self, icd: Icd, k: int) -> list[tuple[int, bytes]]:
+        """Everything the ground sends before tick k: sensors, the ephemeris when due, due commands."""
+        frames = self.sensor_frames(icd)
+        if k % self._eph_every == 0:
+            frames += self.ephemeris_frames(icd)
+        while self._pending_commands and self._pending_commands[0].t_s <= self.t + 1e-9:
+            cmd = self._pending_commands.pop(0)
+            self._cmd_seq = (self._cmd_seq + 1) & 0xFF
+            frames.append(icd.encode("GND_CMD", {"command": COMMANDS[cmd.command], "seq": self._cmd_seq}))
+            self.commands_sent += 1
+        return frames
+
+    def ephemeris_frames(self, icd: Icd) -> list[tuple[int, bytes]]:
+        """Target ephemeris uplink in the target LVLH (what the flight needs for its ELERM)."""
+        s = self._snap
+        self._eph_set = (self._eph_set + 1) & 0xF
+        earth = -s.r_em_l_m  # r_em is the Moon w.r.t. the Earth
+        return [
+            icd.encode("GND_EPH_W", {"w_x": s.omega_li_rps[0], "w_y": s.omega_li_rps[1], "w_z": s.omega_li_rps[2],
+                                     "set": self._eph_set}),
+            icd.encode("GND_EPH_WDOT", {"wdot_x": s.omega_li_dot_rps2[0], "wdot_y": s.omega_li_dot_rps2[1],
+                                        "wdot_z": s.omega_li_dot_rps2[2], "set": self._eph_set}),
+            icd.encode("GND_EPH_R", {"r_target": float(np.linalg.norm(s.r_l_m)), "set": self._eph_set}),
+            icd.encode("GND_EPH_E", {"earth_x": earth[0], "earth_y": earth[1], "earth_z": earth[2],
+                                     "set": self._eph_set}),
+        ]
 
     def sensor_frames(self, icd: Icd) -> list[tuple[int, bytes]]:
         m = self.measure()
@@ -114,8 +160,10 @@ class World:
         return cos_angle < math.cos(self.cone_half_angle)
 
     # -- telemetry and judgement -------------------------------------------------------------
-    def telemetry_row(self, k: int, status: dict[str, Any], torque: Arr, force: Arr, on_times: Arr) -> list[Any]:
+    def telemetry_row(self, k: int, status: dict[str, Any], torque: Arr, force: Arr, on_times: Arr,
+                      nav: dict[str, float]) -> list[Any]:
         s = self._snap
+        nan = float("nan")
         return [
             k, self.t, int(status.get("mode", -1)), int(status.get("solver", -1)),
             int(status.get("reason", -1)), int(status.get("sdre_iter", -1)),
@@ -123,6 +171,10 @@ class World:
             *map(float, quat.canonical(s.q_cl)), *map(float, s.w_cl_body_rps),
             pointing_error_deg(s), relative_attitude_deg(s),
             *map(float, torque), *map(float, force), *map(float, on_times), self.delta_v_mps,
+            int(nav.get("hp_index", -1)), int(nav.get("nav_status", -1)),
+            *(nav.get(key, nan) for key in ("nav_x", "nav_y", "nav_z", "nav_vx", "nav_vy", "nav_vz",
+                                            "sig_pos", "sig_vel")),
+            SUITE_CODES[self.sensors.active.value],
         ]
 
     def final_errors(self) -> dict[str, float]:

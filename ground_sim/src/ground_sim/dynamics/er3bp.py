@@ -25,16 +25,13 @@ from scipy.integrate import solve_ivp
 
 from ground_sim.dynamics.constants import DU_M, MOON_RADIUS_M, MU
 from ground_sim.dynamics.primaries import MoonOrbit, PrimaryState
+from ground_sim.dynamics.vec3 import cross
 
 Arr = NDArray[np.float64]
 
 # Stated integrator tolerances for absolute propagation (normalised state of order 0.1-1).
 RTOL: float = 1e-12
 ATOL: float = 1e-14
-
-
-def _cross(a: Arr, b: Arr) -> Arr:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def _inv_cube_vec(x: Arr) -> Arr:
@@ -72,7 +69,7 @@ def diff_gravity(r: Arr, rho: Arr, prim: PrimaryState, mu: float = MU) -> Arr:
 def frame_accel(r: Arr, v: Arr, prim: PrimaryState) -> Arr:
     """Apparent terms -2ω×v - ω̇×r - ω×(ω×r) of the rotating frame M."""
     w, wd = prim.omega, prim.omega_dot
-    return -2.0 * _cross(w, v) - _cross(wd, r) - _cross(w, _cross(w, r))
+    return -2.0 * cross(w, v) - cross(wd, r) - cross(w, cross(w, r))
 
 
 def accel_m(r: Arr, v: Arr, prim: PrimaryState, mu: float = MU) -> Arr:
@@ -93,8 +90,8 @@ def jerk_m(r: Arr, v: Arr, a: Arr, prim: PrimaryState, mu: float = MU) -> Arr:
     rd = prim.r_em_vec_dot
     gdot = mu * (_grad_g(r) @ v) + (1.0 - mu) * (_grad_g(d) @ (v + rd) - _grad_g(prim.r_em_vec) @ rd)
     w, wd, wdd = prim.omega, prim.omega_dot, prim.omega_ddot
-    return (gdot - 2.0 * _cross(wd, v) - 2.0 * _cross(w, a) - _cross(wdd, r) - _cross(wd, v)
-            - _cross(wd, _cross(w, r)) - _cross(w, _cross(wd, r)) - _cross(w, _cross(w, v)))
+    return (gdot - 2.0 * cross(wd, v) - 2.0 * cross(w, a) - cross(wdd, r) - cross(wd, v)
+            - cross(wd, cross(w, r)) - cross(w, cross(wd, r)) - cross(w, cross(w, v)))
 
 
 def rhs(t: float, y: Arr, moon: MoonOrbit, mu: float = MU) -> Arr:

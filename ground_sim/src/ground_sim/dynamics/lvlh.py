@@ -14,8 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim.dynamics.constants import MU
-from ground_sim.dynamics.er3bp import _cross, accel_m, jerk_m
+from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.primaries import MoonOrbit, PrimaryState
+from ground_sim.dynamics.vec3 import cross
 
 Arr = NDArray[np.float64]
 
@@ -36,21 +37,21 @@ class LvlhKinematics:
 
 def dcm_lm(r: Arr, v: Arr) -> Arr:
     """C_LM from the target position and M-relative velocity."""
-    h = _cross(r, v)
+    h = cross(r, v)
     k = -r / math.sqrt(float(r @ r))
     j = -h / math.sqrt(float(h @ h))
-    i = _cross(j, k)
+    i = cross(j, k)
     return np.vstack((i, j, k))
 
 
 def kinematics_from(r: Arr, v: Arr, a: Arr, jerk: Arr, prim: PrimaryState) -> LvlhKinematics:
     """Seed notes 1.5 steps 2-3, given a and j (as seen in M)."""
-    h = _cross(r, v)
+    h = cross(r, v)
     hn = math.sqrt(float(h @ h))
     rn = math.sqrt(float(r @ r))
     zh = h / hn
     rdot = float(r @ v) / rn
-    hdot = float(h @ _cross(r, a)) / hn
+    hdot = float(h @ cross(r, a)) / hn
     za = float(zh @ a)
     zj = float(zh @ jerk)
     w_lm = np.array([0.0, -hn / rn**2, -rn / hn * za])
@@ -62,7 +63,7 @@ def kinematics_from(r: Arr, v: Arr, a: Arr, jerk: Arr, prim: PrimaryState) -> Lv
     c = dcm_lm(r, v)
     w_mi = c @ prim.omega
     w_li = w_lm + w_mi
-    wd_li = wd_lm + c @ prim.omega_dot - _cross(w_lm, w_mi)
+    wd_li = wd_lm + c @ prim.omega_dot - cross(w_lm, w_mi)
     return LvlhKinematics(c_lm=c, omega_lm=w_lm, omega_lm_dot=wd_lm, omega_li=w_li, omega_li_dot=wd_li,
                           r_l=c @ r, r_em_l=c @ prim.r_em_vec, accel_m=a)
 
@@ -77,7 +78,7 @@ def kinematics(t: float, target: Arr, moon: MoonOrbit, mu: float = MU) -> LvlhKi
 
 def omega_li_only(r: Arr, v: Arr, a: Arr, prim: PrimaryState) -> tuple[Arr, Arr]:
     """(C_LM, ω_l/i in L) without the jerk: enough for attitude kinematics."""
-    h = _cross(r, v)
+    h = cross(r, v)
     hn = math.sqrt(float(h @ h))
     rn = math.sqrt(float(r @ r))
     c = dcm_lm(r, v)

@@ -65,8 +65,15 @@ class MoonOrbit:
 
     @cached_property
     def _m0(self) -> float:
-        # The truth evaluates ν(t) ~10^3 times per second: compute the epoch's mean anomaly once.
+        # The truth evaluates ν(t) ~10^4 times per second: compute the epoch's mean anomaly once.
         return self.mean_anomaly0()
+
+    @cached_property
+    def _consts(self) -> tuple[float, float, float, float, float]:
+        """(p, p^1.5, p^3, √p, β) of the ellipse, p = 1 - e² (semi-latus rectum, a = 1)."""
+        e = self.ecc
+        p = 1.0 - e * e
+        return p, p**1.5, p**3, math.sqrt(p), e / (1.0 + math.sqrt(1.0 - e * e))
 
     def true_anomaly(self, t: float) -> float:
         """ν(t), rad, continuous in t (no 2π wrap)."""
@@ -81,7 +88,7 @@ class MoonOrbit:
             big_e -= d
             if abs(d) < 1e-15 * max(1.0, abs(big_e)):
                 break
-        beta = e / (1.0 + math.sqrt(1.0 - e * e))
+        beta = self._consts[4]
         # ν - E written without the tan(E/2) branch cut: smooth in E.
         return big_e + 2.0 * math.atan2(beta * math.sin(big_e), 1.0 - beta * math.cos(big_e))
 
@@ -90,12 +97,13 @@ class MoonOrbit:
         e = self.ecc
         nu = self.true_anomaly(t)
         s, c = math.sin(nu), math.cos(nu)
-        p = 1.0 - e * e
+        p, p15, p3, sqrt_p, _ = self._consts
         k = 1.0 + e * c
-        nu_dot = k * k / p**1.5
-        nu_ddot = -2.0 * e * s * k**3 / p**3
-        nu_dddot = -2.0 * e * (c * k**3 - 3.0 * e * s * s * k * k) / p**3 * nu_dot
-        return nu, nu_dot, nu_ddot, nu_dddot, p / k, e * s / math.sqrt(p)
+        k3 = k**3
+        nu_dot = k * k / p15
+        nu_ddot = -2.0 * e * s * k3 / p3
+        nu_dddot = -2.0 * e * (c * k3 - 3.0 * e * s * s * k * k) / p3 * nu_dot
+        return nu, nu_dot, nu_ddot, nu_dddot, p / k, e * s / sqrt_p
 
     def state(self, t: float) -> PrimaryState:
         nu, nu_dot, nu_ddot, nu_dddot, r, r_dot = self.scalars(t)

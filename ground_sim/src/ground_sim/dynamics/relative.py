@@ -25,9 +25,10 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from ground_sim.dynamics.constants import DU_M, MU, TU_S, VU_MPS
-from ground_sim.dynamics.er3bp import ATOL, RTOL, _cross, accel_m, jerk_m, kepler_diff
+from ground_sim.dynamics.er3bp import ATOL, RTOL, accel_m, jerk_m, kepler_diff
 from ground_sim.dynamics.lvlh import LvlhKinematics, kinematics_from
 from ground_sim.dynamics.primaries import MoonOrbit
+from ground_sim.dynamics.vec3 import cross
 
 Arr = NDArray[np.float64]
 MODELS: tuple[str, ...] = ("enerm", "elerm", "cnerm", "clerm")
@@ -53,7 +54,7 @@ def enerm_accel(rho: Arr, rho_dot: Arr, kin: LvlhKinematics, mu: float = MU) -> 
     """[B20] (11): [ρ̈]_L of the nonlinear model, cancellation-free differential gravity."""
     w, wd = kin.omega_li, kin.omega_li_dot
     dg = -mu * kepler_diff(kin.r_l, rho) - (1.0 - mu) * kepler_diff(kin.r_l + kin.r_em_l, rho)
-    return dg - 2.0 * _cross(w, rho_dot) - _cross(wd, rho) - _cross(w, _cross(w, rho))
+    return dg - 2.0 * cross(w, rho_dot) - cross(wd, rho) - cross(w, cross(w, rho))
 
 
 def a_matrix_from(kin: LvlhKinematics, mu: float = MU) -> Arr:

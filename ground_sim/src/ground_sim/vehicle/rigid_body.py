@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ground_sim.dynamics.vec3 import cross
+
 Arr = NDArray[np.float64]
 
 
@@ -18,7 +20,7 @@ def skew(w: ArrayLike) -> Arr:
 
 def euler_rate(inertia: Arr, inertia_inv: Arr, w: Arr, torque: Arr) -> Arr:
     """ω̇ = I⁻¹ (N - ω × Iω) ([B20] (5), [B21] (11)): the full, nonlinear Euler equations."""
-    return inertia_inv @ (torque - np.cross(w, inertia @ w))
+    return inertia_inv @ (torque - cross(w, inertia @ w))
 
 
 def p_c(inertia: Arr, w: ArrayLike) -> Arr:

@@ -52,7 +52,7 @@ class TargetLimitCycle:
         (tx, ty, tz), (dx, dy, dz) = self.angles(t_s)
         # l -> a (about z), a -> b (about y), b -> t (about x): q_t/l = q_a/l ⊗ q_b/a ⊗ q_t/b.
         q = quat.mul(quat.mul(quat.axis_rotation(2, tz), quat.axis_rotation(1, ty)), quat.axis_rotation(0, tx))
-        r1 = quat.dcm(quat.axis_rotation(0, tx))
-        r2 = quat.dcm(quat.axis_rotation(1, ty))
-        w = np.array([dx, 0.0, 0.0]) + r1 @ np.array([0.0, dy, 0.0]) + r1 @ r2 @ np.array([0.0, 0.0, dz])
+        # ω = [θ̇x, 0, 0] + R1 [0, θ̇y, 0] + R1 R2 [0, 0, θ̇z], R_i the passive axis rotations, written out
+        sx, cx, sy, cy = math.sin(tx), math.cos(tx), math.sin(ty), math.cos(ty)
+        w = np.array([dx - dz * sy, dy * cx + dz * cy * sx, -dy * sx + dz * cy * cx])
         return quat.canonical(q), w

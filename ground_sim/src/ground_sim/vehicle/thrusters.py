@@ -28,6 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ground_sim.dynamics.vec3 import cross
+
 from ground_sim.vehicle.config import ThrusterConfig
 
 Arr = NDArray[np.float64]
@@ -51,9 +53,9 @@ def efficiency_sigma(t_on_s: float, cfg: ThrusterConfig) -> float:
 def normal_basis(d: Arr) -> tuple[Arr, Arr]:
     """Two unit vectors completing the unit vector d to a right-handed orthonormal basis."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(d, helper)
+    e1 = cross(d, helper)
     e1 /= np.linalg.norm(e1)
-    return e1, np.cross(d, e1)
+    return e1, cross(d, e1)
 
 
 def tilt(d: Arr, a1: float, a2: float) -> Arr:
@@ -65,7 +67,7 @@ def tilt(d: Arr, a1: float, a2: float) -> Arr:
         return d.copy()
     k = phi / th
     # Rodrigues; k ⟂ d so the k(k·d) term vanishes.
-    return d * math.cos(th) + np.cross(k, d) * math.sin(th)
+    return d * math.cos(th) + cross(k, d) * math.sin(th)
 
 
 @dataclass(frozen=True)
@@ -167,7 +169,7 @@ class ThrusterSet:
                 a = self._rng.normal(0.0, self.cfg.internal_sigma_rad, size=2)
                 d = tilt(self.mounted[j], float(a[0]), float(a[1]))
             ts = t0_s + self.delay_s
-            new.append(Pulse(j, ts, ts + t_on, mag, d, np.cross(self.positions[j], d)))
+            new.append(Pulse(j, ts, ts + t_on, mag, d, cross(self.positions[j], d)))
         self.pulses.extend(new)
         return new
 
@@ -184,7 +186,8 @@ class ThrusterSet:
         """Force/torque coefficients on [a, b], which must not contain a switching instant inside."""
         m = 0.5 * (a + b)
         tc = self.time_constant_s
-        fa, fb, na, nb = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(3)
+        # float accumulators: numpy's per-call cost on 3-vectors dominated this per-segment loop
+        f_a, f_b, n_a, n_b = [0.0] * 3, [0.0] * 3, [0.0] * 3, [0.0] * 3
         ma, mb = np.zeros(N_THRUSTERS), np.zeros(N_THRUSTERS)
         for p in self.pulses:
             if m < p.t_start:
@@ -198,12 +201,15 @@ class ThrusterSet:
                 ca, cb = p.magnitude_n, -p.magnitude_n * math.exp(-(a - p.t_start) / tc)
             else:
                 ca, cb = 0.0, p.magnitude_n * (math.exp(-(a - p.t_end) / tc) - math.exp(-(a - p.t_start) / tc))
-            fa += ca * p.direction
-            fb += cb * p.direction
-            na += ca * p.lever
-            nb += cb * p.lever
+            d, lev = p.direction.tolist(), p.lever.tolist()
+            for i in range(3):
+                f_a[i] += ca * d[i]
+                f_b[i] += cb * d[i]
+                n_a[i] += ca * lev[i]
+                n_b[i] += cb * lev[i]
             ma[p.thruster] += ca
             mb[p.thruster] += cb
+        fa, fb, na, nb = np.array(f_a), np.array(f_b), np.array(n_a), np.array(n_b)
         return Segment(a, b, tc, fa, fb, na, nb, ma, mb)
 
     def prune(self, t: float) -> None:

@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import DOP853
+from scipy.integrate import DOP853, ode
 from scipy.optimize import brentq
 
 from ground_sim import quaternion as quat
@@ -47,10 +47,11 @@ from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.lvlh import dcm_lm, kinematics_from, omega_li_only
 from ground_sim.dynamics.nrho import state_at_mean_anomaly
 from ground_sim.dynamics.primaries import MoonOrbit
+from ground_sim.dynamics.vec3 import cross
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
-from ground_sim.vehicle.truth_rhs import SegmentDynamics
+from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
 
 Arr = NDArray[np.float64]
 
@@ -59,6 +60,8 @@ RTOL: float = 1e-11
 ATOL: Arr = np.array([1e-5] * 3 + [1e-8] * 3 + [1e-7] * 3 + [1e-10] * 3 + [1e-12] * 4 + [1e-12] * 3)
 _SCALE = np.array([DU_M] * 3 + [VU_MPS] * 3)
 _EPS = float(np.finfo(float).eps)
+_INV_ATOL = 1.0 / ATOL
+_MAX_STEPS = 1_000_000        # dop853 step limit per segment (a failure, reported, not a silent stop)
 _TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
 _IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
 
@@ -131,9 +134,8 @@ class Truth:
         self.cfg = cfg
         veh = cfg.vehicle
         self._mass = veh.mass_kg
-        self._inertia = veh.inertia_kgm2
-        self._inertia_inv = np.linalg.inv(veh.inertia_kgm2)
         self._moon = cfg.moon
+        self._body = ChaserBody(cfg.moon, veh.mass_kg, veh.inertia_kgm2)
         self.thrusters = ThrusterSet(veh.thrusters, np.random.default_rng(seed), ideal=cfg.ideal_thrusters)
         self.target_attitude = TargetLimitCycle(veh.target_attitude)
         self._t = 0.0
@@ -153,7 +155,7 @@ class Truth:
         kin = kinematics_from(xt[:3], xt[3:], a, jerk_m(xt[:3], xt[3:], a, prim), prim)
         w_lm = kin.omega_lm / TU_S
         delta = c.T @ cfg.rho_m
-        delta_dot = c.T @ (cfg.rho_dot_mps + np.cross(w_lm, cfg.rho_m))
+        delta_dot = c.T @ (cfg.rho_dot_mps + cross(w_lm, cfg.rho_m))
         q = quat.canonical(cfg.q_cl)
         w_ci = cfg.w_cl_rps + quat.dcm(q) @ (kin.omega_li / TU_S)
         return np.concatenate((cfg.target_state, delta, delta_dot, q, w_ci))
@@ -170,17 +172,54 @@ class Truth:
     def _segment(self, a: float, b: float, y: Arr, seg: Segment) -> tuple[float, Arr, str | None]:
         """Integrate one breakpoint-free segment; returns (t reached, state, impact event or None).
 
-        scipy's DOP853 stepped directly (solve_ivp's per-call and per-step bookkeeping cost more
-        than the right-hand side here); the impact events are located as solve_ivp does: a sign
-        change g >= 0 -> g <= 0 over a step, then brentq on the step's dense output.
+        Hairer's DOP853 as compiled in scipy (``scipy.integrate.ode``, "dop853"): the step loop runs in
+        compiled code, where scipy's Python ``DOP853`` class spends more per step than the 12 right-hand
+        side calls. It takes one scalar atol, so it integrates z / ATOL with atol = 1: the error test
+        |e| <= 1 + rtol |z / ATOL| is exactly the per-block |e_y| <= ATOL + rtol |y|. After every accepted
+        step the impact functions are checked; on a fall through zero that step is redone by
+        ``_impact`` (dense output and brentq, as solve_ivp locates events).
         """
-        dyn = SegmentDynamics(self._moon, self._mass, self._inertia, self._inertia_inv, seg)
+        dyn = SegmentDynamics(self._body, seg)
+        rhs = dyn.rhs
         # The segment variables make the forcing smooth enough that a whole segment is usually one step;
         # a rise/fall tail still couples into ω × Iω for a few T, so start those with 8 T.
         h0 = min(b - a, _TAIL_FIRST_STEP_T * seg.time_constant_s) if dyn.transient else b - a
-        solver = DOP853(dyn.rhs, a, y, b, rtol=self._rtol, atol=ATOL, max_step=self._max_step,
-                        first_step=min(h0, self._max_step))
-        g = _impact_functions(y)
+        last: list[Any] = [a, y, _impact_functions(y), False]   # last accepted step: t, z, g; crossed
+
+        def scaled(t: float, zs: Arr) -> Arr:
+            return rhs(t, zs * ATOL) * _INV_ATOL
+
+        def after_step(t: float, zs: Arr) -> int:
+            z = zs * ATOL
+            g = _impact_functions(z)
+            g0 = last[2]
+            if (g0[0] >= 0.0 and g[0] <= 0.0) or (g0[1] >= 0.0 and g[1] <= 0.0):
+                last[3] = True
+                return -1               # stop; last keeps the step's start
+            last[:3] = [t, z, g]
+            return 0
+
+        solver = ode(scaled).set_integrator("dop853", rtol=self._rtol, atol=1.0, nsteps=_MAX_STEPS,
+                                            max_step=0.0 if math.isinf(self._max_step) else self._max_step,
+                                            first_step=min(h0, self._max_step))
+        solver.set_solout(after_step)
+        solver.set_initial_value(y * _INV_ATOL, a)
+        zs = solver.integrate(b)
+        if not solver.successful():
+            raise RuntimeError(f"truth integration failed in [{a:.3f}, {b:.3f}] s: dop853 code "
+                               f"{solver.get_return_code()}")
+        if last[3]:
+            return self._impact(dyn, float(last[0]), last[1], b)
+        return b, dyn.to_state(b, zs * ATOL), None
+
+    def _impact(self, dyn: SegmentDynamics, t0: float, z0: Arr, b: float) -> tuple[float, Arr, str | None]:
+        """From t0 (before an impact function falls through zero) to the impact or to b.
+
+        scipy's DOP853 class, checking every step as solve_ivp does: on a sign change g >= 0 -> g <= 0,
+        brentq on the step's dense output; the earliest root wins.
+        """
+        solver = DOP853(dyn.rhs, t0, z0, b, rtol=self._rtol, atol=ATOL, max_step=self._max_step)
+        g = _impact_functions(z0)
         while solver.status == "running":
             msg = solver.step()
             if solver.status == "failed":
@@ -238,7 +277,7 @@ class Truth:
         c = kin.c_lm
         w_lm = kin.omega_lm / TU_S
         rho = c @ y[6:9]
-        rho_dot = c @ y[9:12] - np.cross(w_lm, rho)
+        rho_dot = c @ y[9:12] - cross(w_lm, rho)
         q_cl = quat.canonical(y[12:16])
         rcl = quat.dcm(q_cl)
         w_li = kin.omega_li / TU_S
@@ -249,7 +288,7 @@ class Truth:
         veh = self.cfg.vehicle
         rpc, rpt = veh.chaser_port_m, veh.target_port_m
         rho_pp = rho + rcl.T @ rpc - rtl.T @ rpt
-        rho_pp_dot = rho_dot + rcl.T @ np.cross(w_cl, rpc) - rtl.T @ np.cross(w_tl, rpt)
+        rho_pp_dot = rho_dot + rcl.T @ cross(w_cl, rpc) - rtl.T @ cross(w_tl, rpt)
         return TruthSnapshot(
             t_s=t, rho_m=rho, rho_dot_mps=rho_dot, range_m=float(np.linalg.norm(rho)), q_cl=q_cl,
             w_ci_body_rps=w_ci, w_cl_body_rps=w_cl, q_tl=q_tl, w_tl_body_rps=w_tl,
@@ -301,7 +340,7 @@ def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping
         where = f"{tp}.mean_anomaly_deg"
     if float(np.linalg.norm(xt[:3])) <= MOON_RADIUS_M:
         raise v.ConfigError(where, f"target position is inside the Moon (|r| = {np.linalg.norm(xt[:3]):.0f} m)")
-    if float(np.linalg.norm(np.cross(xt[:3], xt[3:]))) == 0.0:
+    if float(np.linalg.norm(cross(xt[:3], xt[3:]))) == 0.0:
         raise v.ConfigError(where, "target velocity is parallel to its position: the LVLH is undefined")
     cp = f"{path}.chaser"
     cn = v.mapping(v.get(root, "chaser", path), cp)

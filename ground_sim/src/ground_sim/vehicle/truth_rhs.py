@@ -65,21 +65,36 @@ def _floats3(v: Arr) -> tuple[float, float, float]:
     return float(v[0]), float(v[1]), float(v[2])
 
 
+class ChaserBody:
+    """The constants every segment needs, as floats, converted once per run."""
+
+    def __init__(self, moon: MoonOrbit, mass_kg: float, inertia: Arr, mu: float = MU) -> None:
+        self.moon = moon
+        self.mu = mu
+        self.inv_mass = 1.0 / mass_kg
+        self.inertia = inertia
+        self.inertia_inv = np.linalg.inv(inertia)
+        self.i_rows = tuple(_floats3(row) for row in inertia)
+        self.j_rows = tuple(_floats3(row) for row in self.inertia_inv)
+
+
 class SegmentDynamics:
     """The ODE ``ż = rhs(t, z)`` of one breakpoint-free segment (see module docstring), SI.
 
     ``z = y`` at the segment start; ``to_state(t, z)`` returns the physical state y at t.
     """
 
-    def __init__(self, moon: MoonOrbit, mass_kg: float, inertia: Arr, inertia_inv: Arr, seg: Segment,
-                 mu: float = MU) -> None:
+    def __init__(self, body: ChaserBody, seg: Segment) -> None:
         self.a = seg.a
         self.tc = seg.time_constant_s
-        k = inertia_inv @ seg.torque_b
-        self.k = _floats3(k)
-        self.f = _floats3(seg.force_b / mass_kg)
-        self.transient = self.tc > 0.0 and bool(np.any(seg.torque_b) or np.any(seg.force_b))
-        self.rhs = self._make_rhs(moon, mass_kg, inertia, inertia_inv, seg, mu)
+        nb = seg.torque_b.tolist()
+        fb = seg.force_b.tolist()
+        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = body.j_rows
+        self.k = (j00 * nb[0] + j01 * nb[1] + j02 * nb[2], j10 * nb[0] + j11 * nb[1] + j12 * nb[2],
+                  j20 * nb[0] + j21 * nb[1] + j22 * nb[2])                       # I⁻¹ N_B
+        self.f = (fb[0] * body.inv_mass, fb[1] * body.inv_mass, fb[2] * body.inv_mass)   # F_B / m
+        self.transient = self.tc > 0.0 and any(x != 0.0 for x in nb + fb)
+        self.rhs = self._make_rhs(body, seg)
 
     def _phi_psi(self, t: float) -> tuple[float, float]:
         """Φ(τ) = T(1 - e^(-τ/T)) and Ψ(τ) = T(τ - Φ), without cancellation in Φ."""
@@ -87,15 +102,15 @@ class SegmentDynamics:
         phi = -self.tc * math.expm1(-tau / self.tc)
         return phi, self.tc * (tau - phi)
 
-    def _make_rhs(self, moon: MoonOrbit, mass_kg: float, inertia: Arr, inertia_inv: Arr, seg: Segment,
-                  mu: float) -> Rhs:
-        moon_scalars = moon.scalars
+    def _make_rhs(self, body: ChaserBody, seg: Segment) -> Rhs:
+        moon_scalars = body.moon.scalars
+        mu = body.mu
         sqrt, cos, sin, expm1 = math.sqrt, math.cos, math.sin, math.expm1
-        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = (_floats3(row) for row in inertia)
-        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = (_floats3(row) for row in inertia_inv)
-        inv_m = 1.0 / mass_kg
-        fa0, fa1, fa2 = (x * inv_m for x in _floats3(seg.force_a))
-        na0, na1, na2 = _floats3(seg.torque_a)
+        (i00, i01, i02), (i10, i11, i12), (i20, i21, i22) = body.i_rows
+        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = body.j_rows
+        inv_m = body.inv_mass
+        fa0, fa1, fa2 = (x * inv_m for x in seg.force_a.tolist())
+        na0, na1, na2 = seg.torque_a.tolist()
         k0, k1, k2 = self.k
         kn = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
         inv_kn = 1.0 / kn if kn > 0.0 else 0.0

@@ -1,0 +1,22 @@
+# HP3 -> HP4 of [B21] §7: hold 100 m behind the Gateway on V-bar, then the fuel-optimal glideslope plan from
+# the precomputed LP table (ELERM transition matrices), then the SDRE to berthing; 6 h planned.
+name: final_approach_ideal
+description: HP3 hold, glideslope LP table, SDRE final approach and berthing
+seed: 5
+duration_s: 25200.0
+control_period_s: 0.5
+ideal: true
+vehicle: heracles_lae
+truth:
+  moon: {ecc: 0.0549, nu0_rad: 0.0}
+  target: {mean_anomaly_deg: 180.0}
+  chaser:
+    rho_m: [-100.0, 0.0, 0.0]
+    rho_dot_mps: [0.0, 0.0, 0.0]
+    q_cl: [1.0, 0.0, 0.0, 0.0]
+    w_cl_rps: [0.0, 0.0, 0.0]
+commands:
+  - {t_s: 60.0, command: GO}
+success:
+  kind: berthing
+  cone_range_m: 15.0

@@ -1,0 +1,23 @@
+# The whole approach of [B21] §7: HP0 (50.9 km) -> HP1 -> HP2 -> HP3 -> HP4 berthing, transfers of 40, 12,
+# 8 and 6 h, target on the 9:2 southern L2 NRHO with HP0 at mean anomaly 113 deg, non-ideal sensors and
+# thrusters. Two-impulse transfers from the ELERM transfer table, glideslope LP table, SDRE at the end.
+name: heracles_full_ideal
+description: "[B21] §7 hold-point sequence HP0 -> HP4, non-ideal"
+seed: 1
+duration_s: 252000.0       # 70 h: 66 h planned plus holds
+control_period_s: 0.5
+ideal: true
+vehicle: heracles_lae
+truth:
+  moon: {ecc: 0.0549, nu0_rad: 0.0}
+  target: {mean_anomaly_deg: 113.0}
+  chaser:
+    rho_m: [-50000.0, -7602.4, 5994.6]
+    rho_dot_mps: [0.0, 0.0, 0.0]
+    q_cl: [1.0, 0.0, 0.0, 0.0]
+    w_cl_rps: [0.0, 0.0, 0.0]
+commands:
+  - {t_s: 60.0, command: GO}
+success:
+  kind: berthing
+  cone_range_m: 15.0

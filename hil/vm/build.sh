@@ -15,6 +15,10 @@ out=${VM_BUILD_DIR:-$repo/build/vm}
 venv=$repo/.venv
 stdlib=/usr/lib/python3.11
 mkdir -p "$out"
+# One builder at a time (parallel run.sh calls share build/vm); running VMs keep
+# the images they opened, since every output is replaced by rename.
+exec 9>"$out/.build.lock"
+flock 9
 
 log() { echo "vm-build: $*" >&2; }
 die() { echo "vm-build: error: $*" >&2; exit 1; }
@@ -27,6 +31,7 @@ need mke2fs e2fsprogs
 need apt-get apt
 need xz xz-utils
 need readelf binutils
+need flock util-linux
 
 # Modules the guest needs, in the order they must be usable; their dependencies
 # are added from modules.dep. Names as modinfo spells them (- and _ are equal).

@@ -95,6 +95,16 @@ for p in $VM_TMP_BINDS; do
   mkdir -p "/mnt$p" && mount -o bind "/hosttmp${p#/tmp}" "/mnt$p" || die "bind $p"
 done
 
+# /usr (Debian 12: also /bin, /lib, /sbin) from a second, read-only 9p export
+# with the guest's page and dentry caches on: executables and shared libraries
+# are then read once per boot instead of once per exec, and ld.so's path
+# searches stay in the guest. The host's /usr is not expected to change while a
+# VM runs (no apt upgrade during a test run).
+if [ -n "$VM_USR_CACHE" ]; then
+  mount -t 9p -o "trans=virtio,version=9p2000.L,msize=512000,ro,cache=$VM_USR_CACHE" hostusr /mnt/usr ||
+    die "mount 9p hostusr"
+fi
+
 # Read-only ext4 images of the Python runtime (stdlib, .venv), each found by
 # its virtio-blk serial and mounted over the same absolute path it has on the
 # host: local block reads instead of thousands of 9p lookups per import.

@@ -8,7 +8,10 @@ set -u
 no() { echo "have-native-vcan: $*" >&2; exit 1; }
 
 [ "${HIL_FORCE_VM:-0}" != 1 ] || no "HIL_FORCE_VM=1 is set"
-py=$(command -v python3 || echo /usr/bin/python3)
+# Debian's interpreter first: a python3 earlier on PATH (pyenv shims) can be
+# a slow wrapper, and inside the VM only /usr is cached.
+py=/usr/bin/python3
+[ -x "$py" ] || py=$(command -v python3) || no "no python3 to test AF_CAN with"
 # The same check the simulator's python-can Bus needs: a CAN_RAW socket.
 err=$("$py" - 2>&1 <<'EOF'
 import socket

@@ -97,7 +97,16 @@ if [ -f "$out/venv.img" ] && [ "${VM_NO_IMAGES:-0}" != 1 ]; then
   drives+=(-drive "if=none,id=venv,file=${out//,/,,}/venv.img,format=raw,readonly=on"
     -device virtio-blk-pci,drive=venv,serial=venv)
 fi
+# passthrough keeps ownership and modes exactly; it needs root on the host.
+if [ "$(id -u)" -eq 0 ]; then sm=passthrough; else sm=none; fi
+# /usr over its own cached read-only 9p export (see guest-init.sh);
+# VM_USR_CACHE=none turns that off (benchmarks).
+usr_cache=${VM_USR_CACHE:-loose}
+case "$usr_cache" in none) usr_cache= ;; loose | fscache | mmap) ;; *) fail "VM_USR_CACHE: none, loose, fscache or mmap, got '$usr_cache'" ;; esac
+usr_share=()
+[ -z "$usr_cache" ] || usr_share=(-virtfs "local,path=/usr,mount_tag=hostusr,security_model=$sm,id=hu,multidevs=remap,readonly=on")
 {
+  printf "VM_USR_CACHE='%s'\n" "$usr_cache"
   printf 'VM_REPO=%s\n' "$repo"
   printf "VM_TMP_BINDS='%s'\n" "${tmp_binds[*]}"
   printf "VM_IMAGES='%s'\n" "$images"
@@ -129,8 +138,6 @@ if [ "$kvm" = 1 ]; then
 else
   accel=(-accel tcg,thread=multi -cpu "${VM_CPU:-max}")
 fi
-# passthrough keeps ownership and modes exactly; it needs root on the host.
-if [ "$(id -u)" -eq 0 ]; then sm=passthrough; else sm=none; fi
 chardev() { printf 'file,id=%s,path=%s' "$1" "${2//,/,,}"; }
 
 kernel=$out/vmlinux
@@ -153,7 +160,7 @@ timeout --kill-after=5 "$timeout_s" \
   -append "console=ttyS0 panic=-1 edd=off $kargs vm.ctl=$ctl" \
   -serial "file:$ctl/boot.log" \
   -virtfs "local,path=/,mount_tag=hostroot,security_model=$sm,id=hr,multidevs=remap" \
-  "${drives[@]}" \
+  "${usr_share[@]}" "${drives[@]}" \
   -device virtio-serial-pci,id=vser \
   -chardev "$(chardev vmout "$ctl/out.fifo")" -device virtserialport,chardev=vmout,name=vm.stdout \
   -chardev "$(chardev vmerr "$ctl/err.fifo")" -device virtserialport,chardev=vmerr,name=vm.stderr \

@@ -29,7 +29,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-import can
+_T_START = time.perf_counter()
+import can  # noqa: E402  (timed: python-can's own import is part of the cost)
+
+_T_CAN = time.perf_counter()
 
 IMPORT_STATEMENT = "import numpy, scipy.linalg, scipy.integrate, scipy.optimize, can, cantools"
 
@@ -136,11 +139,19 @@ def main(argv: list[str] | None = None) -> int:
         "env_token": os.environ.get("HIL_VM_TEST_TOKEN"),
         "fs": {p: mount_of(p) for p in ("/", "/tmp", "/dev/shm", sys.prefix, os.getcwd())},
     }
+    phases: dict[str, float] = {"import_can": _T_CAN - _T_START}
+    result["phases_s"] = phases
+    t = time.perf_counter()
     check = Path(__file__).resolve().with_name("have-native-vcan.sh")
     result["native_vcan_rc"] = subprocess.run([str(check)], check=False).returncode
+    phases["have_native_vcan"] = time.perf_counter() - t
+    t = time.perf_counter()
     result["bus"] = bus_check(args.out.resolve(), args.frames)
+    phases["bus_check"] = time.perf_counter() - t
     if args.roundtrips > 0:
+        t = time.perf_counter()
         result["python_can_roundtrips_per_s"] = roundtrip_rate(args.roundtrips)
+        phases["roundtrips"] = time.perf_counter() - t
     if not args.no_import:
         result["import_s"] = import_seconds()
     args.out.write_text(json.dumps(result, indent=1))

@@ -1,6 +1,7 @@
 // Unit and closed-loop tests: hold-point sequencer and guidance (gnc/guidance.h), flown in the
 // ground simulator's ELERM (tests/c/data/mission_harness.h).
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "check.h"
@@ -118,6 +119,8 @@ static void test_transfer_leg_in_elerm(void)
     CHECK(c.arrivals_ok == 1U && c.arrivals_missed == 0U && c.burns == 2U && c.legs_late == 0U);
     const double dv_table = gnc_v3_norm(gnc_xfer_legs[2].dv1_mps) + gnc_v3_norm(gnc_xfer_legs[2].dv2_mps);
     CHECK(fabs(dv_flown - dv_table) < 0.01 * dv_table);  // finite burns cost what the impulses do
+    printf("guidance: HP2->HP3 in the ELERM: arrival error %.3f m, %.2e m/s; dv %.5f m/s (table %.5f)\n",
+           gnc_v3_norm(e), gnc_v3_norm(&x[3]), dv_flown, dv_table);
     CHECK_DIGEST("guidance_leg2_arrival", x, 6U);
 }
 
@@ -154,6 +157,8 @@ static void test_glideslope_in_elerm(void)
     CHECK(worst_lateral < 0.5);  // stays on V-bar: far inside the 25 deg cone
     CHECK(gnc_guid_counters(&st).gls_nodes == p->node_count);
     CHECK(t - p->leg_epoch_s < p->duration_s + 60.0);
+    printf("guidance: glideslope HP3->hand-over in the ELERM: error %.3f m, %.2e m/s, max lateral %.3f m\n",
+           gnc_v3_norm(e), gnc_v3_norm(&x[3]), worst_lateral);
 }
 
 // Station keeping: into the box from an offset, bounded command, dead band at rest inside the box.

@@ -79,6 +79,56 @@ def _plot_dv(c: Columns, ax: plt.Axes) -> None:
     ax.set_title("Cumulative delta-v (integral of thrust acceleration)")
 
 
+# [B21] §7 hold points, LVLH [m] (HP4 is berthing at the target).
+HOLD_POINTS_M = {"HP0": (-50000.0, -7602.4, 5994.6), "HP1": (-11457.3, -7602.4, 5994.6),
+                 "HP2": (-900.3, -1909.7, 477.7), "HP3": (-100.0, 0.0, 0.0), "HP4": (0.0, 0.0, 0.0)}
+CONE_HALF_ANGLE_DEG = 25.0
+
+
+def _plot_trajectory(c: Columns, ax: plt.Axes, second: str) -> None:
+    """LVLH projection x-`second` of the true trajectory, hold points within its extent, the approach cone."""
+    x, y = c["rho_x_m"], c[f"rho_{second}_m"]
+    ax.plot(x, y, lw=1.2, label="chaser (truth)")
+    if _has(c, "nav_x_m", f"nav_{second}_m"):
+        ok = np.isfinite(c["nav_x_m"])
+        ax.plot(c["nav_x_m"][ok], c[f"nav_{second}_m"][ok], lw=0.6, alpha=0.7, label="flight estimate")
+    ax.plot(x[:1], y[:1], "go", ms=5, label="start")
+    ax.plot(x[-1:], y[-1:], "rs", ms=5, label="end")
+    span = max(float(np.max(np.abs(x))), float(np.max(np.abs(y))), 1.0) * 1.15
+    k = 1 if second == "y" else 2
+    for name, hp in HOLD_POINTS_M.items():
+        if abs(hp[0]) <= span and abs(hp[k]) <= span:
+            ax.plot(hp[0], hp[k], "k^", ms=6)
+            ax.annotate(name, (hp[0], hp[k]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    t = np.tan(np.radians(CONE_HALF_ANGLE_DEG))
+    ax.plot([-span, 0.0, -span], [span * t, 0.0, -span * t], "r--", lw=0.8, label="25° approach cone")
+    ax.set_xlabel("x = V-bar [m]")
+    ax.set_ylabel(f"{second} = {'-H' if second == 'y' else 'R-bar'} [m]")
+    ax.set_title(f"LVLH trajectory, x-{second} projection")
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def _plot_range_rate(c: Columns, ax: plt.Axes) -> None:
+    rr = (c["rho_x_m"] * c["v_x_mps"] + c["rho_y_m"] * c["v_y_mps"] + c["rho_z_m"] * c["v_z_mps"]) \
+        / np.maximum(c["range_m"], 1e-9)
+    ax.plot(c["t_s"], rr, label="range rate")
+    ax.set_ylabel("range rate [m/s]")
+    ax.set_title("Range rate")
+
+
+def _plot_sdre_iter(c: Columns, ax: plt.Axes) -> None:
+    it = np.where(c["sdre_iter"] >= 0, c["sdre_iter"], np.nan)
+    ax.plot(c["t_s"], it, ".", ms=2, label="Newton-Kleinman iterations")
+    ax.set_ylabel("iterations / cycle")
+    ax.set_title("SDRE solver iterations (flight status)")
+
+
+def _plot_mode(c: Columns, ax: plt.Axes) -> None:
+    ax.step(c["t_s"], c["mode"], where="post", label="mode")
+    ax.set_yticks(range(8), ["INIT", "HOLD", "TRANSFER", "GLIDESLOPE", "FINAL", "SAFE", "BERTHED", "ATTITUDE"])
+    ax.set_title("GNC mode (flight status)")
+
+
 def _plot_cycle_time(c: Columns, ax: plt.Axes) -> None:
     ax.plot(c["cycle"], c["cycle_time_us"], ".", ms=2, label="GNC cycle")
     ax.set_xlabel("cycle")
@@ -87,11 +137,16 @@ def _plot_cycle_time(c: Columns, ax: plt.Axes) -> None:
 
 
 PLOTS: list[tuple[str, tuple[str, ...], Callable[[Columns, plt.Axes], None], str]] = [
+    ("trajectory_xz.png", ("rho_x_m", "rho_z_m"), lambda c, ax: _plot_trajectory(c, ax, "z"), "telemetry"),
+    ("trajectory_xy.png", ("rho_x_m", "rho_y_m"), lambda c, ax: _plot_trajectory(c, ax, "y"), "telemetry"),
+    ("mode.png", ("t_s", "mode"), _plot_mode, "telemetry"),
     ("attitude_error.png", ("t_s", "att_err_deg"), _plot_attitude_error, "telemetry"),
     ("rates.png", ("t_s", "w_x_rps", "w_y_rps", "w_z_rps"), _plot_rates, "telemetry"),
     ("torque.png", ("t_s", "torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm"), _plot_torque, "telemetry"),
     ("thruster_duty.png", ("t_s",) + tuple(f"t_on_{j}_s" for j in range(16)), _plot_duty, "telemetry"),
     ("range.png", ("t_s", "range_m"), _plot_range, "telemetry"),
+    ("range_rate.png", ("t_s", "range_m", "v_x_mps", "v_y_mps", "v_z_mps"), _plot_range_rate, "telemetry"),
+    ("sdre_iterations.png", ("t_s", "sdre_iter"), _plot_sdre_iter, "telemetry"),
     ("delta_v.png", ("t_s", "dv_cum_mps"), _plot_dv, "telemetry"),
     ("cycle_time.png", ("cycle", "cycle_time_us"), _plot_cycle_time, "timing"),
 ]

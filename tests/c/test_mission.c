@@ -380,6 +380,54 @@ static void test_commands_and_solver_fault(void)
     CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SOLVER);
 }
 
+// Far range: two hours at HP0 with ISL-class noise (1.5 km per axis). The filter converges, the hold
+// is declared arrived, and station keeping does not chase the noise (the box and dead band widen
+// with the filter's sigma).
+static void test_far_hold_with_isl_noise(void)
+{
+    gnc_mission_config_default(&cfg);
+    cfg.modes.auto_sequence = false;
+    reset_ok(&st);
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[0], 0.0);
+    s.x[0] += 2500.0;  // 2.5 km off HP0: outside the 1 km box, so station keeping must act
+    gnc_mission_input_t in;
+    gnc_mission_output_t out;
+    double dv = 0.0;
+    double worst_off = 0.0;
+    for (unsigned k = 0U; k < 14400U; k++) {
+        sim_measure(&s, &in);
+        const double r = gnc_v3_norm(s.x);
+        double sp;
+        double sv;
+        gnc_nav_sigma(&cfg.nav.suite[GNC_SUITE_ISL], r, &sp, &sv);
+        for (size_t i = 0U; i < 3U; i++) {  // ISL-class noise instead of the WAC's
+            in.rel.rho_m[i] = s.x[i] + sp * mh_normal(&s.rng);
+            in.rel.rho_dot_mps[i] = s.x[3U + i] + sv * mh_normal(&s.rng);
+        }
+        in.rel.suite = (uint8_t)GNC_SUITE_ISL;
+        in.tgt_att_valid = false;
+        gnc_mission_update(&cfg, &st, &in, &out);
+        dv += gnc_v3_norm(out.accel_lvlh_mps2) * DT;
+        double e[3];
+        gnc_v3_sub(s.x, cfg.guid.hp_m[0], e);
+        worst_off = fmax(worst_off, gnc_v3_norm(e));
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD && out.hp_index == 0U);
+    CHECK(st.guid_prev.at_hp_arrived);
+    CHECK(sqrt(out.nav_p_diag[0]) < 60.0 && sqrt(out.nav_p_diag[3]) < 0.05);
+    double e[3];
+    gnc_v3_sub(out.nav_x, s.x, e);
+    CHECK(gnc_v3_norm(e) < 4.0 * sqrt(out.nav_p_diag[0] + out.nav_p_diag[1] + out.nav_p_diag[2]));
+    CHECK(dv > 0.01 && dv < 1.2);  // one correction (0.5 m/s each way at most), no chasing of the noise
+    gnc_v3_sub(s.x, cfg.guid.hp_m[0], e);
+    CHECK(gnc_v3_norm(e) < 1500.0);  // back inside the box (+ 3 sigma)
+    CHECK(worst_off < 2600.0);
+    printf("mission: 2 h hold at HP0 with ISL noise: sigma %.1f m, %.4f m/s; dv %.4f m/s; max offset %.0f m\n",
+           sqrt(out.nav_p_diag[0]), sqrt(out.nav_p_diag[3]), dv, worst_off);
+}
+
 static void test_reset_and_config(void)
 {
     gnc_mission_config_default(&cfg);
@@ -402,4 +450,5 @@ void suite_mission(void)
     RUN_TEST(test_bad_inputs_never_reach_thrusters);
     RUN_TEST(test_sensor_loss_paths);
     RUN_TEST(test_commands_and_solver_fault);
+    RUN_TEST(test_far_hold_with_isl_noise);
 }

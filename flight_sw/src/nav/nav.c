@@ -461,7 +461,8 @@ void gnc_nav_update(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_
         (void)memcpy(st->p_good, st->p, sizeof(st->p));
     }
     st->counters.rejects[pr] += (pr != GNC_NAV_REJ_NONE) ? 1U : 0U;
-    st->counters.rejects[vr] += (vr != GNC_NAV_REJ_NONE) ? 1U : 0U;
+    // the velocity is examined only with an accepted position: count its rejection only then
+    st->counters.rejects[vr] += ((pr == GNC_NAV_REJ_NONE) && (vr != GNC_NAV_REJ_NONE)) ? 1U : 0U;
     out->pos_reject = pr;
     out->vel_reject = vr;
     out->bad_input = is_bad(pr) || is_bad(vr) || !time_ok;

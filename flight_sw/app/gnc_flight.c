@@ -1,6 +1,7 @@
 // gnc_flight: the GNC flight process on a SocketCAN interface.
 //
 //   gnc_flight --iface vcan0 [--lockstep | --realtime] [--period 0.5] [--max-cycles N]
+//              [--start-mode init|final]
 //
 // Lockstep (default): block on the socket; every accepted GND_TICK runs exactly one GNC cycle
 // and its frames are sent at once (GNC_STATUS last, echoing the tick's cycle index).
@@ -10,7 +11,10 @@
 // Prints "gnc_flight: ready ..." on stderr once the socket is bound; on SIGINT/SIGTERM (or after
 // --max-cycles) prints one JSON summary line on stdout and exits 0. Exit 1: the interface is
 // missing, down or AF_CAN is unsupported (one clear line on stderr); exit 2: bad options.
-// Memory: everything is static; nothing is allocated after start-up.
+// The node runs the mission GNC cycle (gnc/node.h); --start-mode final starts the final approach
+// (SDRE) from the first usable estimate instead of holding at the nearest hold point.
+// Memory: everything is static (the node, and the SuiteSparse arena inside node.c); nothing is
+// allocated after start-up.
 #define _DEFAULT_SOURCE 1
 
 #include <errno.h>
@@ -33,6 +37,7 @@ typedef struct {
     int realtime;
     double period_s;
     unsigned long max_cycles;  // 0: unlimited
+    uint8_t start_mode;        // GNC_MODE_INIT or GNC_MODE_FINAL
 } options_t;
 
 typedef struct {
@@ -58,11 +63,14 @@ static void on_signal(int sig)
 static void usage(FILE *to)
 {
     (void)fprintf(to, "usage: gnc_flight --iface NAME [--lockstep | --realtime] [--period SECONDS] [--max-cycles N]\n"
+                      "                  [--start-mode init|final]\n"
                       "  --iface NAME      SocketCAN interface (e.g. vcan0), required\n"
                       "  --lockstep        one GNC cycle per received GND_TICK (default)\n"
                       "  --realtime        one GNC cycle per period of an own CLOCK_MONOTONIC timer\n"
                       "  --period SECONDS  control period, 0 < T <= 1.0238 (default 0.5)\n"
-                      "  --max-cycles N    exit after N cycles (default: run until SIGINT/SIGTERM)\n");
+                      "  --max-cycles N    exit after N cycles (default: run until SIGINT/SIGTERM)\n"
+                      "  --start-mode M    init: hold at the nearest hold point once navigated (default);\n"
+                      "                    final: start the final approach (SDRE) directly\n");
 }
 
 static int bad_option(const char *what, const char *value)
@@ -77,6 +85,7 @@ static int parse(int argc, char **argv, options_t *o)
 {
     memset(o, 0, sizeof *o);
     o->period_s = 0.5;
+    o->start_mode = (uint8_t)GNC_MODE_INIT;
     int modes = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -90,7 +99,8 @@ static int parse(int argc, char **argv, options_t *o)
         } else if (strcmp(a, "--realtime") == 0) {
             o->realtime = 1;
             modes++;
-        } else if ((strcmp(a, "--iface") == 0) || (strcmp(a, "--period") == 0) || (strcmp(a, "--max-cycles") == 0)) {
+        } else if ((strcmp(a, "--iface") == 0) || (strcmp(a, "--period") == 0) || (strcmp(a, "--max-cycles") == 0) ||
+                   (strcmp(a, "--start-mode") == 0)) {
             if (v == NULL) {
                 return bad_option("missing value for", a);
             }
@@ -102,6 +112,14 @@ static int parse(int argc, char **argv, options_t *o)
                     return bad_option("--iface needs an interface name of 1..15 characters, got", v);
                 }
                 o->iface = v;
+            } else if (strcmp(a, "--start-mode") == 0) {
+                if (strcmp(v, "init") == 0) {
+                    o->start_mode = (uint8_t)GNC_MODE_INIT;
+                } else if (strcmp(v, "final") == 0) {
+                    o->start_mode = (uint8_t)GNC_MODE_FINAL;
+                } else {
+                    return bad_option("--start-mode must be init or final, got", v);
+                }
             } else if (strcmp(a, "--period") == 0) {
                 o->period_s = strtod(v, &end);
                 if ((errno != 0) || (end == v) || (*end != '\0') || !(o->period_s > 0.0) || (o->period_s > 1.0238)) {
@@ -223,13 +241,15 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  "\"rejects\":{\"crc\":%u,\"counter\":%u,\"dlc\":%u,\"stale\":%u,\"unknown_id\":%u},"
                  "\"deadline_misses\":%u,\"timer_overruns\":%u,\"long_cycles\":%u,\"missing_ticks\":%u,"
                  "\"extra_ticks\":%u,\"tx_errors\":%u,\"rx_errors\":%u,\"rx_nonstd\":%u,\"tx_nan\":%u,"
-                 "\"tx_saturated\":%u,\"attitude_invalid\":%u,"
+                 "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"eph_sets\":%u,"
+                 "\"eph_partial_dropped\":%u,\"eph_repeats\":%u,\"commands\":%u,\"mission_unavailable\":%u,"
                  "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u}}\n",
                  o->realtime ? "realtime" : "lockstep", can_if.name, o->period_s, why, c.cycles, can_if.tx_frames,
                  can_if.rx_frames, c.rx_accepted, c.rx_ignored, c.rx_bad_value, c.rej_crc, c.rej_counter, c.rej_dlc,
                  c.rej_stale, c.rej_unknown_id, t->deadline_misses, t->overruns, t->long_cycles, c.missing_ticks,
                  c.extra_ticks, can_if.tx_errors, can_if.rx_errors, can_if.rx_nonstd, c.tx_nan, c.tx_saturated,
-                 c.attitude_invalid, (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
+                 c.attitude_invalid, (o->start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", c.eph_sets,
+                 c.eph_partial_dropped, c.eph_repeats, c.commands, c.mission_unavailable, (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
                  (unsigned long long)gnc_cycle_stats_percentile(&stats, 99.0), (unsigned long long)stats.max_us,
                  stats.count);
     (void)fflush(stdout);
@@ -246,9 +266,20 @@ int main(int argc, char **argv)
     gnc_node_config_t cfg;
     gnc_node_default_config(&cfg);
     cfg.alloc.pwm_period_s = o.period_s;  // the control period is the PWM period
-    cfg.attitude.dt_s = o.period_s;
+    cfg.mission.att.dt_s = o.period_s;
+    cfg.mission.guid.dt_s = o.period_s;
     if (!gnc_node_init(&node, &cfg)) {
-        (void)fprintf(stderr, "gnc_flight: the node rejected its configuration (period %g s)\n", o.period_s);
+        gnc_node_counters_t c;
+        gnc_node_get_counters(&node, &c);
+        if (c.config_rejected != 0U) {
+            (void)fprintf(stderr, "gnc_flight: the node rejected its configuration (period %g s)\n", o.period_s);
+            return 2;
+        }
+        (void)fprintf(stderr, "gnc_flight: the mission could not be reset (SuiteSparse arena too small)\n");
+        return 1;
+    }
+    if (!gnc_node_set_start_mode(&node, o.start_mode)) {
+        (void)fprintf(stderr, "gnc_flight: the node refused start mode %u\n", (unsigned)o.start_mode);
         return 2;
     }
     gnc_cycle_stats_reset(&stats);
@@ -267,8 +298,9 @@ int main(int argc, char **argv)
         gnc_can_close(&can_if);
         return 1;
     }
-    (void)fprintf(stderr, "gnc_flight: ready on %s (%s, period %g s, node %zu bytes)\n", o.iface,
-                  o.realtime ? "realtime" : "lockstep", o.period_s, gnc_node_sizeof());
+    (void)fprintf(stderr, "gnc_flight: ready on %s (%s, period %g s, start mode %s, node %zu bytes)\n", o.iface,
+                  o.realtime ? "realtime" : "lockstep", o.period_s,
+                  (o.start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", gnc_node_sizeof());
     timing_t t;
     memset(&t, 0, sizeof t);
     const int rc = loop(&o, &t);

@@ -9,7 +9,7 @@
 #include "io/generated/gnc_icd.h"
 
 typedef struct {
-    uint8_t counter[8];  // per ID 0x100..0x107
+    uint8_t counter[12];  // per ID 0x100..0x10B
 } ground_tx_t;
 
 static gnc_frame_t ground_finish(ground_tx_t *g, uint32_t id, gnc_frame_t f)
@@ -112,6 +112,93 @@ static void ground_sensors(ground_tx_t *g, const double rho[3], const double v[3
     out[3] = ground_att(g, GNC_ICD_SNS_ATT_FRAME_ID, qv);
     out[4] = ground_rate(g, w);
     out[5] = ground_att(g, GNC_ICD_SNS_TGT_ATT_FRAME_ID, zero);
+}
+
+static gnc_frame_t ground_cmd(ground_tx_t *g, uint8_t command, uint8_t seq)
+{
+    struct gnc_icd_gnd_cmd_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.command = command;
+    m.seq = seq;
+    (void)gnc_icd_gnd_cmd_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_CMD_FRAME_ID, f);
+}
+
+/// One target ephemeris as the ground uplinks it (LVLH, SI): omega_l/i, its rate, |r| of the
+/// target from the Moon, the Earth w.r.t. the Moon.
+typedef struct {
+    double w[3];
+    double wdot[3];
+    double r;
+    double earth[3];
+} ground_eph_t;
+
+/// A plausible NRHO ephemeris (near apolune): slow LVLH rotation about -H.
+static const ground_eph_t GROUND_EPH_NRHO = {{0.0, -2.0e-5, 1.0e-7}, {0.0, 1.0e-9, 0.0}, 6.5e7, {2.0e8, 1.0e7, -3.3e8}};
+
+static gnc_frame_t ground_eph_w(ground_tx_t *g, const ground_eph_t *e, uint8_t set)
+{
+    struct gnc_icd_gnd_eph_w_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.w_x = gnc_icd_gnd_eph_w_w_x_encode(e->w[0]);
+    m.w_y = gnc_icd_gnd_eph_w_w_y_encode(e->w[1]);
+    m.w_z = gnc_icd_gnd_eph_w_w_z_encode(e->w[2]);
+    m.set = set;
+    (void)gnc_icd_gnd_eph_w_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_EPH_W_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_eph_wdot(ground_tx_t *g, const ground_eph_t *e, uint8_t set)
+{
+    struct gnc_icd_gnd_eph_wdot_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.wdot_x = gnc_icd_gnd_eph_wdot_wdot_x_encode(e->wdot[0]);
+    m.wdot_y = gnc_icd_gnd_eph_wdot_wdot_y_encode(e->wdot[1]);
+    m.wdot_z = gnc_icd_gnd_eph_wdot_wdot_z_encode(e->wdot[2]);
+    m.set = set;
+    (void)gnc_icd_gnd_eph_wdot_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_EPH_WDOT_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_eph_r(ground_tx_t *g, const ground_eph_t *e, uint8_t set)
+{
+    struct gnc_icd_gnd_eph_r_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.r_target = gnc_icd_gnd_eph_r_r_target_encode(e->r);
+    m.set = set;
+    (void)gnc_icd_gnd_eph_r_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_EPH_R_FRAME_ID, f);
+}
+
+static gnc_frame_t ground_eph_e(ground_tx_t *g, const ground_eph_t *e, uint8_t set)
+{
+    struct gnc_icd_gnd_eph_e_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.earth_x = gnc_icd_gnd_eph_e_earth_x_encode(e->earth[0]);
+    m.earth_y = gnc_icd_gnd_eph_e_earth_y_encode(e->earth[1]);
+    m.earth_z = gnc_icd_gnd_eph_e_earth_z_encode(e->earth[2]);
+    m.set = set;
+    (void)gnc_icd_gnd_eph_e_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_GND_EPH_E_FRAME_ID, f);
+}
+
+/// The four frames of one ephemeris set, in ICD order.
+static void ground_eph_set(ground_tx_t *g, const ground_eph_t *e, uint8_t set, gnc_frame_t out[4])
+{
+    out[0] = ground_eph_w(g, e, set);
+    out[1] = ground_eph_wdot(g, e, set);
+    out[2] = ground_eph_r(g, e, set);
+    out[3] = ground_eph_e(g, e, set);
 }
 
 #endif

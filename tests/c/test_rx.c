@@ -132,8 +132,141 @@ static void test_validity_flags_and_impossible_attitudes(void)
     CHECK_NEAR(rx.latest.q_c_l[2], QV[1], 2e-5);
 }
 
+static void feed(gnc_rx_t *rx, const gnc_frame_t *f, size_t n, gnc_rx_result_t expect)
+{
+    for (size_t i = 0U; i < n; i++) {
+        CHECK(gnc_rx_frame(rx, &f[i]) == expect);
+    }
+}
+
+static void check_eph_near(const gnc_ephem_t *e, const ground_eph_t *g)
+{
+    for (unsigned i = 0U; i < 3U; i++) {
+        CHECK_NEAR(e->omega_li_radps[i], g->w[i], 1e-8);        // half of 2e-8 rad/s
+        CHECK_NEAR(e->omega_li_dot_radps2[i], g->wdot[i], 4e-12);
+        CHECK_NEAR(e->r_earth_moon_m[i], g->earth[i], 8000.0);
+    }
+    // The target is at [0, 0, -r] from the Moon in its LVLH (z = R-bar, towards the Moon).
+    CHECK(e->r_target_moon_m[0] == 0.0 && e->r_target_moon_m[1] == 0.0);
+    CHECK_NEAR(e->r_target_moon_m[2], -g->r, 1.0);
+}
+
+static void test_ephemeris_set_assembly(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    gnc_meas_t m;
+    gnc_frame_t e[4];
+    // A complete set: fresh for exactly one snapshot, then held (the mission ages it).
+    ground_eph_set(&g, &GROUND_EPH_NRHO, 3U, e);
+    feed(&rx, e, 4U, GNC_RX_ACCEPTED);
+    feed_cycle(&rx, &g, 0U);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.ephem_fresh && m.have_ephem && m.ephem_set == 3U && rx.eph_sets == 1U);
+    check_eph_near(&m.ephem, &GROUND_EPH_NRHO);
+    CHECK(rx.rejects.stale == 0U);
+    feed_cycle(&rx, &g, 1U);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && m.have_ephem && m.ephem_set == 3U);
+    CHECK(rx.rejects.stale == 0U);  // the low-rate ephemeris is never stale-checked
+    // An incomplete set (three parts of set 4) is not delivered; the fourth part in a later cycle
+    // completes it.
+    ground_eph_t moved = GROUND_EPH_NRHO;
+    moved.r = 7.0e7;
+    moved.w[1] = -1.0e-5;
+    ground_eph_set(&g, &moved, 4U, e);
+    feed(&rx, e, 3U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && m.ephem_set == 3U);
+    check_eph_near(&m.ephem, &GROUND_EPH_NRHO);
+    feed(&rx, &e[3], 1U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.ephem_fresh && m.ephem_set == 4U && rx.eph_sets == 2U);
+    check_eph_near(&m.ephem, &moved);
+    // The same set id complete again: a repeat, not fresh again.
+    ground_eph_set(&g, &moved, 4U, e);
+    feed(&rx, e, 4U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && rx.eph_repeats == 1U && rx.eph_sets == 2U);
+}
+
+static void test_ephemeris_mixed_sets_never_combine(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    ground_eph_t a = GROUND_EPH_NRHO;
+    ground_eph_t b = GROUND_EPH_NRHO;
+    b.r = 3.0e6;
+    b.earth[2] = -3.9e8;
+    // W and WDOT of set 5, then R and E of set 6: all four kinds arrived, but of two sets.
+    // (Frames are built in the order they are sent: each ID's rolling counter must advance.)
+    gnc_frame_t f[4];
+    f[0] = ground_eph_w(&g, &a, 5U);
+    f[1] = ground_eph_wdot(&g, &a, 5U);
+    f[2] = ground_eph_r(&g, &b, 6U);
+    f[3] = ground_eph_e(&g, &b, 6U);
+    feed(&rx, f, 4U, GNC_RX_ACCEPTED);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && !m.have_ephem && rx.eph_sets == 0U && rx.eph_partial_dropped == 1U);
+    // The late parts of set 5 do not complete anything either (set 6 was newer; 5 restarts).
+    f[2] = ground_eph_r(&g, &a, 5U);
+    f[3] = ground_eph_e(&g, &a, 5U);
+    feed(&rx, &f[2], 2U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && rx.eph_partial_dropped == 2U);
+    // A whole set 7 goes through, with its own values only.
+    gnc_frame_t fb[4];
+    ground_eph_set(&g, &b, 7U, fb);
+    feed(&rx, fb, 4U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.ephem_fresh && m.ephem_set == 7U && rx.eph_partial_dropped == 3U);
+    check_eph_near(&m.ephem, &b);
+    // A corrupted part is rejected and the set stays incomplete.
+    gnc_frame_t fa[4];
+    ground_eph_set(&g, &a, 8U, fa);
+    fa[1].data[0] ^= 0x10U;
+    feed(&rx, fa, 1U, GNC_RX_ACCEPTED);
+    CHECK(gnc_rx_frame(&rx, &fa[1]) == GNC_RX_REJECTED);
+    feed(&rx, &fa[2], 2U, GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.ephem_fresh && m.ephem_set == 7U && rx.rejects.crc == 1U);
+    check_eph_near(&m.ephem, &b);
+}
+
+static void test_ground_command_is_an_event(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    feed_cycle(&rx, &g, 0U);
+    const gnc_frame_t c = ground_cmd(&g, 1U, 42U);
+    CHECK(gnc_rx_frame(&rx, &c) == GNC_RX_ACCEPTED);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.command_new && m.command == 1U && m.command_seq == 42U && rx.commands == 1U);
+    feed_cycle(&rx, &g, 1U);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.command_new && rx.rejects.stale == 0U);  // an event frame is never stale
+    // Two in one cycle: the latest wins (the mode manager de-duplicates by seq).
+    const gnc_frame_t c2 = ground_cmd(&g, 2U, 43U);
+    const gnc_frame_t c3 = ground_cmd(&g, 3U, 44U);
+    CHECK(gnc_rx_frame(&rx, &c2) == GNC_RX_ACCEPTED && gnc_rx_frame(&rx, &c3) == GNC_RX_ACCEPTED);
+    CHECK(gnc_rx_frame(&rx, &c3) == GNC_RX_REJECTED);  // a replayed frame: counter reject
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.command_new && m.command == 3U && m.command_seq == 44U && rx.commands == 3U);
+}
+
 void suite_rx(void)
 {
+    RUN_TEST(test_ephemeris_set_assembly);
+    RUN_TEST(test_ephemeris_mixed_sets_never_combine);
+    RUN_TEST(test_ground_command_is_an_event);
     RUN_TEST(test_decodes_measurements_within_resolution);
     RUN_TEST(test_each_reject_kind_is_counted_and_dropped);
     RUN_TEST(test_stale_frames_counted_once_per_kind_per_cycle);

@@ -69,6 +69,10 @@ def test_missing_interface_names_it() -> None:
         (("--iface", "vcan0", "--max-cycles", "-3"), "--max-cycles"),
         (("--iface", "vcan0", "--max-cycles", "ten"), "--max-cycles"),
         (("--iface", "a_name_far_too_long_for_linux"), "--iface"),
+        (("--iface", "vcan0", "--start-mode"), "missing value for: --start-mode"),
+        (("--iface", "vcan0", "--start-mode", "hold"), "--start-mode must be init or final"),
+        (("--iface", "vcan0", "--start-mode", "FINAL"), "--start-mode must be init or final"),
+        (("--iface", "vcan0", "--start-mode", ""), "--start-mode must be init or final"),
     ],
 )
 def test_bad_options_exit_2_with_usage(args: tuple[str, ...], complaint: str) -> None:
@@ -84,3 +88,19 @@ def test_help_goes_to_stdout_and_succeeds() -> None:
     assert r.returncode == 0
     assert r.stdout.startswith("usage: gnc_flight")
     assert "--realtime" in r.stdout and "--max-cycles" in r.stdout
+
+
+@pytest.mark.parametrize("mode", ["init", "final"])
+def test_start_mode_is_accepted_and_reaches_the_bus_error(mode: str) -> None:
+    # A valid start mode passes option parsing and node set-up (the mission reset, the start mode):
+    # the process then stops at the missing interface, on any host.
+    r = _run("--iface", "gncnosuch7", "--start-mode", mode)
+    assert r.returncode == 1, r.stderr
+    assert "usage" not in r.stderr and "gncnosuch7" in r.stderr
+    assert r.stdout == ""
+
+
+def test_help_lists_the_start_mode() -> None:
+    r = _run("--help")
+    assert r.returncode == 0
+    assert "--start-mode" in r.stdout and "init" in r.stdout and "final" in r.stdout

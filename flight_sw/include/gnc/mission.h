@@ -152,6 +152,11 @@ typedef enum {
 /// Resets every module (mode INIT). The only call that allocates (from the installed arena).
 gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st);
 
+/// Start mode (see gnc_modes_set_start): GNC_MODE_INIT (default: INIT -> HOLD at the nearest hold
+/// point) or GNC_MODE_FINAL (INIT -> FINAL: the SDRE from the first usable estimate). Call after
+/// gnc_mission_reset() and before the first gnc_mission_update(); false otherwise or for other modes.
+bool gnc_mission_set_start_mode(gnc_mission_state_t *st, uint8_t mode);
+
 /// One GNC cycle. `cfg` must be the one given to gnc_mission_reset().
 void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                         gnc_mission_output_t *out);

@@ -148,6 +148,7 @@ typedef struct {
     uint32_t cone_streak;
     double nav_bad_since_s;       ///< time the estimate became unusable (NaN while usable)
     double att_bad_since_s;
+    bool start_final;             ///< INIT leaves to FINAL instead of HOLD (gnc_modes_set_start)
     gnc_modes_counters_t counters;
 } gnc_modes_state_t;
 
@@ -161,6 +162,13 @@ bool gnc_modes_config_ok(const gnc_modes_config_t *cfg);
 
 /// Mode INIT, counters cleared.
 void gnc_modes_reset(gnc_modes_state_t *st);
+
+/// Start mode (integration, for the node's --start-mode): where INIT goes once the estimate and
+/// the attitude are usable. GNC_MODE_INIT (the default after reset): HOLD at the nearest hold point.
+/// GNC_MODE_FINAL: straight to FINAL (SDRE), for scenarios that begin inside the approach corridor.
+/// Call after gnc_modes_reset() and before the first update; false (nothing changed) for any other
+/// mode or if the manager has already left INIT.
+bool gnc_modes_set_start(gnc_modes_state_t *st, gnc_mode_t start);
 
 /// One cycle. `cfg` must pass gnc_modes_config_ok (asserted).
 void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, const gnc_modes_input_t *in,

@@ -3,10 +3,11 @@
 /// SocketCAN) and SIL (build/host/lib/libgnc_sil.so, called from Python with ctypes).
 ///
 /// Use:
-///   gnc_node_init(node, NULL);                     // once; NULL = the default configuration
+///   gnc_node_init(node, NULL);                     // NULL = the default configuration
+///   gnc_node_set_start_mode(node, GNC_MODE_FINAL); // optional, before the first cycle
 ///   for each received frame:
 ///       if (gnc_node_receive(node, &frame) == GNC_RX_TICK) {     // lockstep: one cycle per tick
-///           n = gnc_node_cycle(node, out, cap);    // THR_A..D, TLM_*, GNC_STATUS last
+///           n = gnc_node_cycle(node, out, cap);    // GNC_TX_FRAMES frames, GNC_STATUS last
 ///           send out[0..n-1];
 ///       }
 /// In real time the platform calls gnc_node_cycle from its own timer instead, on the latest
@@ -14,10 +15,25 @@
 /// The node never reads a clock: time comes from the tick, and the platform hands over its own
 /// timing with gnc_node_set_timing (sent in GNC_TLM_TIMING). Same frames in, same bytes out.
 ///
-/// The struct is public so C callers can allocate it statically; Python allocates
-/// gnc_node_sizeof() bytes and treats it as opaque. No heap, no callbacks.
-/// Today the mode is ATTITUDE (target pointing on the measured relative position); translation
-/// guidance, SDRE and the mode manager plug in behind gnc_node_cycle (see node.c, step_gnc).
+/// Each cycle: the receiver's snapshot (gnc/rx.h: sensors with validity and freshness, the latest
+/// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
+/// mode manager, guidance, SDRE in FINAL, attitude PID) -> body force and torque -> LUT allocation
+/// (gnc/alloc.h) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
+/// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY/_Z/_VEL/_SIG, GNC_STATUS.
+///
+/// Memory. The struct is public so C callers can allocate it statically; Python allocates
+/// gnc_node_sizeof() bytes (zeroed) and treats it as opaque. It holds the mission state, whose
+/// SDRE solver keeps KLU objects in the SuiteSparse arena (gnc/arena.h). node.c owns a static arena
+/// of GNC_NODE_ARENA_BYTES and installs it on the first gnc_node_init of the process, unless an
+/// arena is already installed (the SuiteSparse hooks are process-global and take one arena only:
+/// the unit tests install theirs first), in which case that one is used. Only gnc_node_init
+/// allocates (once per init, from the arena); gnc_node_cycle allocates nothing (except a counted
+/// KLU full-factor fallback inside the Riccati solver). Re-initialising a node releases its
+/// previous solver first, so re-init never exhausts the arena; a node's memory that is dropped
+/// or overwritten without re-init keeps its solver's blocks (about 60 kB, docs/flight_sw.md): the
+/// static arena holds GNC_NODE_ARENA_BYTES / that many live nodes. When the arena is exhausted
+/// gnc_node_init returns false and the node runs without the mission (zero thrust, mode SAFE,
+/// reason SOLVER, counted in `mission_unavailable`). No heap, no callbacks.
 #ifndef GNC_NODE_H
 #define GNC_NODE_H
 
@@ -26,29 +42,18 @@
 #include <stdint.h>
 
 #include "gnc/alloc.h"
-#include "gnc/attitude.h"
 #include "gnc/frame.h"
+#include "gnc/mission.h"
+#include "gnc/modes.h"
 #include "gnc/rx.h"
 #include "gnc/tx.h"
 
 #define GNC_NODE_MAX_TX GNC_TX_FRAMES  ///< Frames one cycle writes; `cap` must be at least this.
 
-/// GNC_STATUS.mode values (ICD VAL_ table).
-typedef enum {
-    GNC_MODE_INIT = 0,
-    GNC_MODE_HOLD = 1,
-    GNC_MODE_TRANSFER = 2,
-    GNC_MODE_GLIDESLOPE = 3,
-    GNC_MODE_FINAL = 4,
-    GNC_MODE_SAFE = 5,
-    GNC_MODE_BERTHED = 6,
-    GNC_MODE_ATTITUDE = 7,
-} gnc_mode_t;
-
 /// Node configuration. `gnc_node_default_config` fills it for the HERACLES LAE.
 typedef struct {
-    gnc_attitude_config_t attitude;  ///< Attitude law (dt_s must equal alloc.pwm_period_s).
-    gnc_alloc_config_t alloc;        ///< PWM period and minimum on-time.
+    gnc_mission_config_t mission;  ///< The GNC cycle (mission.att.dt_s and guid.dt_s = alloc.pwm_period_s).
+    gnc_alloc_config_t alloc;      ///< PWM period and minimum on-time.
 } gnc_node_config_t;
 
 /// Counters, all since init; plain uint32 fields so ctypes can mirror the struct.
@@ -69,37 +74,53 @@ typedef struct {
     uint32_t tx_pack_errors;  ///< Codec failures (expected 0).
     uint32_t missing_ticks;   ///< Cycles run without a tick since the previous one.
     uint32_t extra_ticks;     ///< Ticks beyond one per cycle.
-    uint32_t attitude_invalid;  ///< Cycles without a usable attitude or rate (zero torque).
+    uint32_t attitude_invalid;  ///< Cycles with thrust inhibited for lack of a valid attitude (mission).
     uint32_t config_rejected;   ///< 1 if init was given an unusable config (defaults used).
+    uint32_t eph_sets;          ///< Complete new ephemeris sets received.
+    uint32_t eph_partial_dropped;  ///< Incomplete ephemeris sets abandoned for a newer set id.
+    uint32_t eph_repeats;       ///< Complete sets repeating the previous set id (not used again).
+    uint32_t commands;          ///< GND_CMD frames accepted.
+    uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
 } gnc_node_counters_t;
 
-/// The node. Zeroed and set up by gnc_node_init; touch only through the functions below.
+/// The node. Set up by gnc_node_init; touch only through the functions below.
 typedef struct {
+    uint32_t magic;               ///< Marks an initialised node (with `self`): re-init releases its solver.
+    const void *self;
     gnc_node_config_t cfg;
     const gnc_alloc_table_t *table;
     gnc_rx_t rx;
     gnc_tx_t tx;
-    gnc_attitude_state_t attitude;
-    gnc_mode_t mode;
-    gnc_tx_outputs_t out;      ///< The latest cycle's outputs.
+    bool mission_ok;              ///< gnc_mission_reset succeeded.
+    gnc_tx_outputs_t out;         ///< The latest cycle's outputs.
+    gnc_mission_output_t mission_out;  ///< The latest cycle's mission outputs.
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
     gnc_node_counters_t counters;
+    gnc_mission_state_t mission;  ///< Last: kept across a re-init so that its solver is released.
 } gnc_node_t;
 
 /// Size of gnc_node_t in bytes (for callers that allocate it without the header, e.g. ctypes).
 size_t gnc_node_sizeof(void);
 
-/// Defaults: inertia 1e3 diag(1.1, 0.6, 0.6) kg.m^2 (seed notes G8), torque authority of the G9
-/// layout (60, 30, 30 N.m), PWM period 0.5 s, minimum on-time 5 ms.
+/// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 5 ms.
 void gnc_node_default_config(gnc_node_config_t *cfg);
 
-/// True if `cfg` is usable (attitude and allocation configs valid, dt = PWM period).
+/// True if `cfg` is usable (mission and allocation configs valid, dt = PWM period).
 bool gnc_node_config_ok(const gnc_node_config_t *cfg);
 
-/// Zeroes `node` and starts it with `cfg` (copied) or the defaults if cfg is NULL. An unusable
-/// cfg is replaced by the defaults, counted in config_rejected, and false is returned.
+/// Starts `node` with `cfg` (copied) or the defaults if cfg is NULL: zeroes it (releasing the
+/// solver of a previous init of the same node), resets the receiver, transmitter and mission.
+/// Returns false if cfg was unusable (the defaults are used, counted in config_rejected) or the
+/// mission could not be reset (arena exhausted: the node then runs without the mission).
 bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg);
+
+/// Start mode, after gnc_node_init and before the first gnc_node_cycle: GNC_MODE_INIT (default:
+/// INIT -> HOLD at the nearest hold point once the estimate exists) or GNC_MODE_FINAL (INIT ->
+/// FINAL: the SDRE final approach from the first usable estimate, for scenarios that begin inside
+/// the corridor; the ephemeris must have arrived by then or the SDRE faults to SAFE). Returns false
+/// (nothing changed) for any other mode, after the first cycle, or without a mission.
+bool gnc_node_set_start_mode(gnc_node_t *node, uint8_t mode);
 
 /// Validates, counts and stores one frame (gnc/rx.h). Returns GNC_RX_TICK for a valid tick.
 gnc_rx_result_t gnc_node_receive(gnc_node_t *node, const gnc_frame_t *frame);
@@ -117,5 +138,8 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out);
 
 /// The latest cycle's outputs (valid after the first gnc_node_cycle).
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node);
+
+/// The latest cycle's mission outputs (valid after the first gnc_node_cycle).
+const gnc_mission_output_t *gnc_node_mission_outputs(const gnc_node_t *node);
 
 #endif

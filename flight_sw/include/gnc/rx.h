@@ -11,6 +11,18 @@
 /// At each cycle `gnc_rx_snapshot` hands GNC the measurements: a sensor frame not received since
 /// the previous snapshot is `stale` (counted once per frame kind per cycle) and its data are
 /// marked invalid. Validity also needs the sensor's flag in the latest accepted SNS_POS_Z.
+///
+/// Low-rate and event frames are not stale-checked:
+///  - Ephemeris uplink GND_EPH_W, _WDOT, _R, _E (one set every 10 s): the parts are assembled by
+///    their 4-bit `set` id. A part with a set id other than the one being assembled starts a new
+///    assembly and drops the incomplete parts of the old one (`eph_partial_dropped`); the newest
+///    set wins. When all four parts of one id have arrived the set is complete: it becomes the
+///    snapshot's `ephem` with `ephem_fresh` true for exactly one snapshot (`eph_sets`). A complete
+///    set with the same id as the previous complete set is a repeat: not fresh again
+///    (`eph_repeats`). The target lies at [0, 0, -r] from the Moon in its own LVLH (z = R-bar),
+///    so r_target_moon_m = [0, 0, -r]. Its age is the mission's business (eph_max_age_s).
+///  - GND_CMD (event): `command_new` for one snapshot after it was accepted (the latest one wins
+///    if several arrive in one cycle; the mode manager drops repeated sequence numbers).
 #ifndef GNC_RX_H
 #define GNC_RX_H
 
@@ -19,10 +31,12 @@
 
 #include "gnc/e2e.h"
 #include "gnc/frame.h"
+#include "gnc/nav.h"
 
 #define GNC_RX_FIRST_ID 0x100U  ///< First ID of the ground->flight block.
 #define GNC_RX_LAST_ID 0x1FFU   ///< Last ID of the ground->flight block.
-#define GNC_RX_ICD_IDS 8U       ///< ICD frames 0x100 (tick) .. 0x107 (command).
+#define GNC_RX_ICD_IDS 12U      ///< ICD frames 0x100 (tick) .. 0x107 (command), 0x108..0x10B (ephemeris).
+#define GNC_RX_EPH_PARTS 4U     ///< GND_EPH_W, _WDOT, _R, _E.
 
 /// Sensor frames that must arrive every cycle.
 typedef enum {
@@ -59,11 +73,16 @@ typedef struct {
     double q_c_l[4];     ///< Chaser attitude w.r.t. LVLH, unit, eta >= 0.
     double w_c_i[3];     ///< Gyro rate w.r.t. inertial, body axes [rad/s].
     double q_c_t[4];     ///< Chaser attitude w.r.t. target (camera), unit, eta >= 0.
-    bool pos_valid;
+    bool pos_valid;      ///< Both position frames fresh and the sensor flag set (likewise below).
     bool vel_valid;
     bool att_valid;
     bool rate_valid;
     bool tgt_att_valid;
+    bool pos_fresh;      ///< Both position frames arrived since the previous snapshot (likewise below).
+    bool vel_fresh;
+    bool att_fresh;
+    bool rate_fresh;
+    bool tgt_att_fresh;
     uint8_t suite;       ///< Active relative sensor suite (ICD VAL_ table).
     uint32_t tick_cycle;     ///< Cycle index of the latest accepted tick.
     double tick_time_s;      ///< Simulation time of the latest accepted tick [s].
@@ -71,7 +90,20 @@ typedef struct {
     bool command_new;        ///< A GND_CMD was accepted since the previous snapshot.
     uint8_t command;         ///< Its command (ICD VAL_ table).
     uint8_t command_seq;     ///< Its sequence number.
+    gnc_ephem_t ephem;       ///< Latest complete ephemeris set (all zero before the first).
+    bool ephem_fresh;        ///< `ephem` completed since the previous snapshot.
+    bool have_ephem;         ///< A set has ever been completed.
+    uint8_t ephem_set;       ///< Set id of `ephem`.
 } gnc_meas_t;
+
+/// Ephemeris set being assembled from its four parts.
+typedef struct {
+    gnc_ephem_t parts;       ///< Decoded parts of set `set` so far.
+    uint8_t set;             ///< Set id being assembled.
+    uint8_t mask;            ///< Bit p: part p (W, WDOT, R, E) received for `set`.
+    bool have_complete;      ///< A set was completed before (for the repeat check).
+    uint8_t last_complete;   ///< Its id.
+} gnc_rx_eph_t;
 
 /// Receiver state. Reset with `gnc_rx_reset` (all-zero plus identity attitudes).
 typedef struct {
@@ -84,6 +116,11 @@ typedef struct {
     uint32_t accepted;   ///< Accepted and stored.
     uint32_t ignored;    ///< Outside the block.
     uint32_t bad_value;  ///< Passed E2E but not a possible measurement.
+    gnc_rx_eph_t eph;
+    uint32_t eph_sets;             ///< Complete new ephemeris sets.
+    uint32_t eph_partial_dropped;  ///< Incomplete sets abandoned for a newer set id.
+    uint32_t eph_repeats;          ///< Complete sets with the previous set's id (not fresh again).
+    uint32_t commands;             ///< GND_CMD frames accepted.
 } gnc_rx_t;
 
 /// Resets the receiver (counters synchronise again on the next frame of each ID).

@@ -16,7 +16,10 @@
 #include "gnc/frame.h"
 #include "gnc/rx.h"
 
-#define GNC_TX_FRAMES 10U  ///< Frames per cycle: THR_A..D, TLM_TORQUE, TLM_FORCE, TLM_ATT_ERR, TLM_RX, TLM_TIMING, STATUS.
+/// Frames per cycle, in this order: GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
+/// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY, GNC_TLM_NAV_Z, GNC_TLM_NAV_VEL, GNC_TLM_NAV_SIG, GNC_STATUS.
+#define GNC_TX_FRAMES 14U
+#define GNC_TX_STATUS_INDEX 13U  ///< GNC_STATUS is last: in lockstep it tells the ground the cycle is complete.
 
 /// Everything one cycle reports.
 typedef struct {
@@ -32,6 +35,11 @@ typedef struct {
     gnc_rx_rejects_t rejects;  ///< Receiver rejects since start.
     double cycle_time_s;       ///< Duration of the previous cycle (platform) [s].
     uint32_t deadline_misses;  ///< Real-time deadline misses since start (platform).
+    double nav_x[6];           ///< Navigation estimate: rho [m], rho_dot [m/s], LVLH.
+    double sig_pos_m;          ///< sqrt(P_xx + P_yy + P_zz) [m].
+    double sig_vel_mps;        ///< sqrt(P_vxvx + P_vyvy + P_vzvz) [m/s].
+    uint32_t hp_index;         ///< Current / destination hold point (saturates at 7).
+    uint8_t nav_status;        ///< gnc_nav_status_t (saturates at 3).
 } gnc_tx_outputs_t;
 
 /// Transmitter state: one rolling counter per flight->ground frame. Reset = memset 0.

@@ -120,6 +120,90 @@ static void on_cmd(gnc_rx_t *rx, const uint8_t *d)
     rx->latest.command = m.command;
     rx->latest.command_seq = m.seq;
     rx->latest.command_new = true;
+    rx->commands++;
+}
+
+// One ephemeris part (index p, set id `set`) has been decoded into `part` fields by the caller:
+// first make sure the assembly is for this set id (a newer id abandons the incomplete older one).
+static void eph_begin(gnc_rx_t *rx, uint8_t set)
+{
+    gnc_rx_eph_t *e = &rx->eph;
+    if ((e->mask != 0U) && (e->set != set)) {
+        rx->eph_partial_dropped++;
+        e->mask = 0U;
+    }
+    e->set = set;
+}
+
+// Marks part p received; a complete set is published to the next snapshot (once per set id).
+static void eph_part_done(gnc_rx_t *rx, unsigned p)
+{
+    gnc_rx_eph_t *e = &rx->eph;
+    e->mask = (uint8_t)(e->mask | (1U << p));
+    if (e->mask != ((1U << GNC_RX_EPH_PARTS) - 1U)) {
+        return;
+    }
+    e->mask = 0U;
+    if (e->have_complete && (e->last_complete == e->set)) {
+        rx->eph_repeats++;
+        return;
+    }
+    e->have_complete = true;
+    e->last_complete = e->set;
+    rx->latest.ephem = e->parts;
+    rx->latest.ephem_set = e->set;
+    rx->latest.ephem_fresh = true;
+    rx->latest.have_ephem = true;
+    rx->eph_sets++;
+}
+
+static void on_eph_w(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_eph_w_t m;
+    (void)gnc_icd_gnd_eph_w_unpack(&m, d, 8U);
+    eph_begin(rx, m.set);
+    double *w = rx->eph.parts.omega_li_radps;
+    w[0] = gnc_icd_gnd_eph_w_w_x_decode(m.w_x);
+    w[1] = gnc_icd_gnd_eph_w_w_y_decode(m.w_y);
+    w[2] = gnc_icd_gnd_eph_w_w_z_decode(m.w_z);
+    eph_part_done(rx, 0U);
+}
+
+static void on_eph_wdot(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_eph_wdot_t m;
+    (void)gnc_icd_gnd_eph_wdot_unpack(&m, d, 8U);
+    eph_begin(rx, m.set);
+    double *wd = rx->eph.parts.omega_li_dot_radps2;
+    wd[0] = gnc_icd_gnd_eph_wdot_wdot_x_decode(m.wdot_x);
+    wd[1] = gnc_icd_gnd_eph_wdot_wdot_y_decode(m.wdot_y);
+    wd[2] = gnc_icd_gnd_eph_wdot_wdot_z_decode(m.wdot_z);
+    eph_part_done(rx, 1U);
+}
+
+static void on_eph_r(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_eph_r_t m;
+    (void)gnc_icd_gnd_eph_r_unpack(&m, d, 8U);
+    eph_begin(rx, m.set);
+    // LVLH z points from the target to the Moon (R-bar): the target is at -r along z from the Moon.
+    double *r = rx->eph.parts.r_target_moon_m;
+    r[0] = 0.0;
+    r[1] = 0.0;
+    r[2] = -gnc_icd_gnd_eph_r_r_target_decode(m.r_target);
+    eph_part_done(rx, 2U);
+}
+
+static void on_eph_e(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_gnd_eph_e_t m;
+    (void)gnc_icd_gnd_eph_e_unpack(&m, d, 8U);
+    eph_begin(rx, m.set);
+    double *e = rx->eph.parts.r_earth_moon_m;
+    e[0] = gnc_icd_gnd_eph_e_earth_x_decode(m.earth_x);
+    e[1] = gnc_icd_gnd_eph_e_earth_y_decode(m.earth_y);
+    e[2] = gnc_icd_gnd_eph_e_earth_z_decode(m.earth_z);
+    eph_part_done(rx, 3U);
 }
 
 // Decodes an E2E-valid frame of a known ID; false if its values are impossible.
@@ -135,6 +219,10 @@ static bool store(gnc_rx_t *rx, uint32_t id, const uint8_t *d)
     case GNC_ICD_SNS_RATE_FRAME_ID: on_rate(rx, d); break;
     case GNC_ICD_SNS_TGT_ATT_FRAME_ID: ok = on_tgt_att(rx, d); break;
     case GNC_ICD_GND_CMD_FRAME_ID: on_cmd(rx, d); break;
+    case GNC_ICD_GND_EPH_W_FRAME_ID: on_eph_w(rx, d); break;
+    case GNC_ICD_GND_EPH_WDOT_FRAME_ID: on_eph_wdot(rx, d); break;
+    case GNC_ICD_GND_EPH_R_FRAME_ID: on_eph_r(rx, d); break;
+    case GNC_ICD_GND_EPH_E_FRAME_ID: on_eph_e(rx, d); break;
     default: GNC_ASSERT(false); break;  // the caller checked the ID
     }
     return ok;
@@ -194,9 +282,15 @@ void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out)
     out->att_valid = usable(rx, GNC_RX_ATT);
     out->rate_valid = usable(rx, GNC_RX_RATE);
     out->tgt_att_valid = usable(rx, GNC_RX_TGT_ATT);
+    out->pos_fresh = rx->fresh[GNC_RX_POS_XY] && rx->fresh[GNC_RX_POS_Z];
+    out->vel_fresh = rx->fresh[GNC_RX_VEL];
+    out->att_fresh = rx->fresh[GNC_RX_ATT];
+    out->rate_fresh = rx->fresh[GNC_RX_RATE];
+    out->tgt_att_fresh = rx->fresh[GNC_RX_TGT_ATT];
     memset(rx->fresh, 0, sizeof rx->fresh);
     rx->latest.ticks = 0U;
     rx->latest.command_new = false;
+    rx->latest.ephem_fresh = false;
 }
 
 uint32_t gnc_rx_reject_total(const gnc_rx_t *rx)

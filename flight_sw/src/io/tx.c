@@ -21,6 +21,14 @@
 #define NIBBLE_MAX 15U
 #define STATUS_REJ_MAX 255U
 #define CYCLE_MASK 0xFFFFFFU
+#define NAV_POS_MIN (-67108.864)
+#define NAV_POS_MAX 67108.862
+#define NAV_VEL_MIN (-16.384)
+#define NAV_VEL_MAX 16.38375
+#define SIG_POS_MAX 16777.215
+#define SIG_VEL_MAX 16.777215
+#define HP_MAX 7U
+#define NAV_STATUS_MAX 3U
 
 void gnc_tx_reset(gnc_tx_t *tx)
 {
@@ -148,6 +156,32 @@ static void encode_timing(gnc_tx_t *tx, double cycle_time_s, uint32_t misses, gn
     finish(tx, 8U, GNC_ICD_GNC_TLM_TIMING_FRAME_ID, gnc_icd_gnc_tlm_timing_pack(out->data, &m, 8U), out);
 }
 
+static void encode_nav(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out)
+{
+    struct gnc_icd_gnc_tlm_nav_xy_t xy;
+    struct gnc_icd_gnc_tlm_nav_z_t z;
+    struct gnc_icd_gnc_tlm_nav_vel_t v;
+    struct gnc_icd_gnc_tlm_nav_sig_t sg;
+    memset(&xy, 0, sizeof xy);
+    memset(&z, 0, sizeof z);
+    memset(&v, 0, sizeof v);
+    memset(&sg, 0, sizeof sg);
+    xy.nav_x = gnc_icd_gnc_tlm_nav_xy_nav_x_encode(phys(tx, o->nav_x[0], NAV_POS_MIN, NAV_POS_MAX));
+    xy.nav_y = gnc_icd_gnc_tlm_nav_xy_nav_y_encode(phys(tx, o->nav_x[1], NAV_POS_MIN, NAV_POS_MAX));
+    z.nav_z = gnc_icd_gnc_tlm_nav_z_nav_z_encode(phys(tx, o->nav_x[2], NAV_POS_MIN, NAV_POS_MAX));
+    z.hp_index = (uint8_t)sat_u(tx, o->hp_index, HP_MAX);
+    z.nav_status = (uint8_t)sat_u(tx, o->nav_status, NAV_STATUS_MAX);
+    v.nav_vx = gnc_icd_gnc_tlm_nav_vel_nav_vx_encode(phys(tx, o->nav_x[3], NAV_VEL_MIN, NAV_VEL_MAX));
+    v.nav_vy = gnc_icd_gnc_tlm_nav_vel_nav_vy_encode(phys(tx, o->nav_x[4], NAV_VEL_MIN, NAV_VEL_MAX));
+    v.nav_vz = gnc_icd_gnc_tlm_nav_vel_nav_vz_encode(phys(tx, o->nav_x[5], NAV_VEL_MIN, NAV_VEL_MAX));
+    sg.sig_pos = gnc_icd_gnc_tlm_nav_sig_sig_pos_encode(phys(tx, o->sig_pos_m, 0.0, SIG_POS_MAX));
+    sg.sig_vel = gnc_icd_gnc_tlm_nav_sig_sig_vel_encode(phys(tx, o->sig_vel_mps, 0.0, SIG_VEL_MAX));
+    finish(tx, 9U, GNC_ICD_GNC_TLM_NAV_XY_FRAME_ID, gnc_icd_gnc_tlm_nav_xy_pack(out[0].data, &xy, 8U), &out[0]);
+    finish(tx, 10U, GNC_ICD_GNC_TLM_NAV_Z_FRAME_ID, gnc_icd_gnc_tlm_nav_z_pack(out[1].data, &z, 8U), &out[1]);
+    finish(tx, 11U, GNC_ICD_GNC_TLM_NAV_VEL_FRAME_ID, gnc_icd_gnc_tlm_nav_vel_pack(out[2].data, &v, 8U), &out[2]);
+    finish(tx, 12U, GNC_ICD_GNC_TLM_NAV_SIG_FRAME_ID, gnc_icd_gnc_tlm_nav_sig_pack(out[3].data, &sg, 8U), &out[3]);
+}
+
 static void encode_status(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out)
 {
     struct gnc_icd_gnc_status_t m;
@@ -160,7 +194,7 @@ static void encode_status(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *
     m.reason = (uint8_t)sat_u(tx, o->reason, NIBBLE_MAX);
     m.sdre_iter = (uint8_t)sat_u(tx, o->sdre_iter, NIBBLE_MAX);
     m.rx_rejects = (uint8_t)sat_u(tx, total, STATUS_REJ_MAX);
-    finish(tx, 9U, GNC_ICD_GNC_STATUS_FRAME_ID, gnc_icd_gnc_status_pack(out->data, &m, 8U), out);
+    finish(tx, GNC_TX_STATUS_INDEX, GNC_ICD_GNC_STATUS_FRAME_ID, gnc_icd_gnc_status_pack(out->data, &m, 8U), out);
 }
 
 size_t gnc_tx_encode(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out, size_t cap)
@@ -175,6 +209,7 @@ size_t gnc_tx_encode(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out, 
     encode_att_err(tx, o->q_e, &out[6]);
     encode_rx(tx, &o->rejects, &out[7]);
     encode_timing(tx, o->cycle_time_s, o->deadline_misses, &out[8]);
-    encode_status(tx, o, &out[9]);  // last: in lockstep it tells the ground the cycle is complete
+    encode_nav(tx, o, &out[9]);
+    encode_status(tx, o, &out[GNC_TX_STATUS_INDEX]);  // last: in lockstep it tells the ground the cycle is complete
     return GNC_TX_FRAMES;
 }

@@ -76,6 +76,15 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     return GNC_MISSION_RESET_OK;
 }
 
+bool gnc_mission_set_start_mode(gnc_mission_state_t *st, uint8_t mode)
+{
+    GNC_ASSERT(st != NULL);
+    if ((st->counters.cycles != 0U) || ((mode != (uint8_t)GNC_MODE_INIT) && (mode != (uint8_t)GNC_MODE_FINAL))) {
+        return false;
+    }
+    return gnc_modes_set_start(&st->modes, (gnc_mode_t)mode);
+}
+
 gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st)
 {
     GNC_ASSERT(st != NULL);

@@ -38,6 +38,16 @@ void gnc_modes_reset(gnc_modes_state_t *st)
     st->att_bad_since_s = NAN;
 }
 
+bool gnc_modes_set_start(gnc_modes_state_t *st, gnc_mode_t start)
+{
+    GNC_ASSERT(st != NULL);
+    if ((st->mode != GNC_MODE_INIT) || ((start != GNC_MODE_INIT) && (start != GNC_MODE_FINAL))) {
+        return false;
+    }
+    st->start_final = (start == GNC_MODE_FINAL);
+    return true;
+}
+
 gnc_modes_counters_t gnc_modes_counters(const gnc_modes_state_t *st)
 {
     GNC_ASSERT(st != NULL);
@@ -156,7 +166,7 @@ static decision_t nominal(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, 
     case GNC_MODE_INIT:
         d.rejected = (cmd != (uint8_t)GNC_CMD_NONE);
         if (in->nav_usable && in->att_usable) {
-            d.mode = GNC_MODE_HOLD;
+            d.mode = st->start_final ? GNC_MODE_FINAL : GNC_MODE_HOLD;  // start mode (gnc_modes_set_start)
             d.hold = GNC_HOLD_AT_HP;
         }
         break;

@@ -4,14 +4,23 @@
 #include <math.h>
 #include <string.h>
 
+#include "gnc/arena.h"
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
 
-static const double CHASER_INERTIA_KGM2[3] = {1100.0, 600.0, 600.0};  // seed notes G8
-static const double CHASER_TORQUE_MAX_NM[3] = {60.0, 30.0, 30.0};    // G9 layout: 4 x 15, 2 x 15 N.m couples
+#ifndef GNC_NODE_ARENA_BYTES
+#define GNC_NODE_ARENA_BYTES (256U * 1024U)  ///< SuiteSparse arena of the flight process and SIL.
+#endif
+
 static const double PWM_PERIOD_S = 0.5;
 static const double MIN_ON_TIME_S = 0.005;
+static const uint32_t NODE_MAGIC = 0x4E4F4445U;  // "NODE"
+static const uint32_t SDRE_ITER_MAX = 15U;       // GNC_STATUS.sdre_iter is 4 bits (ICD: saturates)
+
+// The process's SuiteSparse arena when nobody installed one before (static: no heap).
+static unsigned char node_arena_buf[GNC_NODE_ARENA_BYTES];
+static arena_t node_arena;
 
 size_t gnc_node_sizeof(void)
 {
@@ -22,21 +31,36 @@ void gnc_node_default_config(gnc_node_config_t *cfg)
 {
     GNC_ASSERT(cfg != NULL);
     memset(cfg, 0, sizeof *cfg);
-    gnc_attitude_default_config(&cfg->attitude, CHASER_INERTIA_KGM2, CHASER_TORQUE_MAX_NM, PWM_PERIOD_S);
+    gnc_mission_config_default(&cfg->mission);
     cfg->alloc.pwm_period_s = PWM_PERIOD_S;
     cfg->alloc.min_on_s = MIN_ON_TIME_S;
 }
 
 bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 {
-    return (cfg != NULL) && gnc_attitude_config_ok(&cfg->attitude) &&
-           gnc_alloc_check(gnc_alloc_flight_table(), &cfg->alloc) && (cfg->attitude.dt_s == cfg->alloc.pwm_period_s);
+    return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) &&
+           gnc_alloc_check(gnc_alloc_flight_table(), &cfg->alloc) &&
+           (cfg->mission.att.dt_s == cfg->alloc.pwm_period_s) && (cfg->mission.guid.dt_s == cfg->alloc.pwm_period_s);
+}
+
+// The installed arena, installing node.c's own if none is (first init of the process).
+static bool arena_ready(void)
+{
+    if (arena_installed() != NULL) {
+        return true;  // ours from an earlier init, or the caller's (the unit tests share one)
+    }
+    return arena_init(&node_arena, node_arena_buf, sizeof node_arena_buf) &&
+           (arena_install(&node_arena) == ARENA_INSTALL_OK);
 }
 
 bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)
 {
     GNC_ASSERT(node != NULL);
-    memset(node, 0, sizeof *node);  // no uninitialised byte can leak into an output
+    // A node initialised before keeps its mission state through the clear: gnc_mission_reset then
+    // returns the old solver's KLU objects to the arena. Anything else is cleared completely (no
+    // uninitialised byte can leak into an output, and garbage is never taken for a solver).
+    const bool was_initialised = (node->magic == NODE_MAGIC) && (node->self == (const void *)node);
+    memset(node, 0, was_initialised ? offsetof(gnc_node_t, mission) : sizeof *node);
     bool ok = true;
     if (cfg == NULL) {
         gnc_node_default_config(&node->cfg);
@@ -50,9 +74,19 @@ bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)
     node->table = gnc_alloc_flight_table();
     gnc_rx_reset(&node->rx);
     gnc_tx_reset(&node->tx);
-    gnc_attitude_reset(&node->attitude);
-    node->mode = GNC_MODE_ATTITUDE;
-    return ok;
+    node->mission_ok = arena_ready() && (gnc_mission_reset(&node->cfg.mission, &node->mission) == GNC_MISSION_RESET_OK);
+    node->magic = NODE_MAGIC;
+    node->self = node;
+    return ok && node->mission_ok;
+}
+
+bool gnc_node_set_start_mode(gnc_node_t *node, uint8_t mode)
+{
+    GNC_ASSERT(node != NULL);
+    if (!node->mission_ok || (node->counters.cycles != 0U)) {
+        return false;
+    }
+    return gnc_mission_set_start_mode(&node->mission, mode);
 }
 
 gnc_rx_result_t gnc_node_receive(gnc_node_t *node, const gnc_frame_t *frame)
@@ -68,40 +102,48 @@ void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t de
     node->platform_deadline_misses = deadline_misses;
 }
 
-// ATTITUDE mode: point the camera at the target, no translation command.
-static void step_attitude(gnc_node_t *node, const gnc_meas_t *m, double wrench[GNC_ALLOC_DOF])
+// The receiver's snapshot as the mission's input (same units and frames; validity includes freshness).
+static void mission_input(const gnc_meas_t *m, gnc_mission_input_t *in)
 {
-    gnc_attitude_input_t in;
-    memset(&in, 0, sizeof in);
-    gnc_v3_copy(m->pos_m, in.rho_m);
-    gnc_v3_copy(m->vel_mps, in.rho_dot_mps);
-    gnc_q_copy(m->q_c_l, in.q_c_l);
-    gnc_v3_copy(m->w_c_i, in.w_c_i);
-    // w_l/i stays 0: the LVLH rate (up to ~5e-4 rad/s near perilune) needs the navigation filter.
-    in.rho_valid = m->pos_valid;
-    in.rho_dot_valid = m->vel_valid;
-    in.att_valid = m->att_valid;
-    in.rate_valid = m->rate_valid;
-    gnc_attitude_output_t att;
-    gnc_attitude_update(&node->cfg.attitude, &node->attitude, &in, &att);
-    if (att.status == GNC_ATT_NO_ATTITUDE) {
-        node->counters.attitude_invalid++;
-    }
-    gnc_q_copy(att.q_e, node->out.q_e);
-    for (unsigned i = 0U; i < 3U; i++) {
-        wrench[i] = 0.0;
-        wrench[3U + i] = att.torque_nm[i];
-    }
+    memset(in, 0, sizeof *in);
+    in->t_s = m->tick_time_s;
+    gnc_v3_copy(m->pos_m, in->rel.rho_m);
+    gnc_v3_copy(m->vel_mps, in->rel.rho_dot_mps);
+    in->rel.suite = m->suite;
+    in->rel.pos_valid = m->pos_valid;
+    in->rel.pos_fresh = m->pos_fresh;
+    in->rel.vel_valid = m->vel_valid;
+    in->rel.vel_fresh = m->vel_fresh;
+    gnc_q_copy(m->q_c_l, in->q_c_l);
+    in->att_valid = m->att_valid;
+    in->att_fresh = m->att_fresh;
+    gnc_v3_copy(m->w_c_i, in->w_c_i_radps);
+    in->rate_valid = m->rate_valid;
+    in->rate_fresh = m->rate_fresh;
+    gnc_q_copy(m->q_c_t, in->q_c_t);
+    in->tgt_att_valid = m->tgt_att_valid;
+    in->tgt_att_fresh = m->tgt_att_fresh;
+    in->ephem = m->ephem;
+    in->ephem_fresh = m->ephem_fresh;
+    in->command = m->command;
+    in->command_seq = m->command_seq;
+    in->command_fresh = m->command_new;
 }
 
-// The GNC of one cycle: measurements in, body wrench out. Later modes plug in here.
-static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, double wrench[GNC_ALLOC_DOF])
+// One GNC cycle: the mission, or (its reset failed at init) nothing at all, reported as SAFE.
+static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, gnc_mission_output_t *mo)
 {
-    switch (node->mode) {
-    case GNC_MODE_ATTITUDE:
-    default:
-        step_attitude(node, m, wrench);
-        break;
+    if (node->mission_ok) {
+        gnc_mission_input_t in;
+        mission_input(m, &in);
+        gnc_mission_update(&node->cfg.mission, &node->mission, &in, mo);
+        node->counters.attitude_invalid += mo->thrust_inhibited ? 1U : 0U;
+    } else {
+        memset(mo, 0, sizeof *mo);
+        gnc_q_identity(mo->q_e);
+        mo->mode = (uint8_t)GNC_MODE_SAFE;
+        mo->reason = (uint8_t)GNC_REASON_SOLVER;
+        node->counters.mission_unavailable++;
     }
 }
 
@@ -114,6 +156,24 @@ static void count_ticks(gnc_node_t *node, uint32_t ticks)
     }
 }
 
+// Mission outputs -> the telemetry fields of this cycle.
+static void fill_outputs(gnc_tx_outputs_t *o, const gnc_mission_output_t *mo)
+{
+    o->mode = mo->mode;
+    o->solver = mo->solver;
+    o->reason = mo->reason;
+    o->sdre_iter = (uint8_t)((mo->sdre_iter > SDRE_ITER_MAX) ? SDRE_ITER_MAX : mo->sdre_iter);
+    gnc_v3_copy(mo->force_body_n, o->force_n);
+    gnc_v3_copy(mo->torque_body_nm, o->torque_nm);
+    gnc_q_copy(mo->q_e, o->q_e);
+    memcpy(o->nav_x, mo->nav_x, sizeof o->nav_x);
+    const double *p = mo->nav_p_diag;
+    o->sig_pos_m = sqrt(fmax(0.0, p[0] + p[1] + p[2]));
+    o->sig_vel_mps = sqrt(fmax(0.0, p[3] + p[4] + p[5]));
+    o->hp_index = mo->hp_index;
+    o->nav_status = mo->nav_status;
+}
+
 size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
 {
     GNC_ASSERT((node != NULL) && (out != NULL));
@@ -123,22 +183,18 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     gnc_meas_t m;
     gnc_rx_snapshot(&node->rx, &m);
     count_ticks(node, m.ticks);
-    double wrench[GNC_ALLOC_DOF];
-    memset(&node->out, 0, sizeof node->out);
-    step_gnc(node, &m, wrench);
-    gnc_alloc_output_t alloc;
-    (void)gnc_alloc_run(node->table, &node->cfg.alloc, wrench, &alloc);  // wrench is finite by construction
+    gnc_mission_output_t *mo = &node->mission_out;
+    step_gnc(node, &m, mo);
     gnc_tx_outputs_t *o = &node->out;
-    o->cycle = m.tick_cycle;
-    o->mode = (uint8_t)node->mode;
-    o->solver = 0U;  // NOT_RUN: no Riccati solve in ATTITUDE mode
-    o->reason = 0U;
-    o->sdre_iter = 0U;
-    for (unsigned i = 0U; i < 3U; i++) {
-        o->force_n[i] = wrench[i];
-        o->torque_nm[i] = wrench[3U + i];
-    }
+    memset(o, 0, sizeof *o);
+    fill_outputs(o, mo);
+    // The mission limits and zeroes non-finite values, so the wrench is finite by construction.
+    const double wrench[GNC_ALLOC_DOF] = {o->force_n[0],   o->force_n[1],   o->force_n[2],
+                                          o->torque_nm[0], o->torque_nm[1], o->torque_nm[2]};
+    gnc_alloc_output_t alloc;
+    (void)gnc_alloc_run(node->table, &node->cfg.alloc, wrench, &alloc);
     memcpy(o->on_ticks, alloc.on_ticks, sizeof o->on_ticks);
+    o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;
     o->deadline_misses = node->platform_deadline_misses;
@@ -164,10 +220,20 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
     out->tx_nan = node->tx.nan;
     out->tx_saturated = node->tx.saturated;
     out->tx_pack_errors = node->tx.pack_errors;
+    out->eph_sets = node->rx.eph_sets;
+    out->eph_partial_dropped = node->rx.eph_partial_dropped;
+    out->eph_repeats = node->rx.eph_repeats;
+    out->commands = node->rx.commands;
 }
 
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node)
 {
     GNC_ASSERT(node != NULL);
     return &node->out;
+}
+
+const gnc_mission_output_t *gnc_node_mission_outputs(const gnc_node_t *node)
+{
+    GNC_ASSERT(node != NULL);
+    return &node->mission_out;
 }

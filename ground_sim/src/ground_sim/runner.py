@@ -238,8 +238,8 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
     outcome = result.outcome
     final = world.final_errors()
     if outcome == "completed":
-        mode = int(result.last_status.get("mode", -1)) if result.last_status else -1
-        if mode == MODE_SAFE:
+        flight_mode = int(result.last_status.get("mode", -1)) if result.last_status else -1
+        if flight_mode == MODE_SAFE:
             outcome = "aborted"
             result.reason = f"flight in SAFE, reason {REASONS.get(int(result.last_status['reason']), '?')}"
         else:

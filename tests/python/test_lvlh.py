@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ground_sim.dynamics import er3bp, lvlh
-from ground_sim.dynamics.er3bp import _cross
+from ground_sim.dynamics.vec3 import cross
 from ground_sim.dynamics.nrho import nrho_9_2
 from ground_sim.dynamics.primaries import MoonOrbit, PrimaryState
 

@@ -22,7 +22,7 @@ from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle.rigid_body import euler_rate
 from ground_sim.vehicle.thrusters import Segment
 from ground_sim.vehicle.truth import ATOL, Truth, truth_config_from_mapping
-from ground_sim.vehicle.truth_rhs import SegmentDynamics
+from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
 
 VEH = load_vehicle_doc()
 # ~60 h after HP0 ([B21] §7), as in bench_truth: the HIL geometry at 100 m
@@ -62,7 +62,7 @@ def reference_rhs(truth: Truth, t: float, y: np.ndarray, seg: Segment) -> np.nda
 
 def _dynamics(truth: Truth, seg: Segment) -> SegmentDynamics:
     veh = truth.cfg.vehicle
-    return SegmentDynamics(truth.cfg.moon, veh.mass_kg, veh.inertia_kgm2, np.linalg.inv(veh.inertia_kgm2), seg)
+    return SegmentDynamics(ChaserBody(truth.cfg.moon, veh.mass_kg, veh.inertia_kgm2), seg)
 
 
 def _fired(truth: Truth) -> list[tuple[float, float]]:
@@ -157,14 +157,15 @@ def test_truth_steps_equal_reference_integration() -> None:
         fast.step(on, 0.5)
         y = _reference_step(ref, y, 0.5 * k, on)
     got = fast._y
-    # Bounds ~5x the measured differences; the original physical-variable integration at the same
-    # tolerances differs from the reference by 3-100x less, being forced to ~T-sized steps. As a
-    # disturbance over these 4 s the bounds are < 1e-11 m/s² and < 1e-8 N·m: far below any unmodelled effect.
-    assert np.linalg.norm(got[0:3] - y[0:3]) < 5e-7            # target, m (rtol 1e-11 of 7e7 m is 7e-4 m)
-    assert np.linalg.norm(got[3:6] - y[3:6]) < 2e-12           # target, m/s
-    assert np.linalg.norm(got[6:9] - y[6:9]) < 1e-9            # δ, m
-    assert np.linalg.norm(got[9:12] - y[9:12]) < 1e-11         # δ̇, m/s
-    assert np.linalg.norm(got[12:16] - y[12:16]) < 2e-11       # q_c/l
-    assert np.linalg.norm(got[16:19] - y[16:19]) < 2e-11       # ω_c/i, rad/s
+    # Bounds ~5x the differences measured on this machine (target 2.9e-7 m, 6e-13 m/s; δ 4.5e-11 m;
+    # δ̇, q, ω 6e-13); the original physical-variable integration at the same tolerances gave 4e-8 m,
+    # 5e-13 m/s, 1e-12 m and 4-9e-13. As a disturbance over these 4 s the bounds are < 1e-12 m/s² and
+    # < 1e-9 N·m, far below any unmodelled effect.
+    assert np.linalg.norm(got[0:3] - y[0:3]) < 2e-6            # target, m (rtol 1e-11 of 7e7 m is 7e-4 m)
+    assert np.linalg.norm(got[3:6] - y[3:6]) < 3e-12           # target, m/s
+    assert np.linalg.norm(got[6:9] - y[6:9]) < 3e-10           # δ, m
+    assert np.linalg.norm(got[9:12] - y[9:12]) < 3e-12         # δ̇, m/s
+    assert np.linalg.norm(got[12:16] - y[12:16]) < 3e-12       # q_c/l
+    assert np.linalg.norm(got[16:19] - y[16:19]) < 3e-12       # ω_c/i, rad/s
     # the run was not trivial: thrust changed the relative velocity and the rates
     assert np.linalg.norm(got[16:19] - y0[16:19]) > 1e-3 and fast.delta_v_mps > 0.05

@@ -8,6 +8,7 @@
 #include "check.h"
 #include "ground_frames.h"
 #include "gnc/arena.h"
+#include "gnc/gnc_assert.h"
 #include "gnc/node.h"
 #include "gnc/tx.h"
 #include "gnc/vec3.h"
@@ -15,8 +16,20 @@
 void suite_node(void);
 arena_t *test_shared_arena(void);  // test_arena.c: the runner's one SuiteSparse arena
 
-static gnc_node_t node_a;  // static: nodes hold the mission state (~270 kB) and a bare-metal stack is small
-static gnc_node_t node_b;
+// Nodes hold the mission state (~270 kB each): both are carved once from the runner's shared
+// 2 MiB arena (fixed memory, never freed) instead of .bss, so that the Cortex-M7 image still fits
+// QEMU's 4 MiB of RAM next to the other suites' statics.
+static gnc_node_t *node_mem[2];
+
+static gnc_node_t *test_node(unsigned i)
+{
+    if (node_mem[i] == NULL) {
+        node_mem[i] = (gnc_node_t *)arena_alloc(test_shared_arena(), sizeof(gnc_node_t));
+        GNC_ASSERT(node_mem[i] != NULL);
+        memset(node_mem[i], 0, sizeof *node_mem[i]);
+    }
+    return node_mem[i];
+}
 
 #define EPH_EVERY 20U  // cycles between ephemeris sets (10 s at 0.5 s, the DBC cycle time)
 #define MAX_IN 13U     // 6 sensors + 4 ephemeris + 1 command + 1 tick (+1 spare)
@@ -77,11 +90,13 @@ static bool outputs_finite(const gnc_node_t *n)
 
 static void test_two_nodes_same_frames_give_identical_bytes(void)
 {
+    gnc_node_t *node_a = test_node(0U);
+    gnc_node_t *node_b = test_node(1U);
     (void)test_shared_arena();
-    CHECK(gnc_node_init(&node_a, NULL));
+    CHECK(gnc_node_init(node_a, NULL));
     // Dirty the second node's memory first: init must leave nothing of it behind.
-    memset(&node_b, 0xA5, sizeof node_b);
-    CHECK(gnc_node_init(&node_b, NULL));
+    memset(node_b, 0xA5, sizeof *node_b);
+    CHECK(gnc_node_init(node_b, NULL));
     ground_tx_t g;
     memset(&g, 0, sizeof g);
     unsigned differ = 0U;
@@ -92,19 +107,19 @@ static void test_two_nodes_same_frames_give_identical_bytes(void)
         gnc_frame_t in[MAX_IN];
         const size_t n_in = frames_at(&g, k, true, in);
         for (size_t i = 0U; i < n_in; i++) {
-            const gnc_rx_result_t ra = gnc_node_receive(&node_a, &in[i]);
-            const gnc_rx_result_t rb = gnc_node_receive(&node_b, &in[i]);
+            const gnc_rx_result_t ra = gnc_node_receive(node_a, &in[i]);
+            const gnc_rx_result_t rb = gnc_node_receive(node_b, &in[i]);
             CHECK(ra == rb && ra == ((i + 1U == n_in) ? GNC_RX_TICK : GNC_RX_ACCEPTED));
         }
         in_frames += (unsigned)n_in;
         gnc_frame_t oa[GNC_NODE_MAX_TX];
         gnc_frame_t ob[GNC_NODE_MAX_TX];
-        const size_t na = gnc_node_cycle(&node_a, oa, GNC_NODE_MAX_TX);
-        const size_t nb = gnc_node_cycle(&node_b, ob, GNC_NODE_MAX_TX);
+        const size_t na = gnc_node_cycle(node_a, oa, GNC_NODE_MAX_TX);
+        const size_t nb = gnc_node_cycle(node_b, ob, GNC_NODE_MAX_TX);
         check_valid_ids(oa, na);
         differ += (na != nb) || (memcmp(oa, ob, sizeof oa) != 0);
         for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
-            fired += gnc_node_outputs(&node_a)->on_ticks[j];
+            fired += gnc_node_outputs(node_a)->on_ticks[j];
         }
         const struct gnc_icd_gnc_status_t s = status_of(oa);
         CHECK(s.cycle == k && s.rx_rejects == 0U);
@@ -114,7 +129,7 @@ static void test_two_nodes_same_frames_give_identical_bytes(void)
     CHECK(fired > 0U);          // the loop did something
     CHECK(hold_cycles > 150U);  // INIT -> HOLD at the nearest hold point once navigated
     gnc_node_counters_t c;
-    gnc_node_get_counters(&node_a, &c);
+    gnc_node_get_counters(node_a, &c);
     CHECK(c.cycles == 200U && c.rx_accepted == in_frames && c.tx_frames == 200U * GNC_TX_FRAMES);
     CHECK(c.eph_sets == 10U && c.commands == 1U && c.eph_partial_dropped == 0U && c.mission_unavailable == 0U);
     CHECK(c.rej_stale == 0U && c.missing_ticks == 0U && c.extra_ticks == 0U && c.tx_nan == 0U);
@@ -122,10 +137,10 @@ static void test_two_nodes_same_frames_give_identical_bytes(void)
     gnc_frame_t in[MAX_IN];
     const size_t n_in = frames_at(&g, 200U, true, in);
     for (size_t i = 0U; i < n_in; i++) {
-        (void)gnc_node_receive(&node_a, &in[i]);
+        (void)gnc_node_receive(node_a, &in[i]);
     }
     gnc_frame_t out[GNC_NODE_MAX_TX];
-    CHECK(gnc_node_cycle(&node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
+    CHECK(gnc_node_cycle(node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
     struct gnc_icd_gnc_tlm_nav_xy_t xy;
     struct gnc_icd_gnc_tlm_nav_z_t z;
     struct gnc_icd_gnc_tlm_nav_sig_t sg;
@@ -141,8 +156,10 @@ static void test_two_nodes_same_frames_give_identical_bytes(void)
 
 static void test_rejected_frames_change_nothing_but_counters(void)
 {
-    CHECK(gnc_node_init(&node_a, NULL));
-    CHECK(gnc_node_init(&node_b, NULL));
+    gnc_node_t *node_a = test_node(0U);
+    gnc_node_t *node_b = test_node(1U);
+    CHECK(gnc_node_init(node_a, NULL));
+    CHECK(gnc_node_init(node_b, NULL));
     ground_tx_t g;
     memset(&g, 0, sizeof g);
     for (uint32_t k = 0U; k < 60U; k++) {
@@ -153,33 +170,33 @@ static void test_rejected_frames_change_nothing_but_counters(void)
                 // Node B also gets: wrong DLC, bad CRC, an immediate repeat, an unknown ID, a foreign ID.
                 gnc_frame_t bad = in[3];
                 bad.dlc = 6U;
-                (void)gnc_node_receive(&node_b, &bad);
+                (void)gnc_node_receive(node_b, &bad);
                 bad = in[4];
                 bad.data[2] ^= 0x01U;
-                (void)gnc_node_receive(&node_b, &bad);
-                (void)gnc_node_receive(&node_b, &in[2]);  // repeat of the velocity just accepted
+                (void)gnc_node_receive(node_b, &bad);
+                (void)gnc_node_receive(node_b, &in[2]);  // repeat of the velocity just accepted
                 bad = in[0];
                 bad.id = 0x155U;
-                (void)gnc_node_receive(&node_b, &bad);
+                (void)gnc_node_receive(node_b, &bad);
                 bad.id = 0x7FFU;
-                CHECK(gnc_node_receive(&node_b, &bad) == GNC_RX_IGNORED);
+                CHECK(gnc_node_receive(node_b, &bad) == GNC_RX_IGNORED);
             }
             if ((k % EPH_EVERY) == 0U && (i < 4U)) {
                 // Corrupted ephemeris parts and a short command (CRC, DLC): must not touch the set.
                 gnc_frame_t bad = in[i];
                 bad.data[1] ^= 0x80U;
-                (void)gnc_node_receive(&node_b, &bad);
+                (void)gnc_node_receive(node_b, &bad);
                 bad = ground_cmd(&g, 3U, 99U);  // an ABORT that must never act
                 bad.dlc = 4U;
-                (void)gnc_node_receive(&node_b, &bad);
+                (void)gnc_node_receive(node_b, &bad);
             }
-            (void)gnc_node_receive(&node_a, &in[i]);
-            (void)gnc_node_receive(&node_b, &in[i]);
+            (void)gnc_node_receive(node_a, &in[i]);
+            (void)gnc_node_receive(node_b, &in[i]);
         }
         gnc_frame_t oa[GNC_NODE_MAX_TX];
         gnc_frame_t ob[GNC_NODE_MAX_TX];
-        (void)gnc_node_cycle(&node_a, oa, GNC_NODE_MAX_TX);
-        (void)gnc_node_cycle(&node_b, ob, GNC_NODE_MAX_TX);
+        (void)gnc_node_cycle(node_a, oa, GNC_NODE_MAX_TX);
+        (void)gnc_node_cycle(node_b, ob, GNC_NODE_MAX_TX);
         // Commands and GNC telemetry identical, byte for byte (all but TLM_RX and GNC_STATUS).
         CHECK(memcmp(oa, ob, 7U * sizeof oa[0]) == 0);
         CHECK(memcmp(&oa[8], &ob[8], 5U * sizeof oa[0]) == 0);
@@ -190,23 +207,24 @@ static void test_rejected_frames_change_nothing_but_counters(void)
         CHECK(sb.rx_rejects == (uint8_t)(4U * ((k + 3U) / 5U) + 8U * ((k / EPH_EVERY) + 1U)));
     }
     gnc_node_counters_t c;
-    gnc_node_get_counters(&node_b, &c);
+    gnc_node_get_counters(node_b, &c);
     CHECK(c.rej_dlc == 12U + 12U && c.rej_crc == 12U + 12U && c.rej_counter == 12U && c.rej_unknown_id == 12U);
     CHECK(c.rej_stale == 0U && c.rx_ignored == 12U && c.eph_sets == 3U && c.commands == 1U);
     struct gnc_icd_gnc_tlm_rx_t r;
     gnc_frame_t out[GNC_NODE_MAX_TX];
-    CHECK(gnc_node_cycle(&node_b, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);  // no tick, no sensors: all stale
+    CHECK(gnc_node_cycle(node_b, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);  // no tick, no sensors: all stale
     CHECK(gnc_icd_gnc_tlm_rx_unpack(&r, out[7].data, 8U) == 0);
     CHECK(r.rej_crc == 24U && r.rej_dlc == 24U && r.rej_counter == 12U && r.rej_unknown_id == 12U && r.rej_stale == 6U);
-    gnc_node_get_counters(&node_b, &c);
-    CHECK(c.missing_ticks == 1U && c.tx_nan == 0U && outputs_finite(&node_b));
+    gnc_node_get_counters(node_b, &c);
+    CHECK(c.missing_ticks == 1U && c.tx_nan == 0U && outputs_finite(node_b));
 }
 
 // Until the ground uplinks an ephemeris the mission navigates on the double integrator (counted)
 // and holds; the outputs stay finite and FINAL (which needs A(t)) cannot be flown.
 static void test_without_ephemeris_the_node_is_safe_and_counts(void)
 {
-    CHECK(gnc_node_init(&node_a, NULL));
+    gnc_node_t *node_a = test_node(0U);
+    CHECK(gnc_node_init(node_a, NULL));
     ground_tx_t g;
     memset(&g, 0, sizeof g);
     uint8_t mode = 0U;
@@ -214,19 +232,19 @@ static void test_without_ephemeris_the_node_is_safe_and_counts(void)
         gnc_frame_t in[MAX_IN];
         const size_t n_in = frames_at(&g, k, false, in);
         for (size_t i = 0U; i < n_in; i++) {
-            (void)gnc_node_receive(&node_a, &in[i]);
+            (void)gnc_node_receive(node_a, &in[i]);
         }
         gnc_frame_t out[GNC_NODE_MAX_TX];
-        CHECK(gnc_node_cycle(&node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
-        CHECK(outputs_finite(&node_a));
+        CHECK(gnc_node_cycle(node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
+        CHECK(outputs_finite(node_a));
         mode = status_of(out).mode;
     }
     gnc_node_counters_t c;
-    gnc_node_get_counters(&node_a, &c);
-    const gnc_mission_counters_t mc = gnc_mission_counters(&node_a.mission);
+    gnc_node_get_counters(node_a, &c);
+    const gnc_mission_counters_t mc = gnc_mission_counters(&node_a->mission);
     CHECK(c.eph_sets == 0U && c.tx_nan == 0U && mc.nonfinite_outputs == 0U);
     CHECK(mc.ephem_stale_cycles == 80U);
-    CHECK(gnc_nav_counters(&node_a.mission.nav).model_fallbacks > 0U);
+    CHECK(gnc_nav_counters(&node_a->mission.nav).model_fallbacks > 0U);
     CHECK(mode == GNC_MODE_HOLD);
 }
 
@@ -234,16 +252,18 @@ static void test_without_ephemeris_the_node_is_safe_and_counts(void)
 // the first cycle; INIT and FINAL are the only start modes, and only before the first cycle.
 static void test_start_mode_final_runs_the_sdre(void)
 {
-    CHECK(gnc_node_init(&node_a, NULL));
-    CHECK(!gnc_node_set_start_mode(&node_a, GNC_MODE_HOLD));
-    CHECK(!gnc_node_set_start_mode(&node_a, GNC_MODE_ATTITUDE));
-    CHECK(!gnc_node_set_start_mode(&node_a, 200U));
-    CHECK(gnc_node_set_start_mode(&node_a, GNC_MODE_FINAL));
-    const gnc_gls_plan_t *plan = node_a.cfg.mission.guid.plan;
+    gnc_node_t *node_a = test_node(0U);
+    gnc_node_t *node_b = test_node(1U);
+    CHECK(gnc_node_init(node_a, NULL));
+    CHECK(!gnc_node_set_start_mode(node_a, GNC_MODE_HOLD));
+    CHECK(!gnc_node_set_start_mode(node_a, GNC_MODE_ATTITUDE));
+    CHECK(!gnc_node_set_start_mode(node_a, 200U));
+    CHECK(gnc_node_set_start_mode(node_a, GNC_MODE_FINAL));
+    const gnc_gls_plan_t *plan = node_a->cfg.mission.guid.plan;
     double rho[3];
     double vel[3] = {0.0, 0.0, 0.0};
     gnc_v3_copy(plan->node[plan->node_count - 1U].rho_m, rho);
-    const double mass = node_a.cfg.mission.mass_kg;
+    const double mass = node_a->cfg.mission.mass_kg;
     ground_tx_t g;
     memset(&g, 0, sizeof g);
     unsigned final_cycles = 0U;
@@ -262,15 +282,15 @@ static void test_start_mode_final_runs_the_sdre(void)
         n += 6U;
         in[n++] = ground_tick(&g, k, 0.5 * k);
         for (size_t i = 0U; i < n; i++) {
-            (void)gnc_node_receive(&node_a, &in[i]);
+            (void)gnc_node_receive(node_a, &in[i]);
         }
         gnc_frame_t out[GNC_NODE_MAX_TX];
-        CHECK(gnc_node_cycle(&node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
+        CHECK(gnc_node_cycle(node_a, out, GNC_NODE_MAX_TX) == GNC_NODE_MAX_TX);
         const struct gnc_icd_gnc_status_t s = status_of(out);
         final_cycles += (s.mode == GNC_MODE_FINAL) ? 1U : 0U;
         converged += (s.solver == 1U) ? 1U : 0U;  // CONVERGED (a fresh solve or the held gain)
         solved += (s.sdre_iter > 0U) ? 1U : 0U;
-        const double *f = gnc_node_outputs(&node_a)->force_n;
+        const double *f = gnc_node_outputs(node_a)->force_n;
         f_max = fmax(f_max, gnc_v3_norm(f));
         // Truth for the next cycle, a double integrator over 0.5 s (attitude held at LVLH, so the
         // body force is the LVLH force): consistent enough for the navigation's innovation gate.
@@ -280,54 +300,57 @@ static void test_start_mode_final_runs_the_sdre(void)
             vel[i] += 0.5 * a;
         }
         if (k == 0U) {
-            CHECK(!gnc_node_set_start_mode(&node_a, GNC_MODE_INIT));  // too late: a cycle ran
+            CHECK(!gnc_node_set_start_mode(node_a, GNC_MODE_INIT));  // too late: a cycle ran
         }
     }
     CHECK(final_cycles == 40U && converged == 40U && solved >= 1U);
-    CHECK(f_max > 0.0 && outputs_finite(&node_a));
+    CHECK(f_max > 0.0 && outputs_finite(node_a));
     CHECK(rho[0] > plan->node[plan->node_count - 1U].rho_m[0]);  // it closed in towards the berthing point
     // The default start leaves INIT for HOLD on the same frames.
-    CHECK(gnc_node_init(&node_b, NULL));
-    CHECK(gnc_node_set_start_mode(&node_b, GNC_MODE_INIT));
+    CHECK(gnc_node_init(node_b, NULL));
+    CHECK(gnc_node_set_start_mode(node_b, GNC_MODE_INIT));
 }
 
 // Re-initialising a node releases its solver: the arena does not grow; a fresh node costs one
 // solver's KLU objects; a node whose memory was overwritten is never taken for a live one.
 static void test_reinit_does_not_exhaust_the_arena(void)
 {
+    gnc_node_t *node_a = test_node(0U);
+    gnc_node_t *node_b = test_node(1U);
     arena_t *arena = test_shared_arena();
-    CHECK(gnc_node_init(&node_a, NULL));
+    CHECK(gnc_node_init(node_a, NULL));
     const size_t in_use = arena_stats(arena).in_use_bytes;
     for (unsigned i = 0U; i < 50U; i++) {
-        CHECK(gnc_node_init(&node_a, NULL));
+        CHECK(gnc_node_init(node_a, NULL));
     }
     CHECK(arena_stats(arena).in_use_bytes == in_use);
     CHECK(arena_stats(arena).bad_frees == 0U);
     // Overwritten memory: treated as new (nothing released), so the arena grows by one solver.
-    memset(&node_b, 0x5A, sizeof node_b);
-    CHECK(gnc_node_init(&node_b, NULL));
+    memset(node_b, 0x5A, sizeof *node_b);
+    CHECK(gnc_node_init(node_b, NULL));
     const size_t one_solver = arena_stats(arena).in_use_bytes - in_use;
     CHECK(one_solver > 0U && one_solver < 128U * 1024U);
-    CHECK(gnc_node_init(&node_b, NULL));
+    CHECK(gnc_node_init(node_b, NULL));
     CHECK(arena_stats(arena).in_use_bytes == in_use + one_solver);
 }
 
 static void test_capacity_and_config_contract(void)
 {
-    CHECK(gnc_node_init(&node_a, NULL));
+    gnc_node_t *node_a = test_node(0U);
+    CHECK(gnc_node_init(node_a, NULL));
     gnc_frame_t out[GNC_NODE_MAX_TX];
-    CHECK(gnc_node_cycle(&node_a, out, GNC_NODE_MAX_TX - 1U) == 0U);
+    CHECK(gnc_node_cycle(node_a, out, GNC_NODE_MAX_TX - 1U) == 0U);
     gnc_node_counters_t c;
-    gnc_node_get_counters(&node_a, &c);
+    gnc_node_get_counters(node_a, &c);
     CHECK(c.cycles == 0U && c.rej_stale == 0U);  // nothing ran
     CHECK(gnc_node_sizeof() == sizeof(gnc_node_t));
     gnc_node_config_t cfg;
     gnc_node_default_config(&cfg);
     CHECK(gnc_node_config_ok(&cfg));
     cfg.alloc.pwm_period_s = 1.0;  // control period no longer matches the PWM period
-    CHECK(!gnc_node_init(&node_a, &cfg));
-    gnc_node_get_counters(&node_a, &c);
-    CHECK(c.config_rejected == 1U && node_a.cfg.alloc.pwm_period_s == 0.5);
+    CHECK(!gnc_node_init(node_a, &cfg));
+    gnc_node_get_counters(node_a, &c);
+    CHECK(c.config_rejected == 1U && node_a->cfg.alloc.pwm_period_s == 0.5);
 }
 
 static void test_tx_saturates_and_never_encodes_nan(void)

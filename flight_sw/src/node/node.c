@@ -10,7 +10,7 @@
 #include "gnc/vec3.h"
 
 #ifndef GNC_NODE_ARENA_BYTES
-#define GNC_NODE_ARENA_BYTES (256U * 1024U)  ///< SuiteSparse arena of the flight process and SIL.
+#define GNC_NODE_ARENA_BYTES (128U * 1024U)  ///< Two live nodes (42.5 kB each, 54 kB peak at init) + fallback margin.
 #endif
 
 static const double PWM_PERIOD_S = 0.5;

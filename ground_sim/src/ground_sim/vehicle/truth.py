@@ -26,6 +26,10 @@ cancellation, so metre-level separations keep full precision at 70 000 km from t
 Moon. Attitude: full Euler equations I ω̇ = N - ω × Iω with thruster torques, and
 q̇_c/l = ½ q_c/l ⊗ [0; ω_c/l], ω_c/l = ω_c/i - R_cl ω_l/i (ω_l/i from the target state).
 Thruster forces act on translation (rotated body -> LVLH -> M).
+
+How it is integrated (``vehicle/truth_rhs.py``, docs/physics.md "Throughput"): the right-hand
+side in float arithmetic; on each segment, variables that absorb the rise/fall transient exactly
+(so a segment is usually one step); Hairer's DOP853 compiled in scipy, with the per-block ATOL.
 """
 
 from __future__ import annotations

@@ -191,13 +191,12 @@ class Runner:
                         r.late_status += 1
                     out, pending = pending, out
                 self._record(k, out)
+                r.cycles = k + 1  # one telemetry row per counted cycle, even if interrupted below
                 self.world.note_status(out.status)
                 if out.status is not None and int(out.status["mode"]) == MODE_BERTHED:
-                    r.cycles = k + 1
                     r.reason = "flight reports BERTHED (contact)"
                     break  # contact: the flight has berthed; judge the state at this instant
                 event = self.world.step(out.on_times, period)
-                r.cycles = k + 1
                 self.progress.update(k + 1)
                 if event:
                     r.outcome, r.reason = "failed", event

@@ -153,6 +153,106 @@ static void test_check_rejects_bad_tables_and_configs(void)
     CHECK(!gnc_alloc_check(NULL, &CFG));
 }
 
+// The realised wrench of the on-times equals the wrench of the delivered duties (independent
+// computation: g9_wrench uses vec3 cross products on the hand-written layout).
+static void test_realised_wrench_matches_delivered_duty(void)
+{
+    const double tau[GNC_ALLOC_DOF] = {-4.0, 3.0, -2.0, -12.0, 4.0, -6.0};
+    gnc_alloc_output_t out;
+    CHECK(gnc_alloc_run(gnc_alloc_flight_table(), &CFG, tau, &out));
+    double f[3];
+    double n[3];
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
+    double w[GNC_ALLOC_THRUSTERS];
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        w[j] = (out.on_ticks[j] * GNC_ALLOC_TICK_S) / CFG.pwm_period_s;
+    }
+    double got[GNC_ALLOC_DOF];
+    g9_wrench(w, got);
+    for (unsigned k = 0U; k < 3U; k++) {
+        CHECK_NEAR(f[k], got[k], 1e-12);
+        CHECK_NEAR(n[k], got[3U + k], 1e-12);
+        CHECK_NEAR(f[k], tau[k], 0.05);  // and close to the demand (quantisation only)
+    }
+    // Sub-minimum demand without carry: nothing realised (the failure this module's carry fixes).
+    const double small[GNC_ALLOC_DOF] = {0.38, 0.0, 0.0, 0.0, 0.0, 0.0};
+    CHECK(gnc_alloc_run(gnc_alloc_flight_table(), &CFG, small, &out));
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
+    CHECK(f[0] == 0.0 && out.dropped > 0U);
+}
+
+// Error feedback: a steady sub-minimum force is delivered on average (within one minimum pulse
+// over the whole run), with no torque, every on-time either 0 or >= the minimum, duty in [0, 1].
+static void test_carry_delivers_small_demands_on_average(void)
+{
+    const double demands[3][GNC_ALLOC_DOF] = {
+        {0.38, 0.0, 0.0, 0.0, 0.0, 0.0},      // 4.75 ms per thruster: the lead's SIL case
+        {-0.11, 0.07, -0.02, 0.0, 0.0, 0.0},  // mixed small force
+        {0.0, 0.0, 0.0, 0.05, -0.12, 0.2},    // small torques
+    };
+    for (unsigned d = 0U; d < 3U; d++) {
+        gnc_alloc_carry_t carry;
+        gnc_alloc_carry_reset(&carry);
+        double sum[GNC_ALLOC_DOF] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+        const unsigned cycles = 400U;
+        unsigned fired = 0U;
+        for (unsigned c = 0U; c < cycles; c++) {
+            gnc_alloc_output_t out;
+            CHECK(gnc_alloc_run_carry(gnc_alloc_flight_table(), &CFG, demands[d], &carry, &out));
+            for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+                CHECK((out.on_ticks[j] == 0U) || (out.on_ticks[j] >= 40U));
+                CHECK(out.duty[j] >= 0.0 && out.duty[j] <= 1.0);
+                CHECK(carry.owed_ticks[j] >= -0.5 && carry.owed_ticks[j] < 40.0);
+                fired += (out.on_ticks[j] > 0U) ? 1U : 0U;
+            }
+            double f[3];
+            double n[3];
+            gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
+            for (unsigned k = 0U; k < 3U; k++) {
+                sum[k] += f[k];
+                sum[3U + k] += n[k];
+            }
+        }
+        CHECK(fired > 0U);
+        // One minimum pulse of all 16 thrusters over the run bounds the impulse error.
+        const double bound = 16.0 * 10.0 * 0.005 / CFG.pwm_period_s / (double)cycles * 1.5 + 1e-12;
+        for (unsigned k = 0U; k < GNC_ALLOC_DOF; k++) {
+            CHECK_NEAR(sum[k] / (double)cycles, demands[d][k], bound);
+        }
+    }
+}
+
+// Determinism and forgetting: the same demands from the same carry give the same bytes; a
+// thruster the demand stops using owes nothing (no pulse against a reversed command).
+static void test_carry_is_deterministic_and_forgets_unused_thrusters(void)
+{
+    gnc_alloc_carry_t a;
+    gnc_alloc_carry_t b;
+    gnc_alloc_carry_reset(&a);
+    gnc_alloc_carry_reset(&b);
+    const double plus[GNC_ALLOC_DOF] = {0.3, 0.0, 0.0, 0.0, 0.0, 0.0};
+    const double minus[GNC_ALLOC_DOF] = {-0.3, 0.0, 0.0, 0.0, 0.0, 0.0};
+    gnc_alloc_output_t oa;
+    gnc_alloc_output_t ob;
+    CHECK(gnc_alloc_run_carry(gnc_alloc_flight_table(), &CFG, plus, &a, &oa));
+    CHECK(gnc_alloc_run_carry(gnc_alloc_flight_table(), &CFG, plus, &b, &ob));
+    CHECK(memcmp(oa.on_ticks, ob.on_ticks, sizeof oa.on_ticks) == 0);
+    CHECK(memcmp(&a, &b, sizeof a) == 0);
+    CHECK(oa.dropped > 0U);  // 0.3 N: 3.75 ms, deferred
+    CHECK(gnc_alloc_run_carry(gnc_alloc_flight_table(), &CFG, minus, &a, &oa));
+    double f[3];
+    double n[3];
+    for (unsigned c = 0U; c < 4U; c++) {
+        CHECK(gnc_alloc_run_carry(gnc_alloc_flight_table(), &CFG, minus, &a, &oa));
+        gnc_alloc_realised(gnc_alloc_flight_geometry(), oa.on_ticks, CFG.pwm_period_s, f, n);
+        CHECK(f[0] <= 0.0);  // never a +x pulse from the old remainder
+    }
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        const double p = gnc_alloc_flight_table()->pos[0][j];
+        CHECK((p == 0.0) || (a.owed_ticks[j] == 0.0));
+    }
+}
+
 void suite_alloc(void)
 {
     RUN_TEST(test_g9_table_columns_are_pure_unit_demands);
@@ -161,4 +261,7 @@ void suite_alloc(void)
     RUN_TEST(test_saturation_scales_uniformly);
     RUN_TEST(test_minimum_impulse_bit_and_quantisation);
     RUN_TEST(test_check_rejects_bad_tables_and_configs);
+    RUN_TEST(test_realised_wrench_matches_delivered_duty);
+    RUN_TEST(test_carry_delivers_small_demands_on_average);
+    RUN_TEST(test_carry_is_deterministic_and_forgets_unused_thrusters);
 }

@@ -11,6 +11,17 @@
 /// make them repeatably, and dropping keeps the delivered impulse <= the demand. The cost is a
 /// dead band of about t_min/T_PWM of the axis authority. Every duty stays in [0, 1].
 /// On-times are returned as integer ticks of q, the unit the ICD carries.
+///
+/// gnc_alloc_run_carry() removes the dead band by error feedback (a first-order sigma-delta per
+/// thruster): the impulse a thruster owes (a dropped sub-minimum pulse, or the rounding remainder)
+/// is added to its next demand, so a small steady command is delivered as a minimum-length pulse
+/// every few periods and the average impulse follows the command to within one minimum pulse.
+/// Why per thruster and not "fewer thrusters": the LUT pairs thrusters so that a force makes no
+/// torque; carrying each thruster's own remainder keeps the pairs firing together (equal duties
+/// accumulate identically), whereas concentrating a force on one thruster would add a torque.
+/// The owed impulse is bounded (below one minimum pulse, above -half a tick) and forgotten when
+/// the demand stops asking that thruster (duty 0): a remainder never fires against a new command.
+/// gnc_alloc_realised() gives the wrench the on-times actually make (for the navigation filter).
 #ifndef GNC_ALLOC_H
 #define GNC_ALLOC_H
 
@@ -42,6 +53,18 @@ typedef struct {
     uint8_t dropped;                         ///< Thrusters zeroed by the minimum-impulse rule.
 } gnc_alloc_output_t;
 
+/// Error-feedback state of gnc_alloc_run_carry(): the impulse each thruster owes, in ticks.
+typedef struct {
+    double owed_ticks[GNC_ALLOC_THRUSTERS];  ///< in [-0.5, min on-time) ticks
+} gnc_alloc_carry_t;
+
+/// Thruster geometry (points at constant data, e.g. the generated thruster_lut.h arrays).
+typedef struct {
+    const double (*position_m)[3];  ///< [GNC_ALLOC_THRUSTERS][3] application points, body, from the CoM [m]
+    const double (*direction)[3];   ///< [GNC_ALLOC_THRUSTERS][3] unit force directions on the chaser, body [-]
+    const double *force_n;          ///< thrust of each thruster when on [N]
+} gnc_alloc_geometry_t;
+
 /// True if the table entries are finite and >= 0 and the config is usable.
 bool gnc_alloc_check(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg);
 
@@ -49,6 +72,23 @@ bool gnc_alloc_check(const gnc_alloc_table_t *table, const gnc_alloc_config_t *c
 /// false if any was). Table and config must pass `gnc_alloc_check` (asserted on the config).
 bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
                    const double tau[GNC_ALLOC_DOF], gnc_alloc_output_t *out);
+
+/// Forgets every owed impulse.
+void gnc_alloc_carry_reset(gnc_alloc_carry_t *carry);
+
+/// gnc_alloc_run() with error feedback of the sub-minimum and rounding remainders (file comment).
+/// Deterministic: the result depends only on `tau` and `carry`. `dropped` counts the thrusters
+/// whose pulse was deferred this period. Same return value as gnc_alloc_run().
+bool gnc_alloc_run_carry(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
+                         const double tau[GNC_ALLOC_DOF], gnc_alloc_carry_t *carry, gnc_alloc_output_t *out);
+
+/// Period-average body force [N] and torque about the CoM [N m] that `on_ticks` make with ideal
+/// rectangular pulses: sum_j (t_on,j / T) F [d_j; p_j x d_j]. `period_s` > 0 (asserted).
+void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
+                        double period_s, double force_n[3], double torque_nm[3]);
+
+/// The flight thruster geometry (flight_sw/tables/thruster_lut.h).
+const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void);
 
 /// The flight table: the generated flight_sw/tables/thruster_lut.h (ground LP, [B21] eq 33).
 const gnc_alloc_table_t *gnc_alloc_flight_table(void);

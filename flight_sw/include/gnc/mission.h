@@ -8,7 +8,9 @@
 /// Cycle order (every step sees only this cycle's inputs and the previous cycle's outputs):
 ///   1. validate the chaser attitude, gyro and relative attitude (finite, unit, in range; counted);
 ///      hold the last good ephemeris for at most eph_max_age_s;
-///   2. navigation: propagate with the acceleration commanded last cycle, fuse the measurements;
+///   2. navigation: propagate with the acceleration applied last cycle (the realised force the
+///      caller reported with gnc_mission_set_applied_force(), else the commanded one), fuse the
+///      measurements;
 ///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points);
 ///   3. approach-cone check (GLIDESLOPE, FINAL) with the estimate relative to the berthing point
 ///      and the target attitude q_t/l = q_c/l (x) q_c/t* (without a WAC measurement the target is
@@ -160,6 +162,16 @@ bool gnc_mission_set_start_mode(gnc_mission_state_t *st, uint8_t mode);
 /// One GNC cycle. `cfg` must be the one given to gnc_mission_reset().
 void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                         gnc_mission_output_t *out);
+
+/// The body force [N] the thrusters really make from this cycle's command, after allocation, PWM
+/// quantisation and the minimum impulse bit (gnc_alloc_realised()). Call after gnc_mission_update()
+/// and before the next one: the next cycle's navigation propagates with it, rotated to LVLH with
+/// the attitude this cycle's command was formed with and divided by the mass. Without the call the
+/// filter uses the commanded force; a commanded force the allocation cannot make (sub-minimum
+/// pulses, a dropped axis) would otherwise make the estimate drift from the truth. A non-finite
+/// force is ignored (counted in nonfinite_outputs).
+void gnc_mission_set_applied_force(const gnc_mission_config_t *cfg, gnc_mission_state_t *st,
+                                   const double force_body_n[3]);
 
 /// Counters since the last reset.
 gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st);

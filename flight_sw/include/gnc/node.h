@@ -18,7 +18,9 @@
 /// Each cycle: the receiver's snapshot (gnc/rx.h: sensors with validity and freshness, the latest
 /// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
 /// mode manager, guidance, SDRE in FINAL, attitude PID) -> body force and torque -> LUT allocation
-/// (gnc/alloc.h) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
+/// with error feedback of sub-minimum pulses (gnc/alloc.h, gnc_alloc_run_carry) -> the force those
+/// on-times really make goes back to the mission for the next navigation step
+/// (gnc_mission_set_applied_force) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
 /// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY/_Z/_VEL/_SIG, GNC_STATUS.
 ///
 /// Memory. The struct is public so C callers can allocate it statically; Python allocates
@@ -94,6 +96,9 @@ typedef struct {
     bool mission_ok;              ///< gnc_mission_reset succeeded.
     gnc_tx_outputs_t out;         ///< The latest cycle's outputs.
     gnc_mission_output_t mission_out;  ///< The latest cycle's mission outputs.
+    gnc_alloc_carry_t carry;      ///< Sub-minimum impulse owed per thruster (gnc_alloc_run_carry).
+    double realised_force_n[3];   ///< Body force the latest on-times make (fed to the next nav cycle) [N].
+    double realised_torque_nm[3]; ///< Body torque the latest on-times make [N m].
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
     gnc_node_counters_t counters;

@@ -31,10 +31,9 @@ bool gnc_alloc_check(const gnc_alloc_table_t *table, const gnc_alloc_config_t *c
     return true;
 }
 
-bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
-                   const double tau[GNC_ALLOC_DOF], gnc_alloc_output_t *out)
+// Duty per thruster for `tau`, uniformly scaled into [0, 1]. Returns false if a component was not finite.
+static bool duties(const gnc_alloc_table_t *table, const double tau[GNC_ALLOC_DOF], gnc_alloc_output_t *out)
 {
-    GNC_ASSERT((table != NULL) && (tau != NULL) && (out != NULL) && config_ok(cfg));
     memset(out, 0, sizeof *out);
     bool finite = true;
     double peak = 0.0;
@@ -50,11 +49,31 @@ bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg
         peak = fmax(peak, out->duty[j]);
     }
     out->scale = (peak > 1.0) ? (1.0 / peak) : 1.0;
-    // Compare in ticks, with a little slack, so 5 ms is 40 ticks whatever the rounding of 5e-3/1.25e-4.
-    const double max_ticks = floor((cfg->pwm_period_s / GNC_ALLOC_TICK_S) + 1e-9);
-    const double min_ticks = ceil((cfg->min_on_s / GNC_ALLOC_TICK_S) - 1e-9);
     for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
         out->duty[j] = fmin(1.0, out->duty[j] * out->scale);  // fmin: guards 1/peak*peak rounding above 1
+    }
+    return finite;
+}
+
+// Compare in ticks, with a little slack, so 5 ms is 40 ticks whatever the rounding of 5e-3/1.25e-4.
+static double max_ticks_of(const gnc_alloc_config_t *cfg)
+{
+    return floor((cfg->pwm_period_s / GNC_ALLOC_TICK_S) + 1e-9);
+}
+
+static double min_ticks_of(const gnc_alloc_config_t *cfg)
+{
+    return ceil((cfg->min_on_s / GNC_ALLOC_TICK_S) - 1e-9);
+}
+
+bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
+                   const double tau[GNC_ALLOC_DOF], gnc_alloc_output_t *out)
+{
+    GNC_ASSERT((table != NULL) && (tau != NULL) && (out != NULL) && config_ok(cfg));
+    const bool finite = duties(table, tau, out);
+    const double max_ticks = max_ticks_of(cfg);
+    const double min_ticks = min_ticks_of(cfg);
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
         const double ticks = fmin(max_ticks, round((out->duty[j] * cfg->pwm_period_s) / GNC_ALLOC_TICK_S));
         if (ticks < min_ticks) {
             out->dropped = (uint8_t)(out->dropped + ((ticks > 0.0) ? 1U : 0U));
@@ -64,4 +83,61 @@ bool gnc_alloc_run(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg
         }
     }
     return finite;
+}
+
+void gnc_alloc_carry_reset(gnc_alloc_carry_t *carry)
+{
+    GNC_ASSERT(carry != NULL);
+    memset(carry, 0, sizeof *carry);
+}
+
+bool gnc_alloc_run_carry(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
+                         const double tau[GNC_ALLOC_DOF], gnc_alloc_carry_t *carry, gnc_alloc_output_t *out)
+{
+    GNC_ASSERT((table != NULL) && (tau != NULL) && (carry != NULL) && (out != NULL) && config_ok(cfg));
+    const bool finite = duties(table, tau, out);
+    const double max_ticks = max_ticks_of(cfg);
+    const double min_ticks = min_ticks_of(cfg);
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        double *owed = &carry->owed_ticks[j];
+        if (!(out->duty[j] > 0.0) || (isfinite(*owed) == 0)) {
+            *owed = 0.0;  // not asked for this period: an old remainder must not fire against the new demand
+            out->on_ticks[j] = 0U;
+            continue;
+        }
+        const double want = ((out->duty[j] * cfg->pwm_period_s) / GNC_ALLOC_TICK_S) + *owed;
+        double ticks = fmin(max_ticks, round(want));
+        if (ticks < min_ticks) {
+            ticks = 0.0;
+            out->dropped = (uint8_t)(out->dropped + 1U);
+        }
+        out->on_ticks[j] = (uint16_t)ticks;
+        // Bounded: a deferred pulse owes less than one minimum pulse; rounding owes at most half a
+        // tick; impulse lost to saturation (want > max_ticks) is not carried.
+        *owed = fmax(-0.5, fmin(want - ticks, fmax(min_ticks - 1e-9, 0.5)));
+    }
+    return finite;
+}
+
+void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
+                        double period_s, double force_n[3], double torque_nm[3])
+{
+    GNC_ASSERT((geom != NULL) && (geom->position_m != NULL) && (geom->direction != NULL) &&
+               (geom->force_n != NULL) && (on_ticks != NULL) && (force_n != NULL) && (torque_nm != NULL) &&
+               (period_s > 0.0));
+    for (unsigned k = 0U; k < 3U; k++) {
+        force_n[k] = 0.0;
+        torque_nm[k] = 0.0;
+    }
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        const double f = (*geom->force_n) * ((double)on_ticks[j] * GNC_ALLOC_TICK_S) / period_s;
+        const double *p = geom->position_m[j];
+        const double *d = geom->direction[j];
+        force_n[0] += f * d[0];
+        force_n[1] += f * d[1];
+        force_n[2] += f * d[2];
+        torque_nm[0] += f * ((p[1] * d[2]) - (p[2] * d[1]));
+        torque_nm[1] += f * ((p[2] * d[0]) - (p[0] * d[2]));
+        torque_nm[2] += f * ((p[0] * d[1]) - (p[1] * d[0]));
+    }
 }

@@ -12,3 +12,11 @@ const gnc_alloc_table_t *gnc_alloc_flight_table(void)
 {
     return &flight_table;
 }
+
+static const gnc_alloc_geometry_t flight_geometry = {gnc_thruster_position_m, gnc_thruster_direction,
+                                                     &gnc_thruster_force_n};
+
+const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void)
+{
+    return &flight_geometry;
+}

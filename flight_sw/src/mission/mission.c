@@ -292,6 +292,22 @@ static void finish(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, boo
     gnc_v3_copy(st->accel_prev, out->accel_lvlh_mps2);
 }
 
+void gnc_mission_set_applied_force(const gnc_mission_config_t *cfg, gnc_mission_state_t *st,
+                                   const double force_body_n[3])
+{
+    GNC_ASSERT((cfg != NULL) && (st != NULL) && (force_body_n != NULL));
+    if (!gnc_v3_is_finite(force_body_n)) {
+        st->counters.nonfinite_outputs++;
+        return;
+    }
+    // st->q_c_l is still the attitude finish() formed this cycle's body force with.
+    double q_conj[4];
+    double a_l[3];
+    gnc_q_conj(st->q_c_l, q_conj);
+    gnc_q_rotate(q_conj, force_body_n, a_l);
+    gnc_v3_scale(a_l, 1.0 / cfg->mass_kg, st->accel_prev);
+}
+
 void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                         gnc_mission_output_t *out)
 {

@@ -192,8 +192,14 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     const double wrench[GNC_ALLOC_DOF] = {o->force_n[0],   o->force_n[1],   o->force_n[2],
                                           o->torque_nm[0], o->torque_nm[1], o->torque_nm[2]};
     gnc_alloc_output_t alloc;
-    (void)gnc_alloc_run(node->table, &node->cfg.alloc, wrench, &alloc);
+    (void)gnc_alloc_run_carry(node->table, &node->cfg.alloc, wrench, &node->carry, &alloc);
     memcpy(o->on_ticks, alloc.on_ticks, sizeof o->on_ticks);
+    // The navigation must propagate with what the thrusters will do, not with what was asked.
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), alloc.on_ticks, node->cfg.alloc.pwm_period_s,
+                       node->realised_force_n, node->realised_torque_nm);
+    if (node->mission_ok) {
+        gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
+    }
     o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;

@@ -155,14 +155,22 @@ static void test_check_rejects_bad_tables_and_configs(void)
 
 // The realised wrench of the on-times equals the wrench of the delivered duties (independent
 // computation: g9_wrench uses vec3 cross products on the hand-written layout).
+static gnc_alloc_geometry_t ideal_geometry(void)
+{
+    gnc_alloc_geometry_t g = *gnc_alloc_flight_geometry();
+    g.eff_c1 = 0.0;  // rectangular pulses of exactly F t_on
+    return g;
+}
+
 static void test_realised_wrench_matches_delivered_duty(void)
 {
+    const gnc_alloc_geometry_t ideal = ideal_geometry();
     const double tau[GNC_ALLOC_DOF] = {-4.0, 3.0, -2.0, -12.0, 4.0, -6.0};
     gnc_alloc_output_t out;
     CHECK(gnc_alloc_run(gnc_alloc_flight_table(), &CFG, tau, &out));
     double f[3];
     double n[3];
-    gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
+    gnc_alloc_realised(&ideal, out.on_ticks, CFG.pwm_period_s, f, n);
     double w[GNC_ALLOC_THRUSTERS];
     for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
         w[j] = (out.on_ticks[j] * GNC_ALLOC_TICK_S) / CFG.pwm_period_s;
@@ -179,6 +187,16 @@ static void test_realised_wrench_matches_delivered_duty(void)
     CHECK(gnc_alloc_run(gnc_alloc_flight_table(), &CFG, small, &out));
     gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
     CHECK(f[0] == 0.0 && out.dropped > 0U);
+    // Impulse-bit efficiency of the flight calibration, [B21] eq 26 with c1 = 5, c2 = 50: one 10 ms
+    // pulse (t_off = 490 ms) delivers exp(-5 / (10 + 50/490)) = 0.6098 of F t_on.
+    uint16_t one[GNC_ALLOC_THRUSTERS];
+    memset(one, 0, sizeof one);
+    one[4] = 80U;  // +x thruster, 10 ms
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), one, CFG.pwm_period_s, f, n);
+    CHECK_NEAR(f[0], exp(-5.0 / (10.0 + 50.0 / 490.0)) * 10.0 * 0.010 / 0.5, 1e-12);
+    one[4] = 4000U;  // continuous firing: eta = 1
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), one, CFG.pwm_period_s, f, n);
+    CHECK_NEAR(f[0], 10.0, 1e-12);
 }
 
 // Error feedback: a steady sub-minimum force is delivered on average (within one minimum pulse
@@ -191,6 +209,7 @@ static void test_carry_delivers_small_demands_on_average(void)
         {0.0, 0.0, 0.0, 0.05, -0.12, 0.2},    // small torques
     };
     for (unsigned d = 0U; d < 3U; d++) {
+        const gnc_alloc_geometry_t ideal = ideal_geometry();
         gnc_alloc_carry_t carry;
         gnc_alloc_carry_reset(&carry);
         double sum[GNC_ALLOC_DOF] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
@@ -207,7 +226,7 @@ static void test_carry_delivers_small_demands_on_average(void)
             }
             double f[3];
             double n[3];
-            gnc_alloc_realised(gnc_alloc_flight_geometry(), out.on_ticks, CFG.pwm_period_s, f, n);
+            gnc_alloc_realised(&ideal, out.on_ticks, CFG.pwm_period_s, f, n);
             for (unsigned k = 0U; k < 3U; k++) {
                 sum[k] += f[k];
                 sum[3U + k] += n[k];

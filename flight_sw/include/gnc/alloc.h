@@ -63,6 +63,8 @@ typedef struct {
     const double (*position_m)[3];  ///< [GNC_ALLOC_THRUSTERS][3] application points, body, from the CoM [m]
     const double (*direction)[3];   ///< [GNC_ALLOC_THRUSTERS][3] unit force directions on the chaser, body [-]
     const double *force_n;          ///< thrust of each thruster when on [N]
+    double eff_c1;                  ///< impulse-bit efficiency eta = exp(-c1 / (1000 t_on + c2 / (1000 t_off))) [-]
+    double eff_c2;                  ///< ([B21] eq 26, t in s); c1 = 0 is an ideal valve (eta = 1) [-]
 } gnc_alloc_geometry_t;
 
 /// True if the table entries are finite and >= 0 and the config is usable.
@@ -82,12 +84,15 @@ void gnc_alloc_carry_reset(gnc_alloc_carry_t *carry);
 bool gnc_alloc_run_carry(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg,
                          const double tau[GNC_ALLOC_DOF], gnc_alloc_carry_t *carry, gnc_alloc_output_t *out);
 
-/// Period-average body force [N] and torque about the CoM [N m] that `on_ticks` make with ideal
-/// rectangular pulses: sum_j (t_on,j / T) F [d_j; p_j x d_j]. `period_s` > 0 (asserted).
+/// Period-average body force [N] and torque about the CoM [N m] that `on_ticks` make:
+/// sum_j eta(t_on,j, T - t_on,j) (t_on,j / T) F [d_j; p_j x d_j], eta the geometry's impulse-bit
+/// efficiency (short pulses deliver less than F t_on). `period_s` > 0 (asserted).
 void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
                         double period_s, double force_n[3], double torque_nm[3]);
 
-/// The flight thruster geometry (flight_sw/tables/thruster_lut.h).
+/// The flight thruster geometry (flight_sw/tables/thruster_lut.h) with the calibrated efficiency
+/// of the HERACLES RCS (c1 = 5, c2 = 50: 0.61 at 10 ms, 0.95 at 100 ms; the vehicle data file's
+/// thruster characterisation, ground_sim/src/ground_sim/vehicles/heracles_lae.yaml).
 const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void);
 
 /// The flight table: the generated flight_sw/tables/thruster_lut.h (ground LP, [B21] eq 33).

@@ -136,7 +136,7 @@ typedef struct {
     gnc_mission_counters_t counters;
 } gnc_mission_state_t;
 
-/// Defaults: every module's default, mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
+/// Defaults: every module's default (but a 20 % thrust error in the nav, see mission.c), mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
 /// attitude hold 2 s, gyro limit 0.3 rad/s, quaternion norm 1e-3, cone from 1 m to 150 m from the
 /// berthing point with a 0.1 m margin.
 void gnc_mission_config_default(gnc_mission_config_t *cfg);

@@ -108,7 +108,7 @@ typedef struct {
 /// Size of gnc_node_t in bytes (for callers that allocate it without the header, e.g. ctypes).
 size_t gnc_node_sizeof(void);
 
-/// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 5 ms.
+/// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 10 ms (the valves' minimum, vehicle data).
 void gnc_node_default_config(gnc_node_config_t *cfg);
 
 /// True if `cfg` is usable (mission and allocation configs valid, dt = PWM period).

@@ -119,6 +119,18 @@ bool gnc_alloc_run_carry(const gnc_alloc_table_t *table, const gnc_alloc_config_
     return finite;
 }
 
+// [B21] eq 26: eta = exp(-c1 / (1000 t_on + c2 / (1000 t_off))); 1 for continuous firing, 0 for no pulse.
+static double efficiency(const gnc_alloc_geometry_t *geom, double t_on_s, double t_off_s)
+{
+    if (!(t_on_s > 0.0)) {
+        return 0.0;
+    }
+    if (!(geom->eff_c1 > 0.0) || !(t_off_s > 0.0)) {
+        return 1.0;  // ideal valve, or firing through the period (the off-term is infinite)
+    }
+    return exp(-geom->eff_c1 / ((1000.0 * t_on_s) + (geom->eff_c2 / (1000.0 * t_off_s))));
+}
+
 void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
                         double period_s, double force_n[3], double torque_nm[3])
 {
@@ -130,7 +142,8 @@ void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_tick
         torque_nm[k] = 0.0;
     }
     for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
-        const double f = (*geom->force_n) * ((double)on_ticks[j] * GNC_ALLOC_TICK_S) / period_s;
+        const double t_on = (double)on_ticks[j] * GNC_ALLOC_TICK_S;
+        const double f = (*geom->force_n) * efficiency(geom, t_on, period_s - t_on) * t_on / period_s;
         const double *p = geom->position_m[j];
         const double *d = geom->direction[j];
         force_n[0] += f * d[0];

@@ -14,7 +14,7 @@ const gnc_alloc_table_t *gnc_alloc_flight_table(void)
 }
 
 static const gnc_alloc_geometry_t flight_geometry = {gnc_thruster_position_m, gnc_thruster_direction,
-                                                     &gnc_thruster_force_n};
+                                                     &gnc_thruster_force_n, 5.0, 50.0};
 
 const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void)
 {

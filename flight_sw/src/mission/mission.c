@@ -14,6 +14,11 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     GNC_ASSERT(cfg != NULL);
     (void)memset(cfg, 0, sizeof(*cfg));
     cfg->nav = gnc_nav_config_default();
+    // The filter propagates with the modelled impulse of the realised on-times (gnc_alloc_realised);
+    // the HERACLES pulses are mostly short (10-40 ms) where eq 27's pulse-to-pulse noise reaches
+    // 10 % and the eq 26 efficiency model is least certain: 20 % (1 sigma) keeps the velocity
+    // covariance honest so the gates do not reject the truth (SIL: 5 % sent the filter to SAFE).
+    cfg->nav.thrust_sigma_frac = 0.2;
     cfg->guid = gnc_guid_config_default();
     cfg->modes = gnc_modes_config_default();
     cfg->sdre = sdre_config_default();

@@ -14,7 +14,9 @@
 #endif
 
 static const double PWM_PERIOD_S = 0.5;
-static const double MIN_ON_TIME_S = 0.005;
+// The valves' minimum on-time (vehicle data: 10 ms). Shorter commands would be dropped by the
+// valve drive itself, so the allocation must never plan them (its carry defers them instead).
+static const double MIN_ON_TIME_S = 0.010;
 static const uint32_t NODE_MAGIC = 0x4E4F4445U;  // "NODE"
 static const uint32_t SDRE_ITER_MAX = 15U;       // GNC_STATUS.sdre_iter is 4 bits (ICD: saturates)
 

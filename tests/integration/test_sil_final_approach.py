@@ -1,0 +1,79 @@
+"""SIL closed loop: the SDRE final approach from 12 m to port contact (issue 7 criteria).
+
+Runs ``final_approach_short`` (non-ideal WAC sensors and thrusters) through the real flight
+library (build/host/lib/libgnc_sil.so) and the ER3BP truth, then judges the run directory: the
+ground's berthing outcome from the truth, the final port-to-port errors against the scenario's
+criteria, no approach-cone violation, at least 1000 cycles with the SDRE active and converged,
+and no rejected frame on either side. About 15 s of wall time on this machine.
+
+Known status (see docs/gnc.md, "Closed loop"): the flight reaches BERTHED without SAFE, but the
+truth's relative rate at contact (0.10 deg/s) exceeds the 0.05 deg/s criterion: the target's
+1 deg limit cycle turns at 0.11 deg/s per axis and the WAC's 5 deg relative attitude error does
+not let the chaser estimate that rate. The test is marked xfail(strict): it must start passing
+(and the mark be removed) when the flight meets the criteria.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+GROUND_SIM = Path(sys.executable).with_name("ground-sim")
+SCENARIO = "final_approach_short"
+MODE_FINAL = 4
+SOLVER_CONVERGED = 1
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("sil_final") / SCENARIO
+    proc = subprocess.run([str(GROUND_SIM), "run", "--scenario", SCENARIO, "--mode", "sil", "--out", str(out),
+                           "--no-progress"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    # The exit status reflects the outcome; the run directory is judged below either way.
+    assert (out / "summary.json").exists(), proc.stderr[-3000:]
+    return out
+
+
+def _summary(run: Path) -> dict[str, Any]:
+    return json.loads((run / "summary.json").read_text())
+
+
+def _telemetry(run: Path) -> list[dict[str, str]]:
+    with (run / "telemetry.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_link_is_clean(run_dir: Path) -> None:
+    s = _summary(run_dir)
+    assert s["mode"] == "sil" and s["lockstep"] is True
+    assert sum(s["frames"]["rejected"].values()) == 0
+    assert sum(s["frames"]["flight_rejected"].values()) == 0
+
+
+def test_sdre_active_and_converged_on_every_final_cycle(run_dir: Path) -> None:
+    rows = _telemetry(run_dir)
+    final = [r for r in rows if int(r["mode"]) == MODE_FINAL]
+    assert all(int(r["solver"]) == SOLVER_CONVERGED for r in final)
+    assert all(1 <= int(r["sdre_iter"]) <= 15 for r in final)
+    assert _summary(run_dir)["cone_violations"] == 0
+
+
+@pytest.mark.xfail(strict=True, reason="truth relative rate at contact above 0.05 deg/s (docs/gnc.md)")
+def test_berths_within_the_criteria(run_dir: Path) -> None:
+    s = _summary(run_dir)
+    rows = _telemetry(run_dir)
+    final_converged = [r for r in rows if int(r["mode"]) == MODE_FINAL and int(r["solver"]) == SOLVER_CONVERGED]
+    assert s["outcome"] == "berthed", s["reason"]
+    assert s["final"]["pos_err_m"] <= 0.10
+    assert s["final"]["speed_mps"] <= 0.01
+    assert s["final"]["att_err_deg"] <= 1.0
+    assert s["final"]["rate_dps"] <= 0.05
+    assert s["cone_violations"] == 0
+    assert len(final_converged) >= 1000

@@ -75,7 +75,10 @@ SECTIONS
   } > RAM AT > FLASH
   __data_load = LOADADDR(.data);
 
-  .bss (NOLOAD) : ALIGN(8)
+  /* Load address = run address: otherwise ld puts .bss in the .data segment with the FLASH load
+   * address, and QEMU's ELF loader zero-fills the whole .bss size THERE — past the end of the 4 MiB
+   * SSRAM1 into its alias at 0x400000, i.e. over the vector table and code (startup.c zeroes .bss). */
+  .bss (NOLOAD) : AT(ADDR(.bss)) ALIGN(8)
   {
     __bss_start__ = .;
     *(.bss .bss.* COMMON)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -203,6 +204,11 @@ class Runner:
                     break
         except KeyboardInterrupt:
             r.outcome, r.reason = "failed", "interrupted"
+        except (RuntimeError, ValueError, FloatingPointError, OSError) as exc:
+            # The run cannot go on (integration failure, bus error, ...): finish it as failed with the
+            # reason, keeping the telemetry and the bus log up to here.
+            traceback.print_exc()
+            r.outcome, r.reason = "failed", f"{type(exc).__name__}: {exc}"
         finally:
             self.progress.close(r.cycles)
         return r

@@ -34,6 +34,7 @@ from ground_sim.vehicle.config import ThrusterConfig
 
 Arr = NDArray[np.float64]
 N_THRUSTERS = 16
+BREAKPOINT_MERGE_S = 1e-9   # switching instants closer than this are one integration breakpoint
 _TAIL_TIME_CONSTANTS = 40.0   # exp(-40) ~ 4e-18: a pulse's tail is negligible after this many T
 
 
@@ -174,13 +175,20 @@ class ThrusterSet:
         return new
 
     def breakpoints(self, a: float, b: float) -> list[float]:
-        """Sorted switching instants strictly inside (a, b), plus a and b."""
-        pts = {a, b}
-        for p in self.pulses:
-            for s in (p.t_start, p.t_end):
-                if a < s < b and (s - a) > 1e-12 and (b - s) > 1e-12:
-                    pts.add(s)
-        return sorted(pts)
+        """Sorted switching instants strictly inside (a, b), plus a and b.
+
+        Instants closer than BREAKPOINT_MERGE_S are one: switching times computed two ways (e.g. an
+        on-time end and a delay) can differ by rounding, and a sub-nanosecond segment makes the
+        integrator fail ("step size too small"). Merging moves a switch by < 1 ns: < 1e-8 N s.
+        """
+        inside = sorted({s for p in self.pulses for s in (p.t_start, p.t_end)
+                         if a + BREAKPOINT_MERGE_S < s < b - BREAKPOINT_MERGE_S})
+        pts = [a]
+        for s in inside:
+            if s - pts[-1] > BREAKPOINT_MERGE_S:
+                pts.append(s)
+        pts.append(b)
+        return pts
 
     def segment(self, a: float, b: float) -> Segment:
         """Force/torque coefficients on [a, b], which must not contain a switching instant inside."""

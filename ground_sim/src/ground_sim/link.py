@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import collections
 import ctypes
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
@@ -62,11 +61,6 @@ class SocketCanLink:
             return None
         self.rx += 1
         return int(msg.arbitration_id), bytes(msg.data)
-
-    def drain(self) -> None:
-        """Drop frames already queued (before a run starts)."""
-        while self.bus.recv(timeout=0.0) is not None:
-            pass
 
     def close(self) -> None:
         self.bus.shutdown()
@@ -124,13 +118,3 @@ class SilLink:
 
     def close(self) -> None:
         self._queue.clear()
-
-
-def wait_quiet(link: Link, seconds: float) -> int:
-    """Receive and discard for a while; returns how many frames were dropped."""
-    end = time.monotonic() + seconds
-    n = 0
-    while (left := end - time.monotonic()) > 0:
-        if link.recv(left) is not None:
-            n += 1
-    return n

@@ -34,7 +34,6 @@ from ground_sim.world import World
 THRUSTERS = 16
 MAX_CONSECUTIVE_TIMEOUTS = 3
 REASONS = {0: "NONE", 1: "CONE", 2: "SENSOR_LOSS", 3: "SOLVER", 4: "GROUND_ABORT", 5: "BAD_INPUT"}
-MODES = {0: "INIT", 1: "HOLD", 2: "TRANSFER", 3: "GLIDESLOPE", 4: "FINAL", 5: "SAFE", 6: "BERTHED", 7: "ATTITUDE"}
 
 TELEMETRY_COLUMNS: tuple[str, ...] = (
     ("cycle", "t_s", "mode", "solver", "reason", "sdre_iter")

@@ -110,12 +110,16 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         extra["flight_process"] = flight_summary
     cycle_us = result.cycle_us
     if flight_summary.get("cycle_us"):
+        extra["gnc_cycle_time_source"] = "flight process: CLOCK_MONOTONIC around each GNC cycle"
         gnc = gnc_stats([], result.sdre_iters)
         gnc.update({f"cycle_us_{k}": v for k, v in flight_summary["cycle_us"].items()
                     if k in ("p50", "p99", "max")})
     else:
+        # SIL: wall time of the in-process call that feeds one cycle's frames and runs it, ctypes included.
+        extra["gnc_cycle_time_source"] = "SIL: wall time of the in-process frames + cycle call (ctypes included)"
         gnc = gnc_stats(cycle_us, result.sdre_iters)
     result.deadline_misses = int(flight_summary.get("deadline_misses", result.deadline_misses))
+    extra["ground_commands_sent"] = runner.world.commands_sent
     extra["status_timeouts"] = result.timeouts
     extra["late_status"] = result.late_status
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,

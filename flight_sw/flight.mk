@@ -72,6 +72,9 @@ $(SIL_LIB): $(patsubst %.c,$(BUILD)/pic/%.o,$(CORE_SRC)) $(KLU_DEPS)
 	$(CC) -shared -o $@ $^ $(KLU_LIBS) -lm
 
 # Programs: compiled to objects first, so the .su/.ci files stay next to the objects.
+# Their objects are reached only through these pattern rules: keep them (make would delete them as
+# intermediates and rebuild every program on every run).
+.SECONDARY: $(patsubst %.c,$(BUILD)/obj/%.o,$(APP_SRC) $(TOOL_SRC))
 $(BUILD)/bin/%: $(BUILD)/obj/$(FSW)/app/%.o $(LINUX_OBJ) $(CORE_LIB) $(KLU_DEPS)
 	@mkdir -p $(dir $@)
 	$(CC) -o $@ $< $(LINUX_OBJ) $(CORE_LIB) $(KLU_LIBS) -lm

@@ -307,8 +307,101 @@ static void test_closed_loop_30deg_slew_converges_without_overshoot(void)
     }
 }
 
+
+static void test_reference_schedule_has_hysteresis(void)
+{
+    const gnc_attitude_config_t c = default_cfg();
+    // Far / medium / close by the [B21] 5.1 sensor bands; close needs the target attitude.
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 50000.0, false) == GNC_ATT_REF_PROFILE);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_PROFILE, 5000.0, false) == GNC_ATT_REF_POINTING);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 100.0, true) == GNC_ATT_REF_RELATIVE);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 100.0, false) == GNC_ATT_REF_POINTING);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_RELATIVE, 100.0, false) == GNC_ATT_REF_POINTING);
+    // Around 10 km: PROFILE is kept down to 9.9 km and entered only above 10.1 km.
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_PROFILE, 9950.0, false) == GNC_ATT_REF_PROFILE);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 10050.0, false) == GNC_ATT_REF_POINTING);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 10150.0, false) == GNC_ATT_REF_PROFILE);
+    // Around 1 km, the same for RELATIVE.
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_RELATIVE, 1050.0, true) == GNC_ATT_REF_RELATIVE);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 950.0, true) == GNC_ATT_REF_POINTING);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_POINTING, 850.0, true) == GNC_ATT_REF_RELATIVE);
+    CHECK(gnc_attitude_select_ref(&c, GNC_ATT_REF_PROFILE, NAN, false) == GNC_ATT_REF_PROFILE);
+    gnc_attitude_config_t bad = c;
+    bad.close_range_m = bad.far_range_m;
+    CHECK(!gnc_attitude_config_ok(&bad));
+}
+
+static void test_euler321_round_trip_and_convention(void)
+{
+    const double e[3] = {0.3, -0.4, 2.5};
+    double q[4];
+    double back[3];
+    gnc_attitude_euler321_to_q(e, q);
+    gnc_attitude_q_to_euler321(q, back);
+    for (unsigned i = 0U; i < 3U; i++) {
+        CHECK_NEAR(back[i], e[i], 1e-14);
+    }
+    // A pure yaw psi turns the body x axis toward +y_L by psi (passive R3(psi)).
+    const double yaw[3] = {0.0, 0.0, 0.5};
+    gnc_attitude_euler321_to_q(yaw, q);
+    double x_l[3];
+    boresight(q, x_l);
+    CHECK_NEAR(x_l[0], cos(0.5), 1e-15);
+    CHECK_NEAR(x_l[1], sin(0.5), 1e-15);
+}
+
+static void test_profile_and_relative_references(void)
+{
+    const gnc_attitude_config_t cfg = default_cfg();
+    gnc_attitude_state_t st;
+    gnc_attitude_reset(&st);
+    const double q0[4] = {1.0, 0.0, 0.0, 0.0};
+    const double w0[3] = {0.0, 0.0, 0.0};
+    gnc_attitude_input_t in = input_at(q0, w0);
+    gnc_attitude_output_t out;
+    // PROFILE: the given q_d/l, LVLH-fixed, whatever the line of sight.
+    in.ref = GNC_ATT_REF_PROFILE;
+    const double e[3] = {0.01, 0.02, -0.03};
+    gnc_attitude_euler321_to_q(e, in.q_ref);
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.status == GNC_ATT_OK);
+    for (unsigned i = 0U; i < 4U; i++) {
+        CHECK_NEAR(out.q_d_l[i], in.q_ref[i], 1e-15);
+    }
+    CHECK(gnc_v3_norm(out.w_d_l) == 0.0);
+    // RELATIVE: q_d/l = q_t/l (x) q_d/t, desired rate = the target's, in body axes.
+    in.ref = GNC_ATT_REF_RELATIVE;
+    const double ax[3] = {0.0, 1.0, 0.0};
+    gnc_q_from_axis_angle(ax, 0.02, in.q_t_l);
+    gnc_q_identity(in.q_ref);
+    gnc_v3_set(in.w_t_l, 1e-4, -2e-4, 3e-4);
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.status == GNC_ATT_OK);
+    CHECK_NEAR(out.q_d_l[2], in.q_t_l[2], 1e-15);
+    double w_l[3];
+    double q_l_t[4];
+    gnc_q_conj(in.q_t_l, q_l_t);
+    gnc_q_rotate(q_l_t, in.w_t_l, w_l);
+    CHECK_NEAR(out.w_d_l[0], w_l[0], 1e-18);  // chaser at identity: body = LVLH axes
+    CHECK_NEAR(out.w_d_l[2], w_l[2], 1e-18);
+    // Chaser already at the target attitude and rate: no torque but the (zero) integral.
+    gnc_attitude_reset(&st);
+    gnc_q_copy(in.q_t_l, in.q_c_l);
+    gnc_q_rotate(in.q_c_l, w_l, in.w_c_i);  // w_c/i = w_c/l (w_l/i = 0 here), body axes
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK_NEAR(gnc_v3_norm(out.torque_nm), 0.0, 1e-12);
+    // A reference that is not a unit quaternion holds the last desired attitude.
+    const double held = st.q_d_l[2];
+    in.q_ref[0] = 2.0;
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.status == GNC_ATT_BAD_REF && st.q_d_l[2] == held);
+}
+
 void suite_attitude(void)
 {
+    RUN_TEST(test_reference_schedule_has_hysteresis);
+    RUN_TEST(test_euler321_round_trip_and_convention);
+    RUN_TEST(test_profile_and_relative_references);
     RUN_TEST(test_pointing_general_and_singular_cases);
     RUN_TEST(test_small_error_is_linear_pd_with_correct_sign);
     RUN_TEST(test_line_of_sight_rate_feed_forward);

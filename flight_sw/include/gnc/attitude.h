@@ -1,7 +1,15 @@
 /// @file attitude.h
-/// Quaternion PID target pointing ([B21] eqs 39-41 with the singularity fix of seed notes G22).
+/// Quaternion attitude PID with the three references of [B21] §6.2 (eqs 39-41 with the
+/// singularity fix of seed notes G22 for target pointing).
 ///
-/// Desired attitude: q_d/l is the minimal rotation taking the LVLH x axis i_L onto the line of
+/// References (`gnc_attitude_ref_t`, scheduled on range by `gnc_attitude_select_ref`):
+///   PROFILE  (far, > far_range_m): a user attitude profile, q_d/l given by the caller from Euler
+///            angles w.r.t. LVLH (`gnc_attitude_euler321_to_q`); desired rate 0 (LVLH-fixed).
+///   POINTING (medium): the camera axis on the line of sight, as below.
+///   RELATIVE (close, < close_range_m, target attitude estimated): a user relative attitude q_d/t
+///            to the target, q_d/l = q_t/l (x) q_d/t, desired rate = the target's rate.
+///
+/// Target pointing: q_d/l is the minimal rotation taking the LVLH x axis i_L onto the line of
 /// sight l = -rho/|rho| (chaser to target), so the camera axis (body x) points at the target;
 /// roll about the line of sight is held at zero. theta = atan2(|i x l|, i.l); if |i x l| < eps
 /// the axis is undefined: q_d = identity when l ~ +i, a 180 deg turn about j_L when l ~ -i.
@@ -35,7 +43,17 @@ typedef struct {
     double min_range_m;         ///< Below this |rho| the line of sight is not used [m].
     double singular_eps;        ///< |i_L x l| below this counts as parallel [-].
     double dt_s;                ///< Control period [s] (> 0).
+    double far_range_m;         ///< PROFILE above this range [m] ([B21] §5.1: the ISL band).
+    double close_range_m;       ///< RELATIVE below this range [m] (the WAC band; < far_range_m).
+    double ref_hysteresis_m;    ///< A reference is left only this far beyond its boundary [m] (>= 0).
 } gnc_attitude_config_t;
+
+/// The desired attitude the PID tracks ([B21] §6.2).
+typedef enum {
+    GNC_ATT_REF_POINTING = 0,   ///< Camera axis on the line of sight (eqs 39-41).
+    GNC_ATT_REF_PROFILE = 1,    ///< User profile: q_ref = q_d/l, LVLH-fixed.
+    GNC_ATT_REF_RELATIVE = 2    ///< User relative attitude: q_ref = q_d/t, with q_t/l and w_t/l.
+} gnc_attitude_ref_t;
 
 /// State carried between cycles. All-zero is not valid: use `gnc_attitude_reset`.
 typedef struct {
@@ -50,6 +68,10 @@ typedef struct {
     double q_c_l[4];        ///< Chaser attitude w.r.t. LVLH (unit, eta >= 0).
     double w_c_i[3];        ///< Gyro: chaser rate w.r.t. inertial, body axes [rad/s].
     double w_l_i[3];        ///< LVLH rate w.r.t. inertial, LVLH axes [rad/s] (0 until navigation supplies it).
+    gnc_attitude_ref_t ref; ///< Which reference (POINTING uses only rho).
+    double q_ref[4];        ///< PROFILE: q_d/l; RELATIVE: q_d/t (unit).
+    double q_t_l[4];        ///< RELATIVE: estimated target attitude w.r.t. LVLH (unit).
+    double w_t_l[3];        ///< RELATIVE: estimated target rate w.r.t. LVLH, target axes [rad/s].
     bool rho_valid;
     bool rho_dot_valid;
     bool att_valid;
@@ -61,6 +83,7 @@ typedef enum {
     GNC_ATT_OK = 0,          ///< Pointing at the measured line of sight.
     GNC_ATT_HOLD_LOS = 1,    ///< No usable line of sight: holding the last desired attitude.
     GNC_ATT_NO_ATTITUDE = 2, ///< Attitude or rate invalid: zero torque, integral frozen.
+    GNC_ATT_BAD_REF = 3,     ///< PROFILE/RELATIVE reference not a unit quaternion: last attitude held.
 } gnc_attitude_status_t;
 
 /// Outputs of one cycle.
@@ -74,7 +97,8 @@ typedef struct {
 } gnc_attitude_output_t;
 
 /// Default tuning for a rigid body of principal inertia `inertia_kgm2` [kg.m^2] at period dt_s:
-/// closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
+/// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m.
+/// Closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
 /// I theta'' = -Kp theta/2 - Kd theta' - Ki/2 integral(theta), i.e. Kd = 3 p I, Kp = 6 p^2 I,
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without
 /// overshoot. Rate-loop crossover Kd/I = 0.9 rad/s (0.14 Hz, ~14 % of the 1 Hz Nyquist rate of the
@@ -88,6 +112,20 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg);
 /// Desired attitude pointing body x along -rho (see the file comment). Returns false (and leaves
 /// q_d_l untouched) if |rho| <= min_range_m or rho is not finite.
 bool gnc_attitude_pointing(const double rho_m[3], double min_range_m, double singular_eps, double q_d_l[4]);
+
+/// Range schedule of the reference with hysteresis: RELATIVE if the target attitude is known and
+/// range < close_range_m, PROFILE if range > far_range_m, POINTING otherwise; `prev` keeps its
+/// reference until the range is `ref_hysteresis_m` beyond the boundary. A non-finite range keeps prev
+/// (RELATIVE falls back to POINTING without the target attitude).
+gnc_attitude_ref_t gnc_attitude_select_ref(const gnc_attitude_config_t *cfg, gnc_attitude_ref_t prev, double range_m,
+                                           bool target_valid);
+
+/// q_x/y of the 3-2-1 Euler angles e = [phi (about x), theta (about y), psi (about z)] [rad]:
+/// R_xy = R1(phi) R2(theta) R3(psi) ([B21] (12)), i.e. rotate about z by psi, then y, then x.
+void gnc_attitude_euler321_to_q(const double e_rad[3], double q[4]);
+
+/// Inverse of gnc_attitude_euler321_to_q: phi, psi in (-pi, pi], theta in [-pi/2, pi/2].
+void gnc_attitude_q_to_euler321(const double q[4], double e_rad[3]);
 
 /// Clears the integral and sets the held desired attitude to the identity.
 void gnc_attitude_reset(gnc_attitude_state_t *state);

@@ -35,7 +35,7 @@
 ///                     dv = v_final - rho_dot                                     (k = N),
 ///                   components below gls_dv_deadband_mps dropped (below the impulse bit).
 ///                   Plan complete when the last burn is done; the hold point becomes HP4.
-///   FINAL           no command here (SDRE); berthed when |rho - berth_rho| <= berth_pos_tol_m and
+///   FINAL           no command here (SDRE); berthed when |rho - berth_l| <= berth_pos_tol_m and
 ///                   |rho_dot| <= berth_vel_tol_mps.
 ///   SAFE RETREAT    one burn dv = (-retreat_speed, 0, 0) - rho_dot at entry, then coast.
 ///   SAFE STOP, INIT, BERTHED: no command.
@@ -88,6 +88,8 @@ typedef struct {
     double x[6];                ///< estimate [rho m, rho_dot m/s], LVLH
     double sigma[6];            ///< its 1-sigma per component (sqrt of the covariance diagonal) [m, m/s]
     bool nav_usable;            ///< false: no command is computed (0)
+    double berth_l_m[3];        ///< FINAL: this cycle's berthing point, LVLH [m] (berth_rho_m turned with
+                                ///< the estimated target attitude, gnc/mission.h)
 } gnc_guid_input_t;
 
 /// Outputs of one cycle.
@@ -139,7 +141,7 @@ typedef struct {
 /// from them), dt 0.5 s, a_max 0.02 m/s^2 (20 N on 1000 kg), box 2 % (>= 1 m), arrival 5 % (>= 2 m)
 /// and 5 mm/s, kp 1/1000 s, v_max 0.5 m/s, kv 0.1/s, dead band 2 mm/s, hold >= 600 s, glideslope dead
 /// band 1e-4 m/s, berth at rho = (-2.9, 0, 0) m (target port -2.5 m, chaser port +0.4 m on the x axes)
-/// within 0.1 m and 0.02 m/s, retreat 0.1 m/s.
+/// within 0.05 m and 0.005 m/s (half the capture criteria), retreat 0.1 m/s.
 gnc_guid_config_t gnc_guid_config_default(void);
 
 /// True if the config is usable (tables present, gains and limits positive and finite).

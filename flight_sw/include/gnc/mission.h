@@ -11,15 +11,21 @@
 ///   2. navigation: propagate with the acceleration applied last cycle (the realised force the
 ///      caller reported with gnc_mission_set_applied_force(), else the commanded one), fuse the
 ///      measurements;
-///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points);
-///   3. approach-cone check (GLIDESLOPE, FINAL) with the estimate relative to the berthing point
-///      and the target attitude q_t/l = q_c/l (x) q_c/t* (without a WAC measurement the target is
-///      taken to hold the LVLH attitude: q_t/l = identity, q_c/t = q_c/l);
+///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points) or in
+///      FINAL (the continuous SDRE approach has no hold point);
+///   3. target attitude: the WAC's q_t/l = q_c/l (x) q_c/t* filtered by gnc/target_att.h (without
+///      a valid estimate the target is taken to hold the LVLH attitude, q_t/l = identity); the
+///      berthing point (ports together, chaser axes along the target's) rotates with it;
+///      approach-cone check (GLIDESLOPE, FINAL) with the estimate relative to that point;
 ///   4. mode manager with the guidance events of the previous cycle and the faults of this one;
 ///   5. guidance (the translational acceleration, LVLH) or, in FINAL, the SDRE (acceleration and
-///      torque, regulating to the berthing point with the relative attitude q_c/t -> identity);
-///   6. outside FINAL the torque comes from the attitude PID pointing the camera at the target
-///      (HOLD, TRANSFER, GLIDESLOPE, SAFE retreat); SAFE stop, INIT and BERTHED command nothing;
+///      torque, regulating to the berthing point and to the desired attitude q_d/l = q_t/l (x)
+///      q_d/t(HP4), its rate the target's);
+///   6. outside FINAL the torque comes from the attitude PID (HOLD, TRANSFER, GLIDESLOPE, SAFE
+///      retreat) with the [B21] §6.2 reference scheduled on the estimated range: the user profile
+///      (att_profile_euler_rad of the current hold point) far, target pointing medium, the user
+///      relative attitude (att_relative_q of the hold point) close; SAFE stop, INIT and BERTHED
+///      command nothing;
 ///   7. body force F = m R_cl(q_c/l) a, limited per axis (direction kept); no thrust without a
 ///      valid attitude; a non-finite output is replaced by zero and counted.
 /// Bad inputs never reach the thrusters: a rejected measurement is not fused, a rejected command
@@ -39,6 +45,7 @@
 #include "gnc/modes.h"
 #include "gnc/nav.h"
 #include "gnc/sdre.h"
+#include "gnc/target_att.h"
 
 /// Configuration of the whole cycle. SI units.
 typedef struct {
@@ -47,6 +54,13 @@ typedef struct {
     gnc_modes_config_t modes;
     sdre_config_t sdre;
     gnc_attitude_config_t att;
+    gnc_target_att_config_t tgt_att;
+    /// Far-range user attitude profile ([B21] §6.2): 3-2-1 Euler angles [phi, theta, psi] of q_d/l
+    /// per hold point (the one the chaser holds at or flies to) [rad].
+    double att_profile_euler_rad[GNC_HP_COUNT][3];
+    /// Close-range user relative attitude q_d/t per hold point (unit, scalar first); HP4 is the
+    /// berthing attitude the SDRE regulates to.
+    double att_relative_q[GNC_HP_COUNT][4];
     double mass_kg;                 ///< chaser mass [kg]
     double force_max_n;             ///< per-axis body force limit [N]
     double torque_max_nm;           ///< per-axis body torque limit [N m]
@@ -57,6 +71,9 @@ typedef struct {
     double cone_min_range_m;        ///< cone checked from this range to the berthing point... [m]
     double cone_max_range_m;        ///< ...up to this one [m]
     double cone_margin_m;           ///< l(x) above this counts as a violation [m]
+    double berth_att_tol_rad;       ///< contact also needs the attitude error below this [rad]...
+    double berth_rate_tol_radps;    ///< ...the rate error w.r.t. the target below this [rad/s]...
+    uint32_t berth_dwell_cycles;    ///< ...and all berthing conditions held this many cycles [-]
 } gnc_mission_config_t;
 
 /// Inputs of one cycle: decoded frames with their flags. SI units.
@@ -94,6 +111,8 @@ typedef struct {
     uint8_t nav_status;             ///< gnc_nav_status_t
     double q_e[4];                  ///< attitude error used this cycle (identity if none)
     double cone_l_m;                ///< cone function (0 when not checked) [m]
+    uint8_t att_ref;                ///< GNC_STATUS.att_ref (gnc_attitude_ref_t of the PID; RELATIVE in FINAL)
+    uint8_t tgt_att_status;         ///< GNC_STATUS.tgt_att (gnc_target_att_status_t)
     bool thrust_inhibited;          ///< no valid attitude: force set to zero
     bool bad_input;                 ///< some input was rejected this cycle
 } gnc_mission_output_t;
@@ -119,6 +138,8 @@ typedef struct {
     gnc_guid_state_t guid;
     sdre_state_t sdre;
     gnc_attitude_state_t att;
+    gnc_target_att_state_t tgt_att;
+    gnc_attitude_ref_t att_ref;
     gnc_guid_output_t guid_prev;
     sdre_output_t sdre_out;
     bool sdre_fault;
@@ -133,12 +154,16 @@ typedef struct {
     double t_rate_s;
     bool have_rate;
     uint8_t mode_prev;
+    uint32_t berth_dwell;           ///< consecutive FINAL cycles inside the berthing conditions
     gnc_mission_counters_t counters;
 } gnc_mission_state_t;
 
-/// Defaults: every module's default (but a 20 % thrust error in the nav, see mission.c), mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
+/// Defaults: every module's default (but a 20 % thrust error in the nav, see mission.c); the far
+/// profile of each hold point = the target-pointing attitude at its nominal position, relative
+/// attitudes identity (chaser axes along the target's, the camera on the approach axis); mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
 /// attitude hold 2 s, gyro limit 0.3 rad/s, quaternion norm 1e-3, cone from 1 m to 150 m from the
-/// berthing point with a 0.1 m margin.
+/// berthing point with a 0.1 m margin; contact with the guidance's position and speed tolerances,
+/// 0.5 deg and 0.02 deg/s (half the [B21] criteria), held 6 cycles (3 s).
 void gnc_mission_config_default(gnc_mission_config_t *cfg);
 
 /// True if every module's config is usable and the mission fields are in range.

@@ -1,4 +1,4 @@
-// Quaternion PID target pointing (see gnc/attitude.h for the law and its conventions).
+// Quaternion attitude PID: profile, target pointing and relative references (see gnc/attitude.h).
 #include "gnc/attitude.h"
 
 #include <math.h>
@@ -31,6 +31,9 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->min_range_m = 1.0;
     cfg->singular_eps = 1e-9;
     cfg->dt_s = dt_s;
+    cfg->far_range_m = 10000.0;
+    cfg->close_range_m = 1000.0;
+    cfg->ref_hysteresis_m = 100.0;
 }
 
 static bool nonneg3(const double v[3])
@@ -48,7 +51,10 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg)
                         (cfg->torque_max_nm[1] > 0.0) && (cfg->torque_max_nm[2] > 0.0);
     const bool scalars = (cfg->integral_zone >= 0.0) && (cfg->min_range_m >= 0.0) && (cfg->singular_eps > 0.0) &&
                          (cfg->dt_s > 0.0) && (isfinite(cfg->dt_s) != 0) && (isfinite(cfg->integral_zone) != 0);
-    return gains && limits && scalars;
+    const bool bands = (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
+                       (isfinite(cfg->far_range_m) != 0) && (cfg->ref_hysteresis_m >= 0.0) &&
+                       (cfg->ref_hysteresis_m < (cfg->far_range_m - cfg->close_range_m));
+    return gains && limits && scalars && bands;
 }
 
 bool gnc_attitude_pointing(const double rho_m[3], double min_range_m, double singular_eps, double q_d_l[4])
@@ -79,6 +85,57 @@ bool gnc_attitude_pointing(const double rho_m[3], double min_range_m, double sin
     gnc_v3_scale(n, 1.0 / s, n);
     gnc_q_from_axis_angle(n, atan2(s, c), q_d_l);  // theta in [0, pi]: eta >= 0 already
     return true;
+}
+
+gnc_attitude_ref_t gnc_attitude_select_ref(const gnc_attitude_config_t *cfg, gnc_attitude_ref_t prev, double range_m,
+                                           bool target_valid)
+{
+    GNC_ASSERT(cfg != NULL);
+    if (!(isfinite(range_m) != 0)) {
+        return ((prev == GNC_ATT_REF_RELATIVE) && !target_valid) ? GNC_ATT_REF_POINTING : prev;
+    }
+    const double h = cfg->ref_hysteresis_m;
+    const double close = cfg->close_range_m + ((prev == GNC_ATT_REF_RELATIVE) ? h : -h);
+    const double far = cfg->far_range_m + ((prev == GNC_ATT_REF_PROFILE) ? -h : h);
+    if (target_valid && (range_m < close)) {
+        return GNC_ATT_REF_RELATIVE;
+    }
+    if (range_m > far) {
+        return GNC_ATT_REF_PROFILE;
+    }
+    return GNC_ATT_REF_POINTING;
+}
+
+void gnc_attitude_euler321_to_q(const double e_rad[3], double q[4])
+{
+    GNC_ASSERT((e_rad != NULL) && (q != NULL));
+    const double ex[3] = {1.0, 0.0, 0.0};
+    const double ey[3] = {0.0, 1.0, 0.0};
+    const double ez[3] = {0.0, 0.0, 1.0};
+    double qx[4];
+    double qy[4];
+    double qz[4];
+    gnc_q_from_axis_angle(ex, e_rad[0], qx);
+    gnc_q_from_axis_angle(ey, e_rad[1], qy);
+    gnc_q_from_axis_angle(ez, e_rad[2], qz);
+    // Frames l -> a (z), a -> b (y), b -> x (x): q_x/l = q_a/l (x) q_b/a (x) q_x/b (gnc/quat.h).
+    double qzy[4];
+    gnc_q_mul(qz, qy, qzy);
+    gnc_q_mul(qzy, qx, q);
+    gnc_q_positive(q, q);
+}
+
+void gnc_attitude_q_to_euler321(const double q[4], double e_rad[3])
+{
+    GNC_ASSERT((q != NULL) && (e_rad != NULL));
+    gnc_mat3_t r;
+    gnc_q_to_dcm(q, &r);
+    // R = R1(phi) R2(theta) R3(psi): R01 = c(theta) s(psi), R00 = c(theta) c(psi), R02 = -s(theta),
+    // R12 = s(phi) c(theta), R22 = c(phi) c(theta).
+    const double s_theta = fmax(-1.0, fmin(1.0, -r.m[0][2]));
+    e_rad[0] = atan2(r.m[1][2], r.m[2][2]);
+    e_rad[1] = asin(s_theta);
+    e_rad[2] = atan2(r.m[0][1], r.m[0][0]);
 }
 
 void gnc_attitude_reset(gnc_attitude_state_t *state)
@@ -127,6 +184,45 @@ static void integrate(const gnc_attitude_config_t *cfg, gnc_attitude_state_t *st
     }
 }
 
+// A unit copy of a reference quaternion; false if it is not close to unit norm.
+static bool unit_ref(const double q[4], double out[4])
+{
+    if (!gnc_q_is_finite(q)) {
+        return false;
+    }
+    const double n = sqrt((q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]));
+    return (fabs(n - 1.0) <= 1e-6) && gnc_q_normalize(q, out);
+}
+
+// The desired attitude of this cycle into state->q_d_l (held when unusable) and its rate w.r.t.
+// LVLH in LVLH axes.
+static gnc_attitude_status_t desired(const gnc_attitude_config_t *cfg, gnc_attitude_state_t *state,
+                                     const gnc_attitude_input_t *in, double w_d_lvlh[3])
+{
+    gnc_v3_set(w_d_lvlh, 0.0, 0.0, 0.0);  // a held or profile attitude does not move w.r.t. LVLH
+    if (in->ref == GNC_ATT_REF_PROFILE) {
+        return unit_ref(in->q_ref, state->q_d_l) ? GNC_ATT_OK : GNC_ATT_BAD_REF;
+    }
+    if (in->ref == GNC_ATT_REF_RELATIVE) {
+        double q_t_l[4];
+        double q_d_t[4];
+        if (!unit_ref(in->q_t_l, q_t_l) || !unit_ref(in->q_ref, q_d_t) || !gnc_v3_is_finite(in->w_t_l)) {
+            return GNC_ATT_BAD_REF;
+        }
+        gnc_q_mul(q_t_l, q_d_t, state->q_d_l);  // q_d/l = q_t/l (x) q_d/t
+        gnc_q_positive(state->q_d_l, state->q_d_l);
+        double q_l_t[4];
+        gnc_q_conj(q_t_l, q_l_t);
+        gnc_q_rotate(q_l_t, in->w_t_l, w_d_lvlh);  // w_t/l to LVLH axes: R_lt w
+        return GNC_ATT_OK;
+    }
+    if (!(in->rho_valid && gnc_attitude_pointing(in->rho_m, cfg->min_range_m, cfg->singular_eps, state->q_d_l))) {
+        return GNC_ATT_HOLD_LOS;
+    }
+    los_rate(in, w_d_lvlh);
+    return GNC_ATT_OK;
+}
+
 void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t *state,
                          const gnc_attitude_input_t *in, gnc_attitude_output_t *out)
 {
@@ -134,10 +230,8 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     GNC_ASSERT(gnc_attitude_config_ok(cfg));
     memset(out, 0, sizeof *out);
     gnc_q_identity(out->q_e);
-    out->status = GNC_ATT_OK;
-    if (!(in->rho_valid && gnc_attitude_pointing(in->rho_m, cfg->min_range_m, cfg->singular_eps, state->q_d_l))) {
-        out->status = GNC_ATT_HOLD_LOS;
-    }
+    double w_d_lvlh[3];  // desired rate w.r.t. LVLH, LVLH axes
+    out->status = desired(cfg, state, in, w_d_lvlh);
     gnc_q_copy(state->q_d_l, out->q_d_l);
     double q_c_l[4];
     const bool att_ok = in->att_valid && in->rate_valid && gnc_q_is_finite(in->q_c_l) && gnc_v3_is_finite(in->w_c_i) &&
@@ -154,14 +248,9 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
 
     double w_l_c[3];  // LVLH rate in body axes
     double w_c_l[3];
-    double w_los[3];
     gnc_q_rotate(q_c_l, in->w_l_i, w_l_c);
     gnc_v3_sub(in->w_c_i, w_l_c, w_c_l);
-    los_rate(in, w_los);
-    if (out->status == GNC_ATT_HOLD_LOS) {
-        gnc_v3_set(w_los, 0.0, 0.0, 0.0);  // a held attitude does not move
-    }
-    gnc_q_rotate(q_c_l, w_los, out->w_d_l);
+    gnc_q_rotate(q_c_l, w_d_lvlh, out->w_d_l);
 
     for (int i = 0; i < 3; i++) {
         out->torque_nm[i] = -(cfg->kp[i] * xi[i]) - (cfg->kd[i] * (w_c_l[i] - out->w_d_l[i])) -

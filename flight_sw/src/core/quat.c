@@ -142,3 +142,21 @@ bool gnc_q_is_finite(const double q[4])
 {
     return (isfinite(q[0]) != 0) && (isfinite(q[1]) != 0) && (isfinite(q[2]) != 0) && (isfinite(q[3]) != 0);
 }
+
+void gnc_q_to_rotvec(const double q[4], double v[3])
+{
+    double p[4];
+    gnc_q_positive(q, p);
+    const double s = sqrt((p[1] * p[1]) + (p[2] * p[2]) + (p[3] * p[3]));
+    // angle / sin(angle / 2); its limit 2 at s -> 0 (1e-8 keeps the series error below 1e-16).
+    const double k = (s > 1e-8) ? (2.0 * atan2(s, p[0]) / s) : (2.0 / p[0]);
+    gnc_v3_scale(&p[1], k, v);
+}
+
+void gnc_q_from_rotvec(const double v[3], double out[4])
+{
+    const double a = gnc_v3_norm(v);
+    // sin(a / 2) / a, series below 1e-8 rad (error < 1e-17).
+    const double k = (a > 1e-8) ? (sin(0.5 * a) / a) : 0.5;
+    q_set(out, cos(0.5 * a), k * v[0], k * v[1], k * v[2]);
+}

@@ -40,8 +40,10 @@ gnc_guid_config_t gnc_guid_config_default(void)
     c.hold_min_s = 600.0;
     c.gls_dv_deadband_mps = 1.0e-4;
     gnc_v3_set(c.berth_rho_m, -2.9, 0.0, 0.0);
-    c.berth_pos_tol_m = 0.1;
-    c.berth_vel_tol_mps = 0.02;
+    // Half the [B21] capture criteria (0.10 m, 0.01 m/s): contact is declared on the estimate, so the
+    // truth keeps a margin for the navigation error.
+    c.berth_pos_tol_m = 0.05;
+    c.berth_vel_tol_mps = 0.005;
     c.retreat_speed_mps = 0.1;
     return c;
 }
@@ -369,11 +371,11 @@ void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const g
         break;
     case GNC_MODE_FINAL: {
         double e[3];
-        gnc_v3_sub(in->x, cfg->berth_rho_m, e);
+        gnc_v3_sub(in->x, in->berth_l_m, e);
         out->arrival_error_m = gnc_v3_norm(e);
         out->berthed = (out->arrival_error_m <= cfg->berth_pos_tol_m) &&
                        (gnc_v3_norm(&in->x[3]) <= cfg->berth_vel_tol_mps);
-        gnc_v3_copy(cfg->berth_rho_m, out->target_m);
+        gnc_v3_copy(in->berth_l_m, out->target_m);
         break;
     }
     case GNC_MODE_SAFE:

@@ -27,6 +27,17 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->torque_max_nm = 30.0;
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, cfg->guid.dt_s);
+    cfg->tgt_att = gnc_target_att_config_default(cfg->guid.dt_s);
+    for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
+        // Far profile: the pointing attitude at the nominal hold point (the camera sees the target
+        // there); a user replaces these Euler angles with their own profile.
+        double q[4];
+        if (!gnc_attitude_pointing(cfg->guid.hp_m[k], cfg->att.min_range_m, cfg->att.singular_eps, q)) {
+            gnc_q_identity(q);
+        }
+        gnc_attitude_q_to_euler321(q, cfg->att_profile_euler_rad[k]);
+        gnc_q_identity(cfg->att_relative_q[k]);
+    }
     cfg->eph_max_age_s = 600.0;
     cfg->att_hold_s = 2.0;
     cfg->rate_max_radps = 0.3;
@@ -34,6 +45,9 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->cone_min_range_m = 1.0;
     cfg->cone_max_range_m = 150.0;
     cfg->cone_margin_m = 0.1;
+    cfg->berth_att_tol_rad = 0.5 * 3.14159265358979323846 / 180.0;
+    cfg->berth_rate_tol_radps = 0.02 * 3.14159265358979323846 / 180.0;
+    cfg->berth_dwell_cycles = 6U;
 }
 
 static bool pos(double v)
@@ -41,14 +55,27 @@ static bool pos(double v)
     return (v > 0.0) && isfinite(v);
 }
 
+static bool attitude_tables_ok(const gnc_mission_config_t *cfg)
+{
+    bool ok = true;
+    for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
+        const double *q = cfg->att_relative_q[k];
+        const double n = sqrt((q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]));
+        ok = ok && gnc_v3_is_finite(cfg->att_profile_euler_rad[k]) && gnc_q_is_finite(q) && (fabs(n - 1.0) <= 1e-9);
+    }
+    return ok;
+}
+
 bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
 {
-    return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_guid_config_ok(&cfg->guid) &&
+    return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_target_att_config_ok(&cfg->tgt_att) &&
+           (fabs(cfg->tgt_att.dt_s - cfg->guid.dt_s) < 1e-12) && attitude_tables_ok(cfg) && gnc_guid_config_ok(&cfg->guid) &&
            gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) && pos(cfg->mass_kg) &&
            pos(cfg->force_max_n) && pos(cfg->torque_max_nm) && pos(cfg->eph_max_age_s) && pos(cfg->att_hold_s) &&
            pos(cfg->rate_max_radps) && pos(cfg->quat_norm_tol) && (cfg->cone_min_range_m >= 0.0) &&
            isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
-           isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12);
+           isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12) &&
+           pos(cfg->berth_att_tol_rad) && pos(cfg->berth_rate_tol_radps) && (cfg->berth_dwell_cycles >= 1U);
 }
 
 gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st)
@@ -65,6 +92,8 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     gnc_modes_reset(&st->modes);
     gnc_guid_reset(&st->guid);
     gnc_attitude_reset(&st->att);
+    gnc_target_att_reset(&st->tgt_att);
+    st->att_ref = GNC_ATT_REF_POINTING;
     gnc_q_identity(st->q_c_l);
     // First solution at a nominal hand-over point (the SDRE's example NRHO geometry, at rest 10 m out
     // on the approach axis): FINAL then starts warm, and KLU's pivot sequence comes from a
@@ -162,29 +191,50 @@ static bool recent(bool have, double t_then, double t_now, double max_age)
     return have && (t_now - t_then <= max_age) && (t_now >= t_then);
 }
 
-// Target attitude w.r.t. LVLH: q_t/l = q_c/l (x) q_c/t* when the WAC measures q_c/t. Without it the
-// target is assumed to hold the LVLH attitude (its limit cycle is ~1 deg): q_t/l = identity and
-// q_c/t = q_c/l, so FINAL still regulates the chaser attitude.
-static bool target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
-                            double q_t_l[4], double q_c_t[4], bool *bad)
+// Step 3: the target attitude estimate from the WAC's q_c/t (validated here, filtered by
+// gnc/target_att.h). Without a valid estimate the target is taken to hold the LVLH attitude
+// (its limit cycle is ~1 deg): q_t/l = identity, w_t/l = 0.
+static void target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
+                            gnc_target_att_output_t *est, bool *bad)
 {
-    gnc_q_identity(q_t_l);
-    gnc_q_copy(st->q_c_l, q_c_t);
-    if (!(in->tgt_att_valid && in->tgt_att_fresh)) {
-        return false;
+    gnc_target_att_input_t ti;
+    (void)memset(&ti, 0, sizeof(ti));
+    if (in->tgt_att_valid && in->tgt_att_fresh) {
+        double q[4];
+        if (unit_quat(cfg, in->q_c_t, q)) {
+            double conj[4];
+            gnc_q_conj(q, conj);
+            gnc_q_mul(st->q_c_l, conj, ti.q_t_l_meas);  // q_t/l = q_c/l (x) q_c/t*
+            ti.fresh = true;
+        } else {
+            st->counters.tgt_att_rejects++;
+            *bad = true;
+        }
     }
-    double q[4];
-    if (!unit_quat(cfg, in->q_c_t, q)) {
-        st->counters.tgt_att_rejects++;
-        *bad = true;
-        return false;
-    }
-    gnc_q_copy(q, q_c_t);
-    double conj[4];
-    gnc_q_conj(q_c_t, conj);
-    gnc_q_mul(st->q_c_l, conj, q_t_l);
-    gnc_q_positive(q_t_l, q_t_l);
-    return true;
+    gnc_target_att_update(&cfg->tgt_att, &st->tgt_att, &ti, est);
+}
+
+// The desired chaser attitude relative to the target of hold point k, as q_d/l, and the desired
+// rate w.r.t. LVLH in chaser body axes (the target's rate).
+static void relative_reference(const gnc_mission_config_t *cfg, const gnc_mission_state_t *st,
+                               const gnc_target_att_output_t *est, size_t k, double q_d_l[4], double w_d_body[3])
+{
+    double q_l_t[4];
+    double w_l[3];
+    gnc_q_mul(est->q_t_l, cfg->att_relative_q[k], q_d_l);
+    gnc_q_positive(q_d_l, q_d_l);
+    gnc_q_conj(est->q_t_l, q_l_t);
+    gnc_q_rotate(q_l_t, est->w_t_l, w_l);
+    gnc_q_rotate(st->q_c_l, w_l, w_d_body);
+}
+
+// The berthing point (CoM offset with the ports together and the chaser axes along the target's),
+// LVLH axes: berth_rho_m is given in target axes; it turns with the estimated target attitude.
+static void berth_point(const gnc_mission_config_t *cfg, const gnc_target_att_output_t *est, double berth_l[3])
+{
+    double q_l_t[4];
+    gnc_q_conj(est->q_t_l, q_l_t);
+    gnc_q_rotate(q_l_t, cfg->guid.berth_rho_m, berth_l);
 }
 
 // Step 7 helper: limits each axis to `lim`, scaling the vector (direction kept). True if limited.
@@ -198,17 +248,37 @@ static bool limit_vec(double v[3], double lim)
     return false;
 }
 
+// Contact needs the guidance's position/speed conditions AND the attitude and rate errors of this
+// cycle's SDRE inputs inside their tolerances, all held for berth_dwell_cycles: a single noisy
+// estimate inside the box is not a capture. The mode manager sees the result next cycle.
+static void berth_conditions(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const sdre_inputs_t *si)
+{
+    const bool inside = st->guid_prev.berthed && !st->sdre_fault &&
+                        (gnc_q_angle(si->q_err) <= cfg->berth_att_tol_rad) &&
+                        (gnc_v3_norm(si->omega_radps) <= cfg->berth_rate_tol_radps);
+    st->berth_dwell = inside ? (st->berth_dwell + 1U) : 0U;
+    st->guid_prev.berthed = st->berth_dwell >= cfg->berth_dwell_cycles;
+}
+
 static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
-                     bool eph_ok, const double q_t_l[4], const double q_c_t[4], const double w_c_l[3],
+                     bool eph_ok, const gnc_target_att_output_t *est, const double berth_l[3], const double w_c_l[3],
                      gnc_mission_output_t *out)
 {
     sdre_inputs_t si;
     (void)memset(&si, 0, sizeof(si));
-    gnc_v3_sub(nav->x, cfg->guid.berth_rho_m, si.rho_m);
+    gnc_v3_sub(nav->x, berth_l, si.rho_m);
     gnc_v3_copy(&nav->x[3], si.rho_dot_mps);
-    gnc_q_copy(q_c_t, si.q_err);  // berthing attitude: chaser axes along the target's (q_c/t = identity)
-    gnc_v3_copy(w_c_l, si.omega_radps);
-    gnc_q_copy(q_t_l, si.q_tl);
+    // Berthing attitude: q_d/l = q_t/l (x) q_d/t(HP4); error q_e = q_d/l* (x) q_c/l, rate error
+    // w_c/l - w_d/l in body axes (the chaser turns with the target's limit cycle).
+    double q_d_l[4];
+    double w_d[3];
+    double q_d_conj[4];
+    relative_reference(cfg, st, est, GNC_HP_COUNT - 1U, q_d_l, w_d);
+    gnc_q_conj(q_d_l, q_d_conj);
+    gnc_q_mul(q_d_conj, st->q_c_l, si.q_err);
+    gnc_q_positive(si.q_err, si.q_err);
+    gnc_v3_sub(w_c_l, w_d, si.omega_radps);
+    gnc_q_copy(est->q_t_l, si.q_tl);
     if (eph_ok) {  // without it the inputs are degenerate: the SDRE reports INVALID_INPUT and faults
         gnc_v3_copy(st->ephem.omega_li_radps, si.omega_li_radps);
         gnc_v3_copy(st->ephem.omega_li_dot_radps2, si.omega_li_dot_radps2);
@@ -222,14 +292,36 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
     gnc_v3_copy(st->sdre_out.u, out->accel_lvlh_mps2);
     gnc_v3_copy(&st->sdre_out.u[3], out->torque_body_nm);
     gnc_q_copy(si.q_err, out->q_e);
+    berth_conditions(cfg, st, &si);
+}
+
+// The [B21] §6.2 reference of the PID for this cycle: scheduled on the estimated range, tables
+// indexed by the current (or destination) hold point.
+static void attitude_reference(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
+                               const gnc_target_att_output_t *est, gnc_attitude_input_t *ai)
+{
+    const bool nav_ok = (nav->status == GNC_NAV_UPDATED) || (nav->status == GNC_NAV_PREDICT);
+    const double range = nav_ok ? gnc_v3_norm(nav->x) : NAN;
+    st->att_ref = gnc_attitude_select_ref(&cfg->att, st->att_ref, range, est->valid);
+    const size_t k = (st->guid_prev.hp_index < GNC_HP_COUNT) ? (size_t)st->guid_prev.hp_index : (GNC_HP_COUNT - 1U);
+    ai->ref = st->att_ref;
+    if (st->att_ref == GNC_ATT_REF_PROFILE) {
+        gnc_attitude_euler321_to_q(cfg->att_profile_euler_rad[k], ai->q_ref);
+    } else {
+        gnc_q_copy(cfg->att_relative_q[k], ai->q_ref);
+    }
+    gnc_q_copy(est->q_t_l, ai->q_t_l);
+    gnc_v3_copy(est->w_t_l, ai->w_t_l);
 }
 
 static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
-                         bool att_ok, const double w_l_i[3], gnc_mission_output_t *out)
+                         bool att_ok, const double w_l_i[3], const gnc_target_att_output_t *est,
+                         gnc_mission_output_t *out)
 {
     gnc_attitude_input_t ai;
     gnc_attitude_output_t ao;
     (void)memset(&ai, 0, sizeof(ai));
+    attitude_reference(cfg, st, nav, est, &ai);
     gnc_v3_copy(nav->x, ai.rho_m);
     gnc_v3_copy(&nav->x[3], ai.rho_dot_mps);
     gnc_q_copy(st->q_c_l, ai.q_c_l);
@@ -334,22 +426,24 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     ni.meas = in->rel;
     gnc_v3_copy(st->accel_prev, ni.accel_applied_mps2);
     ni.ephem = eph_ok ? &st->ephem : NULL;
-    ni.suite_change_allowed = (st->mode_prev == (uint8_t)GNC_MODE_HOLD);
+    ni.suite_change_allowed = (st->mode_prev == (uint8_t)GNC_MODE_HOLD) || (st->mode_prev == (uint8_t)GNC_MODE_FINAL);
     gnc_nav_update(&cfg->nav, &st->nav, &ni, &nav);
     bad = bad || nav.bad_input;
     const bool nav_ok = (nav.status == GNC_NAV_UPDATED) || (nav.status == GNC_NAV_PREDICT);
 
     // 3. cone (relative to the berthing point: the SDRE's regulation point and cone apex)
-    double q_t_l[4];
-    double q_c_t[4];
-    (void)target_attitude(cfg, st, in, q_t_l, q_c_t, &bad);
+    gnc_target_att_output_t est;
+    target_attitude(cfg, st, in, &est, &bad);
+    out->tgt_att_status = (uint8_t)est.status;
+    double berth_l[3];
+    berth_point(cfg, &est, berth_l);
     bool cone_bad = false;
     const bool near = (st->mode_prev == (uint8_t)GNC_MODE_GLIDESLOPE) || (st->mode_prev == (uint8_t)GNC_MODE_FINAL);
     double rel[3];
-    gnc_v3_sub(nav.x, cfg->guid.berth_rho_m, rel);
+    gnc_v3_sub(nav.x, berth_l, rel);
     const double r_apex = gnc_v3_norm(rel);
     if (near && nav_ok && (r_apex >= cfg->cone_min_range_m) && (r_apex <= cfg->cone_max_range_m)) {
-        out->cone_l_m = gnc_guid_cone_l(rel, q_t_l, cos(cfg->sdre.cone_half_angle_rad));
+        out->cone_l_m = gnc_guid_cone_l(rel, est.q_t_l, cos(cfg->sdre.cone_half_angle_rad));
         cone_bad = out->cone_l_m > cfg->cone_margin_m;
         st->counters.cone_violations += cone_bad ? 1U : 0U;
     }
@@ -372,6 +466,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
         gi.sigma[i] = sqrt(fmax(nav.p_diag[i], 0.0));
     }
     gi.nav_usable = nav_ok;
+    gnc_v3_copy(berth_l, gi.berth_l_m);
     gnc_guid_update(&cfg->guid, &st->guid, &gi, &st->guid_prev);
     gnc_v3_copy(st->guid_prev.accel_mps2, out->accel_lvlh_mps2);
     st->sdre_fault = (mo.mode == GNC_MODE_FINAL) ? st->sdre_fault : false;
@@ -387,12 +482,16 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gnc_v3_sub(st->w_c_i, w_l_c, w_c_l);
     const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action == GNC_SAFE_RETREAT);
     if ((mo.mode == GNC_MODE_FINAL) && nav_ok && att_ok) {
-        run_sdre(cfg, st, &nav, eph_ok, q_t_l, q_c_t, w_c_l, out);
+        run_sdre(cfg, st, &nav, eph_ok, &est, berth_l, w_c_l, out);
+        out->att_ref = (uint8_t)GNC_ATT_REF_RELATIVE;
     } else if ((mo.mode == GNC_MODE_HOLD) || (mo.mode == GNC_MODE_TRANSFER) || (mo.mode == GNC_MODE_GLIDESLOPE) ||
                retreat) {
-        run_attitude(cfg, st, &nav, att_ok, w_l_i, out);
+        run_attitude(cfg, st, &nav, att_ok, w_l_i, &est, out);
+        out->att_ref = (uint8_t)st->att_ref;
     } else {
         gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);  // INIT, SAFE stop, BERTHED, FINAL without inputs
+        st->berth_dwell = 0U;
+        st->guid_prev.berthed = false;  // no contact is declared without this cycle's SDRE inputs
     }
     finish(cfg, st, att_ok, out);
 

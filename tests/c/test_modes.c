@@ -21,6 +21,7 @@ static void healthy(double t)
     in.nav_usable = true;
     in.att_usable = true;
     in.at_hp_arrived = true;
+    in.nav_ready = true;
     in.rho_m[0] = -100.0;
 }
 
@@ -55,6 +56,19 @@ static void start_hold(uint32_t hp)
     in.nav_usable = true;
     step();
     CHECK(out.mode == GNC_MODE_HOLD && out.entered && out.hold_kind == GNC_HOLD_AT_HP);
+}
+
+// An open-loop transfer must not start on an unconverged estimate: GO is rejected (counted as bad
+// input) until the guidance says the navigation is ready, and then accepted.
+static void test_go_waits_for_navigation(void)
+{
+    start_hold(0U);
+    in.nav_ready = false;
+    command((uint8_t)GNC_CMD_GO);
+    CHECK(out.mode == GNC_MODE_HOLD && out.command_rejected);
+    in.nav_ready = true;
+    command((uint8_t)GNC_CMD_GO);
+    CHECK(out.mode == GNC_MODE_TRANSFER && out.entered && !out.command_rejected);
 }
 
 static void test_nominal_sequence(void)
@@ -271,6 +285,7 @@ static void test_cone_violation(void)
 void suite_modes(void)
 {
     RUN_TEST(test_nominal_sequence);
+    RUN_TEST(test_go_waits_for_navigation);
     RUN_TEST(test_go_rules);
     RUN_TEST(test_auto_sequence);
     RUN_TEST(test_ground_abort_and_safe_action);

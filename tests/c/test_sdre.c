@@ -8,6 +8,7 @@
 // SuiteSparse inside the measured window is seen. Elsewhere (bare metal) only the arena count is
 // checked.
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -110,6 +111,7 @@ static void test_elerm_two_body_limit_is_hcw(void)
 static void test_cone_weight(void)
 {
     sdre_config_t cfg = sdre_config_default();
+    cfg.range_scale_m = 0.0;  // constant weights here; the range schedule has its own test
     sdre_inputs_t in;
     sdre_example_inputs(&in);
     const double id[4] = {1, 0, 0, 0};
@@ -190,6 +192,43 @@ static void test_gain_drives_towards_target_and_holds_on_failure(void)
     CHECK(sdre_reset(&bad, &st_a, NULL) == SDRE_RESET_BAD_CONFIG);
 }
 
+// The range schedule scales the position weights by s^2 = (1 + r/r_s)^-2, and with it the gain
+// ratio K_rho / K_v that sets the LQR's cruise speed ~ (K_rho / K_v) r: constant weights give a
+// speed growing with range (~100 m/s at 10 km), the schedule keeps it ~ 0.01 r_s far out.
+static void test_range_schedule_bounds_the_cruise_speed(void)
+{
+    sdre_config_t cfg = sdre_config_default();
+    sdre_inputs_t in;
+    sdre_example_inputs(&in);
+    static sdre_problem_t p;
+    const double cb = cos(cfg.cone_half_angle_rad);
+    const double far[3] = {-10000.0, 0.0, 0.0};
+    memcpy(in.rho_m, far, sizeof(far));
+    CHECK(sdre_build_problem(&cfg, cb, &in, &p));
+    const double s = 1.0 / (1.0 + (10000.0 / cfg.range_scale_m));
+    CHECK_NEAR(p.q[0], cfg.q_diag[0] * s * s, 1e-18);
+    CHECK(p.q[3U * SDRE_NX + 3U] >= cfg.q_diag[3]);  // velocity weights not scaled (plus the cone term)
+    static riccati_solver_t solver;
+    static double x[SDRE_NX * SDRE_NX];
+    static double k[SDRE_NU * SDRE_NX];
+    riccati_config_t rc = riccati_config_default(SDRE_NX, SDRE_NU);
+    rc.backend = RICCATI_BACKEND_DENSE;  // the gain is the same on KLU (test_riccati); no arena needed
+    double speed[2];
+    for (int pass = 0; pass < 2; pass++) {
+        cfg.range_scale_m = (pass == 0) ? 100.0 : 0.0;
+        CHECK(sdre_build_problem(&cfg, cb, &in, &p));
+        CHECK(riccati_init(&solver, &rc, NULL, NULL) == RICCATI_INIT_OK);
+        riccati_result_t res;
+        CHECK(riccati_solve(&solver, p.a, p.b, p.q, p.r, NULL, x, k, &res) == RICCATI_CONVERGED);
+        riccati_release(&solver);
+        speed[pass] = 10000.0 * fabs(k[0] / k[3]);  // x-axis: K_rho,x / K_v,x times the range
+        printf("  sdre range schedule: cruise speed at 10 km %.3f m/s (scale %.0f m)\n", speed[pass], cfg.range_scale_m);
+    }
+    CHECK(speed[0] < 2.0);    // scheduled: about 1 m/s
+    CHECK(speed[0] > 0.5);
+    CHECK(speed[1] > 50.0);   // constant weights: tens of m/s
+}
+
 static void test_golden_replay_bit_identical(void)
 {
     (void)test_shared_arena();
@@ -265,6 +304,7 @@ void suite_sdre(void)
 {
     RUN_TEST(test_elerm_two_body_limit_is_hcw);
     RUN_TEST(test_cone_weight);
+    RUN_TEST(test_range_schedule_bounds_the_cruise_speed);
     RUN_TEST(test_gain_drives_towards_target_and_holds_on_failure);
     RUN_TEST(test_golden_replay_bit_identical);
     RUN_TEST(test_no_heap_after_reset_1e5_cycles);

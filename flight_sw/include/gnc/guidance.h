@@ -23,8 +23,10 @@
 ///     Arrived = |e| <= max(arrive_min_m, arrive_frac |target|) + 3 |sigma_pos| and
 ///     |rho_dot| <= arrive_vel_mps + 3 |sigma_vel|: what the filter cannot resolve is not asked for
 ///     (at 50 km the ISL leaves a velocity uncertainty of cm/s after an hour of hold).
-///     Departure due = at a hold point, arrived, t >= planned departure of that HP and at least
-///     hold_min_s since the hold began (time for the filter to converge).
+///     Nav ready = the velocity uncertainty |sigma_vel| <= depart_sigma_vel_mps (the open-loop legs
+///     fly on the estimate at departure). Departure due = at a hold point, arrived, nav ready,
+///     t >= planned departure of that HP and at least hold_min_s since the hold began. A ground GO
+///     before nav ready is rejected (gnc/modes.h).
 ///   TRANSFER        leg HPk -> HPk+1 of the transfer table (k = 0..2), x0 = the estimate at entry:
 ///                     d1 = y_rho_inv (rho_f - X_rho x0) at once; at t0 + duration:
 ///                     d2 = rhodot_f - rho_dot (the estimate then, which nulls the arrival velocity).
@@ -73,6 +75,7 @@ typedef struct {
     double hold_min_s;                     ///< shortest hold before an automatic departure [s]
     double gls_dv_deadband_mps;            ///< glideslope: smaller dv components are not flown [m/s]
     double berth_rho_m[3];                 ///< chaser CoM w.r.t. target CoM when berthed [m]
+    double depart_sigma_vel_mps;           ///< departure needs |sigma_vel| below this [m/s]
     double berth_pos_tol_m;                ///< berthing: position tolerance [m]
     double berth_vel_tol_mps;              ///< berthing: speed tolerance [m/s]
     double retreat_speed_mps;              ///< SAFE retreat speed along -V-bar [m/s]
@@ -99,6 +102,7 @@ typedef struct {
     uint32_t hp_index;          ///< current / destination hold point
     bool burn_active;           ///< an impulse is being executed
     bool at_hp_arrived;         ///< holding at a hold point and arrived
+    bool nav_ready;             ///< HOLD: the estimate is good enough to depart on (see depart_sigma_vel_mps)
     bool off_hp_hold;           ///< holding off a hold point
     bool departure_due;
     bool leg_complete;

@@ -15,10 +15,10 @@
 ///   GLIDESLOPE, FINAL: cone violated cone_cycles in a row -> SAFE (CONE)
 ///   INIT:           estimate available                    -> HOLD (at the nearest hold point)
 ///   HOLD:           GO, or the planned departure time with auto_sequence (not after a ground HOLD):
-///                   at a hold point, arrived, HP0..HP2    -> TRANSFER
-///                   at a hold point, arrived, HP3         -> GLIDESLOPE
+///                   at a hold point, arrived, nav ready, HP0..HP2 -> TRANSFER
+///                   at a hold point, arrived, nav ready, HP3      -> GLIDESLOPE
 ///                   holding off a hold point              -> HOLD (resume: go to the next hold point)
-///                   not yet arrived                       -> rejected command (bad input)
+///                   not yet arrived or nav not ready      -> rejected command (bad input)
 ///   TRANSFER:       leg complete                          -> HOLD (at the arrival hold point)
 ///   GLIDESLOPE:     plan complete                         -> FINAL
 ///   FINAL:          berthing conditions met               -> BERTHED
@@ -107,6 +107,7 @@ typedef struct {
     bool cone_violated;       ///< l(x) > 0 inside the cone-checked range
     bool sdre_fault;          ///< the SDRE has no usable gain
     bool at_hp_arrived;       ///< guidance: holding at a hold point and inside its arrival box
+    bool nav_ready;           ///< guidance: the estimate is good enough for a departure
     bool off_hp_hold;         ///< guidance: holding off a hold point
     uint32_t hp_index;        ///< guidance: current hold point (0..4)
     bool departure_due;       ///< guidance: the planned departure time of this hold point has come

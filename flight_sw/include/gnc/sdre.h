@@ -19,6 +19,12 @@
 /// D = 0, R_bar = R, A_bar = A and the constraint enters only as Q_bar = Q + C' W_z C with
 /// C = [0, grad_rho l, 0, 0] and W_z = w0 (d_perp / d_ref)^2, d_perp = |rho_T - (rho_T . p) p|.
 ///
+/// Range schedule (state-dependent weights): with s(r) = 1 / (1 + |rho| / range_scale_m), the
+/// position weights are q_rho s^2 and the cone's d_perp is taken as s d_perp. The LQR's cruise
+/// speed |rho_dot| ~ (K_rho / K_v) |rho| then tends to a constant (~ 0.01 range_scale_m m/s with
+/// the default weights) far out instead of growing with range, so the same regulator flies the
+/// [B21] Table 6 approach from 10.8 km without saturating; near the berthing point s ~ 1.
+///
 /// Each update solves the CARE by Newton–Kleinman (gnc/riccati.h), warm-started from the
 /// previous solution; the first solution comes from sdre_reset() at a nominal point (the LQR
 /// of the ELERM at the hold point). On a solver failure the last good gain is held for at most
@@ -50,6 +56,7 @@ typedef struct {
     double cone_w0;               ///< W_z scale on z = dl/dt [s^2/m^2]
     double cone_d_ref_m;          ///< W_z reference distance from the cone axis [m]
     double cone_min_range_m;      ///< below this |rho| the cone term is off (grad l undefined at 0) [m]
+    double range_scale_m;         ///< range schedule scale (0 = off, weights constant) [m]
     double accel_max_mps2;        ///< per-axis limit of the commanded acceleration [m/s^2]
     double torque_max_nm;         ///< per-axis limit of the commanded torque [N m]
     uint32_t hold_cycles_max;     ///< failed cycles that may reuse the last good gain [-]
@@ -123,7 +130,8 @@ typedef struct {
 
 /// Defaults: HERACLES LAE inertia (seed notes G8), Bryson-rule weights for the final
 /// approach (10 m, 0.1 m/s, 1 deg, 0.01 rad/s; 0.02 m/s^2, 1 N m), beta = 25 deg,
-/// w0 = 100 s^2/m^2, d_ref = 10 m, limits 0.04 m/s^2 and 30 N m, hold 5 cycles.
+/// w0 = 100 s^2/m^2, d_ref = 10 m, range scale 100 m (cruise ~1 m/s far out), limits 0.04 m/s^2
+/// and 30 N m, hold 5 cycles.
 sdre_config_t sdre_config_default(void);
 
 /// Result of sdre_reset().

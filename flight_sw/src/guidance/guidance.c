@@ -38,6 +38,9 @@ gnc_guid_config_t gnc_guid_config_default(void)
     c.kv_per_s = 0.1;
     c.v_deadband_mps = 0.002;
     c.hold_min_s = 600.0;
+    // An open-loop transfer flies on the estimate at departure: a velocity error dv becomes an
+    // arrival error of ~|Phi_rv| dv (~1e5 s on the 40 h leg), so 3 mm/s keeps HP0->HP1 inside its 5 %.
+    c.depart_sigma_vel_mps = 0.003;
     c.gls_dv_deadband_mps = 1.0e-4;
     gnc_v3_set(c.berth_rho_m, -2.9, 0.0, 0.0);
     // Half the [B21] capture criteria (0.10 m, 0.01 m/s): contact is declared on the estimate, so the
@@ -70,6 +73,7 @@ bool gnc_guid_config_ok(const gnc_guid_config_t *cfg)
     ok = ok && positive(cfg->arrive_vel_mps) && positive(cfg->kp_per_s) && positive(cfg->v_max_mps);
     ok = ok && positive(cfg->kv_per_s) && (cfg->v_deadband_mps >= 0.0) && (cfg->hold_min_s >= 0.0);
     ok = ok && (cfg->gls_dv_deadband_mps >= 0.0) && gnc_v3_is_finite(cfg->berth_rho_m);
+    ok = ok && positive(cfg->depart_sigma_vel_mps);
     ok = ok && positive(cfg->berth_pos_tol_m) && positive(cfg->berth_vel_tol_mps) && positive(cfg->retreat_speed_mps);
     return ok;
 }
@@ -227,8 +231,9 @@ static void hold_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, cons
     const bool arrived = (err <= tol) && (gnc_v3_norm(&in->x[3]) <= vtol);
     out->arrival_error_m = err;
     out->at_hp_arrived = st->on_hp && arrived;
+    out->nav_ready = gnc_v3_norm(&in->sigma[3]) <= cfg->depart_sigma_vel_mps;
     out->off_hp_hold = !st->on_hp;
-    out->departure_due = out->at_hp_arrived && (st->hp <= 3U) && (in->t_s >= cfg->hp_depart_s[st->hp]) &&
+    out->departure_due = out->at_hp_arrived && out->nav_ready && (st->hp <= 3U) && (in->t_s >= cfg->hp_depart_s[st->hp]) &&
                          (in->t_s - st->t_hold_start_s >= cfg->hold_min_s);
 }
 

@@ -351,6 +351,7 @@ static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_in
     mi->cone_violated = cone_bad;
     mi->sdre_fault = st->sdre_fault;
     mi->at_hp_arrived = g->at_hp_arrived;
+    mi->nav_ready = g->nav_ready;
     mi->off_hp_hold = g->off_hp_hold;
     mi->hp_index = g->hp_index;
     mi->departure_due = g->departure_due;

@@ -136,12 +136,12 @@ static decision_t in_hold(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, 
     }
     if (in->off_hp_hold) {
         d.hold = GNC_HOLD_RESUME;
-    } else if (in->at_hp_arrived && (in->hp_index <= 2U)) {
+    } else if (in->at_hp_arrived && in->nav_ready && (in->hp_index <= 2U)) {
         d.mode = GNC_MODE_TRANSFER;
-    } else if (in->at_hp_arrived && (in->hp_index == 3U)) {
+    } else if (in->at_hp_arrived && in->nav_ready && (in->hp_index == 3U)) {
         d.mode = GNC_MODE_GLIDESLOPE;
     } else {
-        d.rejected = (cmd == (uint8_t)GNC_CMD_GO);  // not arrived yet: the automatic request just waits
+        d.rejected = (cmd == (uint8_t)GNC_CMD_GO);  // not arrived or nav not ready: the automatic request waits
     }
     if (!d.rejected && (cmd == (uint8_t)GNC_CMD_GO)) {
         st->ground_hold = false;

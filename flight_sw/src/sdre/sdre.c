@@ -39,6 +39,7 @@ sdre_config_t sdre_config_default(void)
     c.cone_w0 = 100.0;
     c.cone_d_ref_m = 10.0;
     c.cone_min_range_m = 0.5;
+    c.range_scale_m = 100.0;
     c.accel_max_mps2 = 0.04;
     c.torque_max_nm = 30.0;
     c.hold_cycles_max = 5U;
@@ -64,6 +65,7 @@ static bool config_ok(const sdre_config_t *c)
          isfinite(c->gm_earth_m3s2);
     ok = ok && (c->cone_half_angle_rad > 0.0) && (c->cone_half_angle_rad < 1.5707963267948966);
     ok = ok && (c->cone_w0 >= 0.0) && isfinite(c->cone_w0) && (c->cone_d_ref_m > 0.0) && isfinite(c->cone_d_ref_m);
+    ok = ok && (c->range_scale_m >= 0.0) && isfinite(c->range_scale_m);
     ok = ok && (c->cone_min_range_m > 0.0) && (c->accel_max_mps2 > 0.0) && (c->torque_max_nm > 0.0);
     ok = ok && (c->max_iter >= 1U) && (c->max_iter <= RICCATI_ITER_MAX);
     return ok;
@@ -159,6 +161,12 @@ static void attitude_block(const sdre_config_t *cfg, const double q[4], const do
     }
 }
 
+// Range schedule s(r) = 1 / (1 + r / range_scale_m) (1 when the schedule is off).
+static double range_factor(const sdre_config_t *cfg, const double rho_m[3])
+{
+    return (cfg->range_scale_m > 0.0) ? (1.0 / (1.0 + (gnc_v3_norm(rho_m) / cfg->range_scale_m))) : 1.0;
+}
+
 // Q_bar = Q + W_z C'C on the rho_dot block; returns l(x) and W_z through p.
 static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_inputs_t *in, const double q_tl[4],
                         sdre_problem_t *p)
@@ -183,7 +191,7 @@ static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_in
         grad_t[i] = -axis[i] + (cos_beta * rho_t[i] / rn);
     }
     gnc_m3_tmul_v3(&r_tl, grad_t, grad_l);  // back to LVLH components
-    const double dp = gnc_v3_norm(perp) / cfg->cone_d_ref_m;
+    const double dp = range_factor(cfg, in->rho_m) * gnc_v3_norm(perp) / cfg->cone_d_ref_m;
     p->cone_wz = cfg->cone_w0 * dp * dp;
     for (size_t i = 0U; i < 3U; i++) {
         for (size_t j = 0U; j < 3U; j++) {
@@ -217,6 +225,10 @@ bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_in
     }
     for (size_t i = 0U; i < NX; i++) {
         p->q[i * NX + i] = cfg->q_diag[i];
+    }
+    const double s = range_factor(cfg, in->rho_m);
+    for (size_t i = 0U; i < 3U; i++) {
+        p->q[(IX_RHO + i) * NX + IX_RHO + i] *= s * s;
     }
     for (size_t i = 0U; i < NU; i++) {
         p->r[i * NU + i] = cfg->r_diag[i];

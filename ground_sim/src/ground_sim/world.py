@@ -19,13 +19,13 @@ from ground_sim import quaternion as quat
 from ground_sim.icd import Icd
 from ground_sim.scenario import COMMANDS, Scenario
 from ground_sim.vehicle.config import load_vehicle_doc
-from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite, select_suite
+from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
 
 Arr = NDArray[np.float64]
 SUITE_CODES = {"NONE": 0, "ISL": 1, "NAC": 2, "WAC": 3}
 EPHEMERIS_EVERY_S = 10.0          # the target ephemeris uplink period (GND_EPH_*, DBC cycle time)
-MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE = 1, 2, 3
+MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE, MODE_FINAL = 1, 2, 3, 4
 
 
 def pointing_error_deg(snap: TruthSnapshot) -> float:
@@ -80,13 +80,15 @@ class World:
     # -- sensors -> frames -----------------------------------------------------------------
     def measure(self) -> Measurement:
         s = self._snap
+        # Suites switch at hold points ([B21] §5.1) and, in the continuous SDRE approach (FINAL, no
+        # hold points), when the range crosses a band: the same rule as the flight's navigation.
+        switch = self._first_measurement or self._hold_point_switch or self._last_mode == MODE_FINAL
+        self._first_measurement = self._hold_point_switch = False
         if self.ideal_sensors:
-            # Perfect sensors (as in [B21] Table 6); the suite still follows the range band.
-            suite = select_suite(float(s.range_m), self.vehicle.sensors)
+            # Perfect sensors (as in [B21] Table 6), with the same suite bookkeeping.
+            suite = self.sensors.select(float(s.range_m), switch)
             return Measurement(s.t_s, suite, True, s.rho_m.copy(), s.rho_dot_mps.copy(), float(s.range_m),
                                s.q_cl.copy(), s.w_ci_body_rps.copy(), suite is Suite.WAC, s.q_ct.copy())
-        switch = self._first_measurement or self._hold_point_switch
-        self._first_measurement = self._hold_point_switch = False
         return self.sensors.measure(s, self.sensor_rng, hold_point_switch=switch)
 
     def note_status(self, status: dict[str, Any] | None) -> None:

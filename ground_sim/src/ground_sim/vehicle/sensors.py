@@ -94,14 +94,19 @@ class SensorSuite:
         return (r * (1.0 + float(rng.normal(0.0, c.wac_range_sigma_frac))),
                 float(rng.normal(0.0, sig)), float(rng.normal(0.0, sig)))
 
-    def measure(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
-        c = self.cfg
-        r = snap.range_m
-        if hold_point_switch or self.active is Suite.NONE:
-            new = select_suite(r, c)
+    def select(self, range_m: float, switch: bool) -> Suite:
+        """The active suite: re-chosen from the range only when ``switch`` (or before the first)."""
+        if switch or self.active is Suite.NONE:
+            new = select_suite(range_m, self.cfg)
             if new is not self.active:
                 self.switches += 1
             self.active = new
+        return self.active
+
+    def measure(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
+        c = self.cfg
+        r = snap.range_m
+        self.select(r, hold_point_switch)
         valid = r > 0.0 and math.isfinite(r)
         if valid:
             r_meas, a1, a2 = self._range_and_lateral(r, rng)

@@ -65,5 +65,10 @@ target:
   approach_cone_half_angle_deg: 25.0
   attitude_limit_cycle:            # seed notes G7: per-axis triangular dead-band bounce about the LVLH
     amplitude_deg: [1.0, 1.0, 1.0] # [B21] §3.3: one degree
-    rate_rps: [0.0019, 0.0019, 0.0019]  # [B21] Table 6 rate; period 4A/rate = 36.7 s
+    # ASSUMPTION (seeds silent, G7): 0.01 deg/s per axis, a station holding LVLH in a 1 deg dead band
+    # (period 4A/rate = 400 s). [B21] Table 6's 0.0019 rad/s (0.11 deg/s) belongs to its 5 deg SDRE
+    # example (scenario sdre_cone); with 1 deg it would reverse every 18 s, and no chaser whose only
+    # relative-attitude sensor is the 5 deg WAC could then meet the 0.05 deg/s berthing rate
+    # (docs/validation.md: berthing against the target rate).
+    rate_rps: [1.7453292519943296e-4, 1.7453292519943296e-4, 1.7453292519943296e-4]
     phase: [0.0, 0.25, 0.5]        # ASSUMPTION: fraction of a period per axis

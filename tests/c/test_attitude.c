@@ -152,6 +152,7 @@ static void test_integral_is_clamped(void)
 {
     gnc_attitude_config_t cfg = default_cfg();
     cfg.integral_zone = 1.0;  // integrate everywhere to drive the clamp
+    cfg.deadband_rad = 0.0;   // the 0.05 deg error is inside the default dead band
     gnc_attitude_state_t st;
     gnc_attitude_reset(&st);
     const double axis[3] = {1.0, 0.0, 0.0};
@@ -308,6 +309,31 @@ static void test_closed_loop_30deg_slew_converges_without_overshoot(void)
 }
 
 
+// Inside the dead band (angle AND rate) nothing fires and the integral is frozen; leaving it on
+// either condition restores the PID.
+static void test_deadband(void)
+{
+    const gnc_attitude_config_t cfg = default_cfg();
+    gnc_attitude_state_t st;
+    gnc_attitude_reset(&st);
+    const double axis[3] = {0.0, 1.0, 0.0};
+    double q[4];
+    gnc_q_from_axis_angle(axis, 0.2 * PI / 180.0, q);
+    const double w_small[3] = {0.0, 0.01 * PI / 180.0, 0.0};
+    gnc_attitude_input_t in = input_at(q, w_small);
+    gnc_attitude_output_t out;
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.in_deadband && gnc_v3_norm(out.torque_nm) == 0.0 && st.integral[1] == 0.0);
+    const double w_fast[3] = {0.0, 0.03 * PI / 180.0, 0.0};
+    in = input_at(q, w_fast);
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(!out.in_deadband && out.torque_nm[1] < 0.0);
+    gnc_q_from_axis_angle(axis, 0.3 * PI / 180.0, q);
+    in = input_at(q, w_small);
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(!out.in_deadband && out.torque_nm[1] < 0.0);
+}
+
 static void test_reference_schedule_has_hysteresis(void)
 {
     const gnc_attitude_config_t c = default_cfg();
@@ -400,6 +426,7 @@ static void test_profile_and_relative_references(void)
 void suite_attitude(void)
 {
     RUN_TEST(test_reference_schedule_has_hysteresis);
+    RUN_TEST(test_deadband);
     RUN_TEST(test_euler321_round_trip_and_convention);
     RUN_TEST(test_profile_and_relative_references);
     RUN_TEST(test_pointing_general_and_singular_cases);

@@ -20,6 +20,10 @@
 ///   q_e = q_d/l* (x) q_c/l, sign fixed so that eta_e >= 0 (shortest way round),
 ///   w_c/l = w_c/i(gyro) - R_cl w_l/i,   w_d/l = R_cl (l x dl/dt)  (line-of-sight rate feed-forward),
 ///   N = -Kp xi_e - Kd (w_c/l - w_d/l) - Ki integral(xi_e dt).
+/// Dead band (thruster attitude control): while the error angle is below `deadband_rad` and the
+/// rate error below `deadband_rate_radps`, the torque is zero and the integral frozen, so sensor and
+/// estimate noise do not become pulses; the attitude then drifts inside the band and the law brings it
+/// back with minimum impulses (a limit cycle of about the band, instead of firing every cycle).
 /// Saturation scales the whole torque vector (direction kept) so that |N_i| <= N_max,i.
 /// Anti-windup: the integral grows only while the output is unsaturated and every |xi_e,i| is
 /// inside `integral_zone`, and each component is clamped to `integral_max`.
@@ -46,6 +50,8 @@ typedef struct {
     double far_range_m;         ///< PROFILE above this range [m] ([B21] §5.1: the ISL band).
     double close_range_m;       ///< RELATIVE below this range [m] (the WAC band; < far_range_m).
     double ref_hysteresis_m;    ///< A reference is left only this far beyond its boundary [m] (>= 0).
+    double deadband_rad;        ///< No torque while the error angle is below this... [rad] (>= 0)...
+    double deadband_rate_radps; ///< ...and the rate error below this [rad/s] (>= 0; both 0: no dead band).
 } gnc_attitude_config_t;
 
 /// The desired attitude the PID tracks ([B21] §6.2).
@@ -93,11 +99,14 @@ typedef struct {
     double q_d_l[4];      ///< Desired attitude used.
     double w_d_l[3];      ///< Desired rate w.r.t. LVLH in body axes [rad/s].
     bool saturated;       ///< The torque was scaled down this cycle.
+    bool in_deadband;     ///< Inside the dead band: zero torque this cycle.
     gnc_attitude_status_t status;
 } gnc_attitude_output_t;
 
 /// Default tuning for a rigid body of principal inertia `inertia_kgm2` [kg.m^2] at period dt_s:
-/// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m.
+/// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m. Dead band
+/// 0.25 deg and 0.02 deg/s (a 10 ms pulse pair turns the LAE by ~0.03 deg/s: a tighter rate band
+/// would chatter).
 /// Closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
 /// I theta'' = -Kp theta/2 - Kd theta' - Ki/2 integral(theta), i.e. Kd = 3 p I, Kp = 6 p^2 I,
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without

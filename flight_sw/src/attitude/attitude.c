@@ -34,6 +34,8 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->far_range_m = 10000.0;
     cfg->close_range_m = 1000.0;
     cfg->ref_hysteresis_m = 100.0;
+    cfg->deadband_rad = 0.25 * DEG;
+    cfg->deadband_rate_radps = 0.02 * DEG;
 }
 
 static bool nonneg3(const double v[3])
@@ -51,7 +53,9 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg)
                         (cfg->torque_max_nm[1] > 0.0) && (cfg->torque_max_nm[2] > 0.0);
     const bool scalars = (cfg->integral_zone >= 0.0) && (cfg->min_range_m >= 0.0) && (cfg->singular_eps > 0.0) &&
                          (cfg->dt_s > 0.0) && (isfinite(cfg->dt_s) != 0) && (isfinite(cfg->integral_zone) != 0);
-    const bool bands = (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
+    const bool deadband = (cfg->deadband_rad >= 0.0) && (cfg->deadband_rate_radps >= 0.0) &&
+                          (isfinite(cfg->deadband_rad) != 0) && (isfinite(cfg->deadband_rate_radps) != 0);
+    const bool bands = deadband && (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
                        (isfinite(cfg->far_range_m) != 0) && (cfg->ref_hysteresis_m >= 0.0) &&
                        (cfg->ref_hysteresis_m < (cfg->far_range_m - cfg->close_range_m));
     return gains && limits && scalars && bands;
@@ -251,6 +255,12 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     gnc_q_rotate(q_c_l, in->w_l_i, w_l_c);
     gnc_v3_sub(in->w_c_i, w_l_c, w_c_l);
     gnc_q_rotate(q_c_l, w_d_lvlh, out->w_d_l);
+    double w_err[3];
+    gnc_v3_sub(w_c_l, out->w_d_l, w_err);
+    if ((gnc_q_angle(out->q_e) < cfg->deadband_rad) && (gnc_v3_norm(w_err) < cfg->deadband_rate_radps)) {
+        out->in_deadband = true;  // zero torque, integral frozen
+        return;
+    }
 
     for (int i = 0; i < 3; i++) {
         out->torque_nm[i] = -(cfg->kp[i] * xi[i]) - (cfg->kd[i] * (w_c_l[i] - out->w_d_l[i])) -

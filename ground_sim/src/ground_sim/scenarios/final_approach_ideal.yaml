@@ -15,8 +15,14 @@ truth:
     rho_dot_mps: [0.0, 0.0, 0.0]
     q_cl: [1.0, 0.0, 0.0, 0.0]
     w_cl_rps: [0.0, 0.0, 0.0]
+# GO after 5 min of hold: the flight departs only on a converged navigation (|sigma_v| <= 3 mm/s,
+# about 2 min on the WAC at 100 m) and rejects an earlier GO.
 commands:
-  - {t_s: 60.0, command: GO}
+  - {t_s: 300.0, command: GO}
 success:
   kind: berthing
+  pos_err_m: 0.10
+  speed_mps: 0.01
+  att_err_deg: 1.0
+  rate_dps: 0.05
   cone_range_m: 15.0

@@ -4,7 +4,7 @@
 name: heracles_full_ideal
 description: "[B21] §7 hold-point sequence HP0 -> HP4, non-ideal"
 seed: 1
-duration_s: 252000.0       # 70 h: 66 h planned plus holds
+duration_s: 280800.0       # 78 h: 66 h of transfers, 9 h of holds, 3 h margin
 control_period_s: 0.5
 ideal: true
 vehicle: heracles_lae
@@ -16,8 +16,10 @@ truth:
     rho_dot_mps: [0.0, 0.0, 0.0]
     q_cl: [1.0, 0.0, 0.0, 0.0]
     w_cl_rps: [0.0, 0.0, 0.0]
-commands:
-  - {t_s: 60.0, command: GO}
 success:
   kind: berthing
+  pos_err_m: 0.10
+  speed_mps: 0.01
+  att_err_deg: 1.0
+  rate_dps: 0.05
   cone_range_m: 15.0

@@ -1,8 +1,11 @@
 """The mission the flight tables are generated for: hold points, epochs, the target orbit, and the tables.
 
 Default mission ([B21] §7, seed notes 2.1, G4, G5): target on the 9:2 southern L2 NRHO at mean anomaly 113°
-at the scenario epoch (t = 0), which is the departure from HP0; Moon eccentricity 0.0549 and true anomaly 0
-at the epoch. Legs HP0 -> HP1 -> HP2 -> HP3 (40 h, 12 h, 8 h) are two-impulse transfers (``transfer``); the
+at the scenario epoch (t = 0), the chaser then at HP0; Moon eccentricity 0.0549 and true anomaly 0 at the
+epoch. Each hold point is held before its departure (``HOLD_S``: [B21] gives the transfer times only; the
+holds let the navigation converge, an open-loop leg flying on the estimate at departure: 5 h at HP0 for
+the ISL's 3 % range noise at 50 km, 2 h at HP2 where the filter restarts on the NAC, 1 h at HP1 and HP3).
+Legs HP0 -> HP1 -> HP2 -> HP3 (40 h, 12 h, 8 h) are two-impulse transfers (``transfer``); the
 HP3 -> HP4 leg (6 h, 100 m on V-bar) is flown as a fuel-optimal glideslope (``glideslope``) from HP3 to the
 SDRE hand-over point 10 m short of the target in the first 5 h, the last hour being left to the SDRE.
 
@@ -33,6 +36,17 @@ HOLD_POINTS_M: tuple[tuple[float, float, float], ...] = (
     (-50_000.0, -7_602.4, 5_994.6), (-11_457.3, -7_602.4, 5_994.6), (-900.3, -1_909.7, 477.7),
     (-100.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # [B21] §7, LVLH, m
 LEG_TOF_S: tuple[float, ...] = (40 * HOUR, 12 * HOUR, 8 * HOUR, 6 * HOUR)  # HPk -> HPk+1
+HOLD_S: tuple[float, ...] = (5 * HOUR, 1 * HOUR, 2 * HOUR, 1 * HOUR)  # at HPk before its departure
+
+
+def departure_epochs_s() -> tuple[float, ...]:
+    """Planned departures from HP0..HP3 and the nominal HP4 time, s after the scenario epoch."""
+    out, t = [], 0.0
+    for hold, tof in zip(HOLD_S, LEG_TOF_S):
+        t += hold
+        out.append(t)
+        t += tof
+    return (*out, t)
 GLS_HANDOVER_M: tuple[float, float, float] = (-10.0, 0.0, 0.0)  # glideslope end, SDRE takes over
 GLS_DURATION_S = 5 * HOUR
 GLS_ARCS = 10
@@ -49,7 +63,7 @@ class Mission:
     moon: MoonOrbit
     target_epoch_si: Arr  # target [r, v] in M at t = 0 (m, m/s)
     label: str
-    hp_epochs_s: tuple[float, ...] = field(default=(0.0, 40 * HOUR, 52 * HOUR, 60 * HOUR, 66 * HOUR))
+    hp_epochs_s: tuple[float, ...] = field(default_factory=departure_epochs_s)
 
     def leg_epoch_s(self, leg: int) -> float:
         return self.hp_epochs_s[leg]

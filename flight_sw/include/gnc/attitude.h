@@ -105,8 +105,9 @@ typedef struct {
 
 /// Default tuning for a rigid body of principal inertia `inertia_kgm2` [kg.m^2] at period dt_s:
 /// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m. Dead band
-/// 0.25 deg and 0.02 deg/s (a 10 ms pulse pair turns the LAE by ~0.03 deg/s: a tighter rate band
-/// would chatter).
+/// 0.25 deg and 0.04 deg/s: a 10 ms pulse pair turns the LAE by ~0.02-0.03 deg/s, so the rate band is
+/// about twice the minimum rate step (a tighter one chatters: at 0.02 deg/s the PID fired on 84 % of
+/// the glideslope cycles). FINAL's attitude is the SDRE's (no dead band).
 /// Closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
 /// I theta'' = -Kp theta/2 - Kd theta' - Ki/2 integral(theta), i.e. Kd = 3 p I, Kp = 6 p^2 I,
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without

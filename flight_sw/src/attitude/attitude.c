@@ -35,7 +35,7 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->close_range_m = 1000.0;
     cfg->ref_hysteresis_m = 100.0;
     cfg->deadband_rad = 0.25 * DEG;
-    cfg->deadband_rate_radps = 0.02 * DEG;
+    cfg->deadband_rate_radps = 0.04 * DEG;
 }
 
 static bool nonneg3(const double v[3])

@@ -1,6 +1,6 @@
 // gnc_flight: the GNC flight process on a SocketCAN interface.
 //
-//   gnc_flight --iface vcan0 [--lockstep | --realtime] [--period 0.5] [--max-cycles N]
+//   gnc_flight --iface vcan0 [--lockstep | --realtime] [--period 0.5|1.0] [--max-cycles N]
 //              [--start-mode init|final]
 //
 // Lockstep (default): block on the socket; every accepted GND_TICK runs exactly one GNC cycle
@@ -31,6 +31,9 @@
 #include "platform/linux/socketcan.h"
 
 #define RX_BURST 64  // frames handled per wake-up before the timer is looked at again
+#define STR_(x) #x
+#define STR(x) STR_(x)
+#define PERIOD_RANGE STR(GNC_NODE_PERIOD_MIN_S) ", " STR(GNC_NODE_PERIOD_MAX_S)  // "0.05, 1.0"
 
 typedef struct {
     const char *iface;
@@ -67,7 +70,8 @@ static void usage(FILE *to)
                       "  --iface NAME      SocketCAN interface (e.g. vcan0), required\n"
                       "  --lockstep        one GNC cycle per received GND_TICK (default)\n"
                       "  --realtime        one GNC cycle per period of an own CLOCK_MONOTONIC timer\n"
-                      "  --period SECONDS  control period, 0 < T <= 1.0238 (default 0.5)\n"
+                      "  --period SECONDS  control (= PWM) period in [" PERIOD_RANGE "] s (default 0.5);\n"
+                      "                    lockstep too: on-times, attitude and guidance dt follow it\n"
                       "  --max-cycles N    exit after N cycles (default: run until SIGINT/SIGTERM)\n"
                       "  --start-mode M    init: hold at the nearest hold point once navigated (default);\n"
                       "                    final: start the final approach (SDRE) directly\n");
@@ -122,8 +126,8 @@ static int parse(int argc, char **argv, options_t *o)
                 }
             } else if (strcmp(a, "--period") == 0) {
                 o->period_s = strtod(v, &end);
-                if ((errno != 0) || (end == v) || (*end != '\0') || !(o->period_s > 0.0) || (o->period_s > 1.0238)) {
-                    return bad_option("--period must be a number of seconds in (0, 1.0238], got", v);
+                if ((errno != 0) || (end == v) || (*end != '\0') || !gnc_node_period_ok(o->period_s)) {
+                    return bad_option("--period must be a number of seconds in [" PERIOD_RANGE "], got", v);
                 }
             } else {
                 o->max_cycles = strtoul(v, &end, 10);
@@ -244,7 +248,7 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"eph_sets\":%u,"
                  "\"eph_partial_dropped\":%u,\"eph_repeats\":%u,\"commands\":%u,\"mission_unavailable\":%u,"
                  "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u}}\n",
-                 o->realtime ? "realtime" : "lockstep", can_if.name, o->period_s, why, c.cycles, can_if.tx_frames,
+                 o->realtime ? "realtime" : "lockstep", can_if.name, gnc_node_alloc_config(&node)->pwm_period_s, why, c.cycles, can_if.tx_frames,
                  can_if.rx_frames, c.rx_accepted, c.rx_ignored, c.rx_bad_value, c.rej_crc, c.rej_counter, c.rej_dlc,
                  c.rej_stale, c.rej_unknown_id, t->deadline_misses, t->overruns, t->long_cycles, c.missing_ticks,
                  c.extra_ticks, can_if.tx_errors, can_if.rx_errors, can_if.rx_nonstd, c.tx_nan, c.tx_saturated,
@@ -263,11 +267,13 @@ int main(int argc, char **argv)
     if (pr != 0) {
         return (pr == 1) ? 0 : 2;
     }
-    gnc_node_config_t cfg;
-    gnc_node_default_config(&cfg);
-    cfg.alloc.pwm_period_s = o.period_s;  // the control period is the PWM period
-    cfg.mission.att.dt_s = o.period_s;
-    cfg.mission.guid.dt_s = o.period_s;
+    // The control period is the PWM period, in lockstep as in real time: every period-dependent
+    // field (on-times, attitude and guidance dt, persistence counts) follows --period.
+    static gnc_node_config_t cfg;
+    if (!gnc_node_default_config_period(&cfg, o.period_s)) {
+        (void)fprintf(stderr, "gnc_flight: no usable node configuration for period %g s\n", o.period_s);
+        return 2;
+    }
     if (!gnc_node_init(&node, &cfg)) {
         gnc_node_counters_t c;
         gnc_node_get_counters(&node, &c);

@@ -3,7 +3,8 @@
 /// SocketCAN) and SIL (build/host/lib/libgnc_sil.so, called from Python with ctypes).
 ///
 /// Use:
-///   gnc_node_init(node, NULL);                     // NULL = the default configuration
+///   gnc_node_init(node, NULL);                     // NULL = the default configuration (2 Hz)
+///   (or gnc_node_default_config_period(&cfg, 1.0); gnc_node_init(node, &cfg);  // 1 Hz PWM)
 ///   gnc_node_set_start_mode(node, GNC_MODE_FINAL); // optional, before the first cycle
 ///   for each received frame:
 ///       if (gnc_node_receive(node, &frame) == GNC_RX_TICK) {     // lockstep: one cycle per tick
@@ -52,6 +53,13 @@
 
 #define GNC_NODE_MAX_TX GNC_TX_FRAMES  ///< Frames one cycle writes; `cap` must be at least this.
 
+/// Control periods the node accepts (the control period is the PWM period, [B21] §5.2: 1 Hz and 2 Hz).
+/// Shortest: 50 ms (20 Hz), where the valves' 10 ms minimum on-time is already a fifth of the period.
+/// Longest: 1 s (1 Hz, [B21]'s slower PWM); the ICD's on-time field would carry up to 1.023875 s, but
+/// the attitude tuning (rate crossover 0.9 rad/s) is not meant for slower sampling.
+#define GNC_NODE_PERIOD_MIN_S 0.05
+#define GNC_NODE_PERIOD_MAX_S 1.0
+
 /// Node configuration. `gnc_node_default_config` fills it for the HERACLES LAE.
 typedef struct {
     gnc_mission_config_t mission;  ///< The GNC cycle (mission.att.dt_s and guid.dt_s = alloc.pwm_period_s).
@@ -83,6 +91,7 @@ typedef struct {
     uint32_t eph_repeats;       ///< Complete sets repeating the previous set id (not used again).
     uint32_t commands;          ///< GND_CMD frames accepted.
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
+    uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
 } gnc_node_counters_t;
 
 /// The node. Set up by gnc_node_init; touch only through the functions below.
@@ -111,6 +120,24 @@ size_t gnc_node_sizeof(void);
 /// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 10 ms (the valves' minimum, vehicle data).
 void gnc_node_default_config(gnc_node_config_t *cfg);
 
+/// True if GNC_NODE_PERIOD_MIN_S <= period_s <= GNC_NODE_PERIOD_MAX_S (and finite).
+bool gnc_node_period_ok(double period_s);
+
+/// The default configuration for control (= PWM) period `period_s` [s]: every period-dependent
+/// field follows it, so that gnc_node_config_ok holds:
+///   alloc.pwm_period_s = mission.guid.dt_s = mission.tgt_att.dt_s = period_s;
+///   mission.att = gnc_attitude_default_config(inertia, torque limits of the default, period_s);
+///   persistence counted in cycles keeps the default's TIME (rounded, at least 2 cycles):
+///     modes.bad_input_cycles (3 s), modes.cone_cycles (2 s), tgt_att.max_coast_cycles (10 s),
+///     berth_dwell_cycles (3 s), sdre.hold_cycles_max (2.5 s) -- at 1 s: 3, 2, 10, 3, 3 cycles.
+/// gnc_node_default_config_period(cfg, 0.5) equals gnc_node_default_config(cfg) (unit-tested).
+/// Returns false for a period outside [GNC_NODE_PERIOD_MIN_S, GNC_NODE_PERIOD_MAX_S] or not finite;
+/// `cfg` then holds the 0.5 s defaults (never a half-set config).
+bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s);
+
+/// Size of gnc_node_config_t in bytes (ctypes allocates it to call gnc_node_default_config_period).
+size_t gnc_node_config_sizeof(void);
+
 /// True if `cfg` is usable (mission and allocation configs valid, dt = PWM period).
 bool gnc_node_config_ok(const gnc_node_config_t *cfg);
 
@@ -137,6 +164,19 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap);
 /// Platform timing for the next GNC_TLM_TIMING: the previous cycle's duration [s] and the
 /// deadline misses so far. Not used by GNC (and excluded from the deterministic telemetry).
 void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t deadline_misses);
+
+/// The allocation config the node runs with (PWM period = control period, minimum on-time).
+const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);
+
+/// SIL allocation experiment only (ground_sim `--alloc optimal`): the ground replaced the on-times
+/// of the latest cycle by its own (e.g. a per-cycle LP). Call after gnc_node_cycle and before the
+/// next receive/cycle: the node recomputes the realised body force and torque from `on_ticks`
+/// (gnc_alloc_realised, in GNC_ALLOC_TICK_S) and hands that force to the next navigation step
+/// (gnc_mission_set_applied_force), so the filter propagates with what the truth really gets. The
+/// frames already sent (GNC_THR_*) and the LUT's sub-minimum carry are not changed. Returns false
+/// (nothing changed) before the first cycle, without a mission, or if an on-time exceeds the PWM
+/// period; counted in `applied_overrides` when accepted. Never called by the flight process.
+bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS]);
 
 /// Copies the counters.
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out);

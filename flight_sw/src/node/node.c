@@ -38,6 +38,54 @@ void gnc_node_default_config(gnc_node_config_t *cfg)
     cfg->alloc.min_on_s = MIN_ON_TIME_S;
 }
 
+bool gnc_node_period_ok(double period_s)
+{
+    return (isfinite(period_s) != 0) && (period_s >= GNC_NODE_PERIOD_MIN_S) && (period_s <= GNC_NODE_PERIOD_MAX_S);
+}
+
+size_t gnc_node_config_sizeof(void)
+{
+    return sizeof(gnc_node_config_t);
+}
+
+// A persistence of `cycles_at_default` cycles at the default period, as cycles at `period_s`
+// (the same time, rounded, at least 2 cycles so one bad sample never decides alone).
+static uint32_t same_time_cycles(uint32_t cycles_at_default, double period_s)
+{
+    const double c = floor((((double)cycles_at_default * PWM_PERIOD_S) / period_s) + 0.5);
+    return (c < 2.0) ? 2U : (uint32_t)c;
+}
+
+bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
+{
+    GNC_ASSERT(cfg != NULL);
+    gnc_node_default_config(cfg);
+    if (!gnc_node_period_ok(period_s)) {
+        return false;  // cfg keeps the default period: never a half-set configuration
+    }
+    gnc_mission_config_t *m = &cfg->mission;
+    cfg->alloc.pwm_period_s = period_s;
+    m->guid.dt_s = period_s;
+    // The attitude tuning at the new period, from the same inertia and torque authority the
+    // mission default used (gnc_mission_config_default).
+    double inertia[3];
+    double torque_max[3];
+    for (unsigned i = 0U; i < 3U; i++) {
+        inertia[i] = m->sdre.inertia_kgm2[i];
+        torque_max[i] = m->att.torque_max_nm[i];
+    }
+    gnc_attitude_default_config(&m->att, inertia, torque_max, period_s);
+    // The target-attitude filter steps once per cycle (its dt); persistence counted in cycles keeps
+    // its time: bad input, cone violation, target-attitude coast, berthing dwell, SDRE gain hold.
+    m->tgt_att.dt_s = period_s;
+    m->modes.bad_input_cycles = same_time_cycles(m->modes.bad_input_cycles, period_s);
+    m->modes.cone_cycles = same_time_cycles(m->modes.cone_cycles, period_s);
+    m->tgt_att.max_coast_cycles = same_time_cycles(m->tgt_att.max_coast_cycles, period_s);
+    m->berth_dwell_cycles = same_time_cycles(m->berth_dwell_cycles, period_s);
+    m->sdre.hold_cycles_max = same_time_cycles(m->sdre.hold_cycles_max, period_s);
+    return gnc_node_config_ok(cfg);
+}
+
 bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 {
     return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) &&
@@ -209,6 +257,32 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     const size_t n = gnc_tx_encode(&node->tx, o, out, cap);
     node->counters.cycles++;
     return n;
+}
+
+const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node)
+{
+    GNC_ASSERT(node != NULL);
+    return &node->cfg.alloc;
+}
+
+bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS])
+{
+    GNC_ASSERT((node != NULL) && (on_ticks != NULL));
+    if (!node->mission_ok || (node->counters.cycles == 0U)) {
+        return false;
+    }
+    const double period = node->cfg.alloc.pwm_period_s;
+    const double max_ticks = floor((period / GNC_ALLOC_TICK_S) + 1e-9);
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        if ((double)on_ticks[j] > max_ticks) {
+            return false;
+        }
+    }
+    gnc_alloc_realised(gnc_alloc_flight_geometry(), on_ticks, period, node->realised_force_n,
+                       node->realised_torque_nm);
+    gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
+    node->counters.applied_overrides++;
+    return true;
 }
 
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)

@@ -29,8 +29,10 @@ class FlightProcess:
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float,
                  log_path: Path, start_mode: str = "init", ready_timeout_s: float = 30.0) -> None:
-        args = [str(binary), "--iface", channel, "--start-mode", start_mode]
-        args += ["--realtime", "--period", repr(period_s)] if realtime else ["--lockstep"]
+        # The control period is the PWM period in lockstep too: --period sets the on-time scale and every
+        # period-dependent GNC field (gnc_node_default_config_period), not only the real-time timer.
+        args = [str(binary), "--iface", channel, "--start-mode", start_mode, "--period", repr(period_s)]
+        args += ["--realtime"] if realtime else ["--lockstep"]
         self.args = args
         self.log_path = log_path
         self._log = open(log_path, "w", encoding="utf-8")

@@ -70,28 +70,60 @@ class _GncFrame(ctypes.Structure):
     _fields_ = [("id", ctypes.c_uint32), ("dlc", ctypes.c_uint8), ("data", ctypes.c_uint8 * 8)]
 
 
+class _GncAllocConfig(ctypes.Structure):
+    """gnc_alloc_config_t (flight_sw/include/gnc/alloc.h)."""
+
+    _fields_ = [("pwm_period_s", ctypes.c_double), ("min_on_s", ctypes.c_double)]
+
+
+THRUSTERS = 16
+
+
 class SilLink:
-    """The flight core in-process: the same frames, no bus."""
+    """The flight core in-process: the same frames, no bus.
+
+    The node is configured for the scenario's control period with ``gnc_node_default_config_period``
+    (the control period is the PWM period: on-times, attitude and guidance dt all follow it), as
+    ``gnc_flight --period`` does in HIL. Each SilLink holds one node for the life of the process's
+    static SuiteSparse arena (a few nodes per process, gnc/node.h): run many SIL runs in separate
+    processes (``ground-sim compare`` does).
+    """
 
     OUT_CAP = 64
 
-    def __init__(self, library: Path, start_mode: str = "init") -> None:
+    def __init__(self, library: Path, start_mode: str = "init", period_s: float = 0.5) -> None:
         self.mode = "sil"
         self.tx = 0
         self.rx = 0
         lib = ctypes.CDLL(str(library))
         lib.gnc_node_sizeof.restype = ctypes.c_size_t
         lib.gnc_node_sizeof.argtypes = []
+        lib.gnc_node_config_sizeof.restype = ctypes.c_size_t
+        lib.gnc_node_config_sizeof.argtypes = []
+        lib.gnc_node_default_config_period.restype = ctypes.c_bool
+        lib.gnc_node_default_config_period.argtypes = [ctypes.c_void_p, ctypes.c_double]
         lib.gnc_node_init.restype = ctypes.c_bool
         lib.gnc_node_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         lib.gnc_node_receive.restype = ctypes.c_int
         lib.gnc_node_receive.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame)]
         lib.gnc_node_cycle.restype = ctypes.c_size_t
         lib.gnc_node_cycle.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame), ctypes.c_size_t]
+        lib.gnc_node_alloc_config.restype = ctypes.POINTER(_GncAllocConfig)
+        lib.gnc_node_alloc_config.argtypes = [ctypes.c_void_p]
+        lib.gnc_node_set_applied_on_times.restype = ctypes.c_bool
+        lib.gnc_node_set_applied_on_times.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint16)]
         self._lib = lib
         self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
-        if not lib.gnc_node_init(self._node, None):
-            raise RuntimeError(f"{library}: gnc_node_init rejected its configuration")
+        cfg = ctypes.create_string_buffer(int(lib.gnc_node_config_sizeof()))
+        if not lib.gnc_node_default_config_period(cfg, float(period_s)):
+            raise RuntimeError(f"{library}: no node configuration for a control period of {period_s!r} s "
+                               "(gnc_node_default_config_period: 0.05 s .. 1 s)")
+        if not lib.gnc_node_init(self._node, cfg):
+            raise RuntimeError(f"{library}: gnc_node_init rejected its configuration (period {period_s!r} s)")
+        alloc = lib.gnc_node_alloc_config(self._node).contents
+        #: What the node really runs with (the summary reports it as ``flight_period_s``).
+        self.period_s = float(alloc.pwm_period_s)
+        self.min_on_s = float(alloc.min_on_s)
         lib.gnc_node_set_start_mode.restype = ctypes.c_bool
         lib.gnc_node_set_start_mode.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
         if not lib.gnc_node_set_start_mode(self._node, START_MODES[start_mode]):
@@ -109,6 +141,16 @@ class SilLink:
                 for i in range(n):
                     o = self._out[i]
                     self._queue.append((int(o.id), bytes(o.data[: o.dlc])))
+
+    def set_applied_on_times(self, ticks: Sequence[int]) -> None:
+        """Allocation experiment: the truth flies these on-times [0.125 ms ticks] instead of the flight's.
+
+        Call after the cycle ran and before the next tick; the node's navigation then propagates with the
+        force they make (gnc_node_set_applied_on_times). Raises if the node refuses them.
+        """
+        arr = (ctypes.c_uint16 * THRUSTERS)(*(int(t) for t in ticks))
+        if len(ticks) != THRUSTERS or not self._lib.gnc_node_set_applied_on_times(self._node, arr):
+            raise RuntimeError(f"gnc_node_set_applied_on_times refused {list(ticks)}")
 
     def recv(self, timeout_s: float) -> Frame | None:
         if not self._queue:

@@ -24,8 +24,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ground_sim.alloc_experiment import TICK_S, LpAllocator
 from ground_sim.icd import FLIGHT_TO_GROUND, Icd
-from ground_sim.link import Frame, Link
+from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
 from ground_sim.rundir import RunDir, TelemetryWriter
 from ground_sim.scenario import Scenario
@@ -102,7 +103,10 @@ class Runner:
     """Runs one scenario over one link and writes the run directory."""
 
     def __init__(self, scenario: Scenario, link: Link, run_dir: RunDir, *, lockstep: bool = True,
-                 status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False) -> None:
+                 status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False,
+                 allocator: LpAllocator | None = None) -> None:
+        if allocator is not None and not (lockstep and isinstance(link, SilLink)):
+            raise ValueError("the ground allocation experiment runs in lockstep SIL only")
         self.sc = scenario
         self.link = link
         self.rd = run_dir
@@ -115,6 +119,12 @@ class Runner:
         self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"), TELEMETRY_COLUMNS)
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
         self.result = LoopResult()
+        # Allocation experiment (alloc_experiment.py): the ground's LP on-times replace the flight's.
+        self.allocator = allocator
+        self.alloc_log = (TelemetryWriter(run_dir.file("allocation.csv"),
+                                          ("cycle", "flight_lut_duty_sum", "lp_duty_sum", "lp_scale",
+                                           "lp_residual", "lp_solve_us"))
+                          if allocator is not None else None)
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
@@ -152,6 +162,17 @@ class Runner:
         if out.flight_rejects is not None:
             self.result.flight_rejects = out.flight_rejects
 
+    def _ground_allocate(self, k: int, out: CycleOutput) -> None:
+        """Replace the flight's LUT on-times by the LP's for the flight's own commanded wrench."""
+        assert self.allocator is not None and self.alloc_log is not None and isinstance(self.link, SilLink)
+        lut_sum = float(np.sum(out.on_times)) / self.sc.control_period_s
+        self.allocator.note_flight_on_times(out.on_times)
+        lp = self.allocator.allocate(out.force, out.torque)
+        self.link.set_applied_on_times([int(t) for t in lp.ticks])  # the node's nav propagates with these
+        out.on_times = lp.ticks.astype(np.float64) * TICK_S
+        self.alloc_log.write((k, lut_sum, float(np.sum(lp.ticks)) * TICK_S / self.sc.control_period_s,
+                              lp.scale, lp.residual, round(lp.solve_s * 1e6, 1)))
+
     def run(self) -> LoopResult:
         r = self.result
         period = self.sc.control_period_s
@@ -177,6 +198,8 @@ class Runner:
                             break
                     else:
                         consecutive = 0
+                        if self.allocator is not None and out.status is not None:
+                            self._ground_allocate(k, out)
                 else:
                     deadline = t0_wall + (k + 1) * period
                     while time.monotonic() < t0_wall + k * period:
@@ -213,6 +236,8 @@ class Runner:
         return r
 
     def close(self) -> tuple[str, str]:
+        if self.alloc_log is not None:
+            self.alloc_log.close()
         return self.telemetry.close(), self.timing.close()
 
 

@@ -23,6 +23,8 @@ from ground_sim import validate as v
 TOP_FIELDS = ("name", "description", "seed", "duration_s", "control_period_s", "ideal", "vehicle",
               "truth", "sensors", "thrusters", "flight", "commands", "success")
 START_MODES = ("init", "final")
+#: Control (= PWM) periods the flight node accepts (GNC_NODE_PERIOD_MIN_S / _MAX_S, flight_sw/include/gnc/node.h).
+PERIOD_MIN_S, PERIOD_MAX_S = 0.05, 1.0
 COMMANDS = {"GO": 1, "HOLD": 2, "ABORT": 3}
 
 
@@ -144,7 +146,7 @@ def load(name_or_path: str) -> Scenario:
     m = v.mapping(raw, "scenario")
     v.reject_unknown(m, TOP_FIELDS, "scenario")
     p = "scenario"
-    period = v.number(m, "control_period_s", p, lo=0.01, hi=1.0)
+    period = v.number(m, "control_period_s", p, lo=PERIOD_MIN_S, hi=PERIOD_MAX_S)
     duration = v.number(m, "duration_s", p, lo=period)
     name = v.get(m, "name", p)
     if not isinstance(name, str) or not name:
@@ -177,3 +179,17 @@ def with_duration(sc: Scenario, duration_s: float) -> Scenario:
     raw = dict(sc.raw)
     raw["duration_s"] = d
     return dataclasses.replace(sc, duration_s=d, raw=raw)
+
+
+def with_control_period(sc: Scenario, period_s: float) -> Scenario:
+    """The same scenario at another control (= PWM) period, e.g. 1.0 s for the 1 Hz runs of issue 7.
+
+    Validated like the file field; the duration stays (so the cycle count changes). The name is kept:
+    the summary's ``control_period_s`` tells the variants apart.
+    """
+    p = v.as_number(period_s, "control_period_s", lo=PERIOD_MIN_S, hi=PERIOD_MAX_S)
+    if sc.duration_s < p:
+        raise v.ConfigError("control_period_s", f"{p!r} s is longer than the duration {sc.duration_s!r} s")
+    raw = dict(sc.raw)
+    raw["control_period_s"] = p
+    return dataclasses.replace(sc, control_period_s=p, raw=raw)

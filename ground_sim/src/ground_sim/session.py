@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
 from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
 from ground_sim.icd import repo_root
 from ground_sim.link import Link, SilLink, SocketCanLink
@@ -37,6 +38,7 @@ class RunRequest:
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
+    alloc: str = "flight"     # "flight": the flight's LUT on-times; "optimal": the ground LP experiment (SIL)
 
 
 def build_dir() -> Path:
@@ -70,11 +72,23 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     link: Link
     extra: dict[str, Any] = {}
     wall0 = time.monotonic()
+    if req.alloc not in ALLOCATION_LABELS:
+        raise ValueError(f"alloc must be one of {', '.join(ALLOCATION_LABELS)}, got {req.alloc!r}")
+    if req.alloc != "flight" and (req.mode != "sil" or req.realtime):
+        raise ValueError("--alloc optimal is a SIL experiment (lockstep, --mode sil)")
+    allocator: LpAllocator | None = None
+    extra["allocation"] = ALLOCATION_LABELS[req.alloc]
+    extra["control_period_s"] = sc.control_period_s
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        link = SilLink(lib, sc.start_mode)
+        sil = SilLink(lib, sc.start_mode, sc.control_period_s)
+        link = sil
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
+        extra["flight_period_s"] = sil.period_s
+        if req.alloc == "optimal":
+            from ground_sim.tables.thruster_lut import layout_from_vehicle
+            allocator = LpAllocator(layout_from_vehicle(str(sc.vehicle_path())), sil.period_s, sil.min_on_s)
     else:
         mode = "hil-vm" if req.inside_vm else "hil-vcan"
         binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
@@ -88,7 +102,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         link = SocketCanLink(req.channel, mode)
         extra["transport"] = f"SocketCAN {req.channel}"
     runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                    progress=req.progress, measure_sil_time=(req.mode == "sil"))
+                    progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
     result = runner.run()
     flight_summary: dict[str, Any] = {}
     if flight is not None:
@@ -108,6 +122,10 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         frames["flight_rejected"] = {k.removeprefix("rej_"): int(v) for k, v in result.flight_rejects.items()}
     if flight_summary:
         extra["flight_process"] = flight_summary
+        if "period_s" in flight_summary:
+            extra["flight_period_s"] = flight_summary["period_s"]
+    if allocator is not None:
+        extra["allocation_experiment"] = allocator.summary(runner.world.vehicle.mass_kg)
     cycle_us = result.cycle_us
     if flight_summary.get("cycle_us"):
         extra["gnc_cycle_time_source"] = "flight process: CLOCK_MONOTONIC around each GNC cycle"

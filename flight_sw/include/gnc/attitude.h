@@ -50,7 +50,8 @@ typedef struct {
     double far_range_m;         ///< PROFILE above this range [m] ([B21] §5.1: the ISL band).
     double close_range_m;       ///< RELATIVE below this range [m] (the WAC band; < far_range_m).
     double ref_hysteresis_m;    ///< A reference is left only this far beyond its boundary [m] (>= 0).
-    double deadband_rad;        ///< No torque while the error angle is below this... [rad] (>= 0)...
+    double deadband_rad;        ///< No torque while the error angle is below this... [rad] (>= 0)
+    double deadband_relative_rad; ///< ...(this one with the RELATIVE reference, whose estimate is noisier) [rad]...
     double deadband_rate_radps; ///< ...and the rate error below this [rad/s] (>= 0; both 0: no dead band).
 } gnc_attitude_config_t;
 
@@ -107,7 +108,9 @@ typedef struct {
 /// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m. Dead band
 /// 0.25 deg and 0.04 deg/s: a 10 ms pulse pair turns the LAE by ~0.02-0.03 deg/s, so the rate band is
 /// about twice the minimum rate step (a tighter one chatters: at 0.02 deg/s the PID fired on 84 % of
-/// the glideslope cycles). FINAL's attitude is the SDRE's (no dead band).
+/// the glideslope cycles). With the RELATIVE reference 1 deg: the target estimate itself carries
+/// ~0.4 deg (3 axes) of WAC noise, which a 0.25 deg band would chase. FINAL's attitude is the SDRE's
+/// (no dead band).
 /// Closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
 /// I theta'' = -Kp theta/2 - Kd theta' - Ki/2 integral(theta), i.e. Kd = 3 p I, Kp = 6 p^2 I,
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without

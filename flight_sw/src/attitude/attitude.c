@@ -35,6 +35,7 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->close_range_m = 1000.0;
     cfg->ref_hysteresis_m = 100.0;
     cfg->deadband_rad = 0.25 * DEG;
+    cfg->deadband_relative_rad = 1.0 * DEG;
     cfg->deadband_rate_radps = 0.04 * DEG;
 }
 
@@ -54,6 +55,7 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg)
     const bool scalars = (cfg->integral_zone >= 0.0) && (cfg->min_range_m >= 0.0) && (cfg->singular_eps > 0.0) &&
                          (cfg->dt_s > 0.0) && (isfinite(cfg->dt_s) != 0) && (isfinite(cfg->integral_zone) != 0);
     const bool deadband = (cfg->deadband_rad >= 0.0) && (cfg->deadband_rate_radps >= 0.0) &&
+                          (cfg->deadband_relative_rad >= 0.0) && (isfinite(cfg->deadband_relative_rad) != 0) &&
                           (isfinite(cfg->deadband_rad) != 0) && (isfinite(cfg->deadband_rate_radps) != 0);
     const bool bands = deadband && (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
                        (isfinite(cfg->far_range_m) != 0) && (cfg->ref_hysteresis_m >= 0.0) &&
@@ -257,7 +259,8 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     gnc_q_rotate(q_c_l, w_d_lvlh, out->w_d_l);
     double w_err[3];
     gnc_v3_sub(w_c_l, out->w_d_l, w_err);
-    if ((gnc_q_angle(out->q_e) < cfg->deadband_rad) && (gnc_v3_norm(w_err) < cfg->deadband_rate_radps)) {
+    const double db = (in->ref == GNC_ATT_REF_RELATIVE) ? cfg->deadband_relative_rad : cfg->deadband_rad;
+    if ((gnc_q_angle(out->q_e) < db) && (gnc_v3_norm(w_err) < cfg->deadband_rate_radps)) {
         out->in_deadband = true;  // zero torque, integral frozen
         return;
     }

@@ -1,8 +1,9 @@
-# Attitude slew: the chaser holds 100 m behind the Gateway on V-bar (HP3 of [B21] §7) with its camera
-# axis 30 deg off the line of sight; the flight code's quaternion PID points it at the target.
+# Attitude slew: the chaser holds at HP2 of [B21] §7 (2.2 km, the medium range where [B21] §6.2 points
+# the camera at the target; at HP3 the close-range relative attitude applies) with its camera axis
+# 30 deg off the line of sight; the flight code's quaternion PID points it at the target.
 # Passes when the final pointing error is below 0.5 deg (issue 2 acceptance).
 name: attitude_slew
-description: 30 deg initial pointing error at the HP3 V-bar hold converges by target-pointing PID
+description: 30 deg initial pointing error at the HP2 hold (2.2 km, NAC band) converges by target-pointing PID
 seed: 2
 duration_s: 150.0          # 300 control cycles
 control_period_s: 0.5      # PWM period (2 Hz), [B21] §5.2
@@ -12,10 +13,11 @@ truth:
   moon: {ecc: 0.0549, nu0_rad: 0.0}
   target: {mean_anomaly_deg: 180.0}          # NRHO aposelene
   chaser:
-    rho_m: [-100.0, 0.0, 0.0]
+    rho_m: [-900.3, -1909.7, 477.7]      # HP2 ([B21] §7): medium range, the target-pointing band
     rho_dot_mps: [0.0, 0.0, 0.0]
-    # 30 deg about the unit axis [0, 0.6, 0.8] (LVLH), scalar first
-    q_cl: [0.965925826289, 0.0, 0.155291427062, 0.207055236082]
+    # 30 deg about [0, 0.6, 0.8] (desired axes) from the pointing attitude at HP2 (65.4 deg from LVLH),
+    # q_c/l = q_d/l (x) q_err, scalar first
+    q_cl: [0.68381552, -0.05425958, 0.25733393, 0.68061111]
     w_cl_rps: [0.0, 0.0, 0.0]
 sensors: {}
 success:

@@ -53,12 +53,12 @@ def test_non_finite_values_are_refused() -> None:
 def test_each_reject_kind_is_counted_and_dropped() -> None:
     tx, rx = Icd(), Icd()
     fid, good = tx.encode("GNC_STATUS", {"cycle": 1, "mode": 7, "solver": 0, "reason": 0, "sdre_iter": 0,
-                                         "rx_rejects": 0})
+                                         "rx_rejects": 0, "att_ref": 0, "tgt_att": 0})
     assert rx.check(fid, good) is not None
     assert rx.check(fid, good) is None            # repeated counter
     assert rx.rejects.counter == 1
     bad_crc = bytearray(tx.encode("GNC_STATUS", {"cycle": 2, "mode": 7, "solver": 0, "reason": 0,
-                                                 "sdre_iter": 0, "rx_rejects": 0})[1])
+                                                 "sdre_iter": 0, "rx_rejects": 0, "att_ref": 0, "tgt_att": 0})[1])
     bad_crc[0] ^= 0x01
     assert rx.check(fid, bytes(bad_crc)) is None
     assert rx.rejects.crc == 1

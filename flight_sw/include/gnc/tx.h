@@ -28,6 +28,8 @@ typedef struct {
     uint8_t solver;       ///< GNC_STATUS.solver.
     uint8_t reason;       ///< GNC_STATUS.reason.
     uint8_t sdre_iter;    ///< Newton-Kleinman iterations this cycle.
+    uint8_t att_ref;      ///< GNC_STATUS.att_ref (gnc_attitude_ref_t).
+    uint8_t tgt_att;      ///< GNC_STATUS.tgt_att (gnc_target_att_status_t).
     double torque_nm[3];  ///< Commanded torque, body axes [N.m].
     double force_n[3];    ///< Commanded force, body axes [N].
     double q_e[4];        ///< Attitude error quaternion (vector part is sent).

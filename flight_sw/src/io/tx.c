@@ -29,6 +29,7 @@
 #define SIG_VEL_MAX 16.777215
 #define HP_MAX 7U
 #define NAV_STATUS_MAX 3U
+#define TWO_BIT_MAX 3U
 
 void gnc_tx_reset(gnc_tx_t *tx)
 {
@@ -194,6 +195,8 @@ static void encode_status(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *
     m.reason = (uint8_t)sat_u(tx, o->reason, NIBBLE_MAX);
     m.sdre_iter = (uint8_t)sat_u(tx, o->sdre_iter, NIBBLE_MAX);
     m.rx_rejects = (uint8_t)sat_u(tx, total, STATUS_REJ_MAX);
+    m.att_ref = (uint8_t)sat_u(tx, o->att_ref, TWO_BIT_MAX);
+    m.tgt_att = (uint8_t)sat_u(tx, o->tgt_att, TWO_BIT_MAX);
     finish(tx, GNC_TX_STATUS_INDEX, GNC_ICD_GNC_STATUS_FRAME_ID, gnc_icd_gnc_status_pack(out->data, &m, 8U), out);
 }
 

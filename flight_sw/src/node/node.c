@@ -222,6 +222,8 @@ static void fill_outputs(gnc_tx_outputs_t *o, const gnc_mission_output_t *mo)
     o->sig_vel_mps = sqrt(fmax(0.0, p[3] + p[4] + p[5]));
     o->hp_index = mo->hp_index;
     o->nav_status = mo->nav_status;
+    o->att_ref = mo->att_ref;
+    o->tgt_att = mo->tgt_att_status;
 }
 
 size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)

@@ -129,6 +129,14 @@ def _plot_mode(c: Columns, ax: plt.Axes) -> None:
     ax.set_title("GNC mode (flight status)")
 
 
+def _plot_attitude_reference(c: Columns, ax: plt.Axes) -> None:
+    ax.step(c["t_s"], c["att_ref"], where="post", label="attitude reference")
+    if "tgt_att" in c:
+        ax.step(c["t_s"], c["tgt_att"] + 0.1, where="post", label="target-attitude estimate (+0.1)", alpha=0.6)
+    ax.set_yticks(range(4), ["POINTING / INVALID", "PROFILE / UPDATED", "RELATIVE / PREDICT", "REJECTED"])
+    ax.set_title("[B21] 6.2 attitude reference and WAC target estimate (flight status)")
+
+
 def _plot_cycle_time(c: Columns, ax: plt.Axes) -> None:
     ax.plot(c["cycle"], c["cycle_time_us"], ".", ms=2, label="GNC cycle")
     ax.set_xlabel("cycle")
@@ -141,6 +149,7 @@ PLOTS: list[tuple[str, tuple[str, ...], Callable[[Columns, plt.Axes], None], str
     ("trajectory_xy.png", ("rho_x_m", "rho_y_m"), lambda c, ax: _plot_trajectory(c, ax, "y"), "telemetry"),
     ("mode.png", ("t_s", "mode"), _plot_mode, "telemetry"),
     ("attitude_error.png", ("t_s", "att_err_deg"), _plot_attitude_error, "telemetry"),
+    ("attitude_reference.png", ("t_s", "att_ref"), _plot_attitude_reference, "telemetry"),
     ("rates.png", ("t_s", "w_x_rps", "w_y_rps", "w_z_rps"), _plot_rates, "telemetry"),
     ("torque.png", ("t_s", "torque_cmd_x_nm", "torque_cmd_y_nm", "torque_cmd_z_nm"), _plot_torque, "telemetry"),
     ("thruster_duty.png", ("t_s",) + tuple(f"t_on_{j}_s" for j in range(16)), _plot_duty, "telemetry"),

@@ -46,6 +46,7 @@ TELEMETRY_COLUMNS: tuple[str, ...] = (
     + ("dv_cum_mps",)
     + ("hp_index", "nav_status", "nav_x_m", "nav_y_m", "nav_z_m", "nav_vx_mps", "nav_vy_mps", "nav_vz_mps",
        "nav_sig_pos_m", "nav_sig_vel_mps", "suite")
+    + ("att_ref", "tgt_att")
 )
 MODE_SAFE, MODE_BERTHED = 5, 6
 NAV_FIELDS = {"GNC_TLM_NAV_XY": ("nav_x", "nav_y"), "GNC_TLM_NAV_Z": ("nav_z", "hp_index", "nav_status"),

@@ -177,6 +177,7 @@ class World:
             *(nav.get(key, nan) for key in ("nav_x", "nav_y", "nav_z", "nav_vx", "nav_vy", "nav_vz",
                                             "sig_pos", "sig_vel")),
             SUITE_CODES[self.sensors.active.value],
+            int(status.get("att_ref", -1)), int(status.get("tgt_att", -1)),
         ]
 
     def final_errors(self) -> dict[str, float]:

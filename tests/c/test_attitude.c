@@ -323,6 +323,8 @@ static void test_deadband(void)
     gnc_attitude_input_t in = input_at(q, w_small);
     gnc_attitude_output_t out;
     gnc_attitude_update(&cfg, &st, &in, &out);
+    st.integral[1] = 0.01;  // left from an earlier excursion: cleared, not kept for the next one
+    gnc_attitude_update(&cfg, &st, &in, &out);
     CHECK(out.in_deadband && gnc_v3_norm(out.torque_nm) == 0.0 && st.integral[1] == 0.0);
     const double w_fast[3] = {0.0, 1.2 * cfg.deadband_rate_radps, 0.0};
     in = input_at(q, w_fast);

@@ -21,7 +21,7 @@
 ///   w_c/l = w_c/i(gyro) - R_cl w_l/i,   w_d/l = R_cl (l x dl/dt)  (line-of-sight rate feed-forward),
 ///   N = -Kp xi_e - Kd (w_c/l - w_d/l) - Ki integral(xi_e dt).
 /// Dead band (thruster attitude control): while the error angle is below `deadband_rad` and the
-/// rate error below `deadband_rate_radps`, the torque is zero and the integral frozen, so sensor and
+/// rate error below `deadband_rate_radps`, the torque is zero and the integral cleared, so sensor and
 /// estimate noise do not become pulses; the attitude then drifts inside the band and the law brings it
 /// back with minimum impulses (a limit cycle of about the band, instead of firing every cycle).
 /// Saturation scales the whole torque vector (direction kept) so that |N_i| <= N_max,i.
@@ -51,8 +51,9 @@ typedef struct {
     double close_range_m;       ///< RELATIVE below this range [m] (the WAC band; < far_range_m).
     double ref_hysteresis_m;    ///< A reference is left only this far beyond its boundary [m] (>= 0).
     double deadband_rad;        ///< No torque while the error angle is below this... [rad] (>= 0)
-    double deadband_relative_rad; ///< ...(this one with the RELATIVE reference, whose estimate is noisier) [rad]...
     double deadband_rate_radps; ///< ...and the rate error below this [rad/s] (>= 0; both 0: no dead band).
+    double deadband_relative_rad;    ///< The same two with the RELATIVE reference, whose target estimate
+    double deadband_relative_radps;  ///< carries the WAC's noise [rad, rad/s] (>= 0).
 } gnc_attitude_config_t;
 
 /// The desired attitude the PID tracks ([B21] §6.2).
@@ -106,11 +107,11 @@ typedef struct {
 
 /// Default tuning for a rigid body of principal inertia `inertia_kgm2` [kg.m^2] at period dt_s:
 /// References: far 10 km, close 1 km (the sensor bands of [B21] §5.1), hysteresis 100 m. Dead band
-/// 0.25 deg and 0.04 deg/s: a 10 ms pulse pair turns the LAE by ~0.02-0.03 deg/s, so the rate band is
-/// about twice the minimum rate step (a tighter one chatters: at 0.02 deg/s the PID fired on 84 % of
-/// the glideslope cycles). With the RELATIVE reference 1 deg: the target estimate itself carries
-/// ~0.4 deg (3 axes) of WAC noise, which a 0.25 deg band would chase. FINAL's attitude is the SDRE's
-/// (no dead band).
+/// 0.25 deg and 0.02 deg/s (about the rate step of a 10 ms pulse pair on the LAE); with the RELATIVE
+/// reference 1 deg and 0.04 deg/s, because the target estimate itself carries ~0.4 deg and ~0.016 deg/s
+/// (3 axes) of WAC noise, which a tighter band chases (the PID fired on 84 % of the glideslope cycles
+/// at 0.25 deg / 0.02 deg/s). SIL, 3 h hold at HP0: 0.30 m/s of thruster delta-v with 0.02 deg/s,
+/// 0.61 m/s with 0.04 deg/s. FINAL's attitude is the SDRE's (no dead band).
 /// Closed-loop triple pole at -0.3 rad/s on each axis for the small-angle model
 /// I theta'' = -Kp theta/2 - Kd theta' - Ki/2 integral(theta), i.e. Kd = 3 p I, Kp = 6 p^2 I,
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without

@@ -36,7 +36,8 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->ref_hysteresis_m = 100.0;
     cfg->deadband_rad = 0.25 * DEG;
     cfg->deadband_relative_rad = 1.0 * DEG;
-    cfg->deadband_rate_radps = 0.04 * DEG;
+    cfg->deadband_relative_radps = 0.04 * DEG;
+    cfg->deadband_rate_radps = 0.02 * DEG;
 }
 
 static bool nonneg3(const double v[3])
@@ -56,6 +57,7 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg)
                          (cfg->dt_s > 0.0) && (isfinite(cfg->dt_s) != 0) && (isfinite(cfg->integral_zone) != 0);
     const bool deadband = (cfg->deadband_rad >= 0.0) && (cfg->deadband_rate_radps >= 0.0) &&
                           (cfg->deadband_relative_rad >= 0.0) && (isfinite(cfg->deadband_relative_rad) != 0) &&
+                          (cfg->deadband_relative_radps >= 0.0) && (isfinite(cfg->deadband_relative_radps) != 0) &&
                           (isfinite(cfg->deadband_rad) != 0) && (isfinite(cfg->deadband_rate_radps) != 0);
     const bool bands = deadband && (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
                        (isfinite(cfg->far_range_m) != 0) && (cfg->ref_hysteresis_m >= 0.0) &&
@@ -259,9 +261,14 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     gnc_q_rotate(q_c_l, w_d_lvlh, out->w_d_l);
     double w_err[3];
     gnc_v3_sub(w_c_l, out->w_d_l, w_err);
-    const double db = (in->ref == GNC_ATT_REF_RELATIVE) ? cfg->deadband_relative_rad : cfg->deadband_rad;
-    if ((gnc_q_angle(out->q_e) < db) && (gnc_v3_norm(w_err) < cfg->deadband_rate_radps)) {
-        out->in_deadband = true;  // zero torque, integral frozen
+    const bool rel = in->ref == GNC_ATT_REF_RELATIVE;
+    const double db = rel ? cfg->deadband_relative_rad : cfg->deadband_rad;
+    const double db_rate = rel ? cfg->deadband_relative_radps : cfg->deadband_rate_radps;
+    if ((gnc_q_angle(out->q_e) < db) && (gnc_v3_norm(w_err) < db_rate)) {
+        // Zero torque and a cleared integral: a bias the band absorbs needs no integral, and one kept
+        // from before would kick the attitude out of the band as soon as the law acts again.
+        out->in_deadband = true;
+        gnc_v3_set(state->integral, 0.0, 0.0, 0.0);
         return;
     }
 

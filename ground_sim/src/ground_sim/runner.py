@@ -288,6 +288,7 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
         "delta_v_mps": world.delta_v_mps,
         "min_range_m": world.min_range_m,
         "cone_violations": world.cone_violations,
+        "hold_point_arrivals": world.hold_point_arrivals,
         "frames": frames,
         "deadline_misses": result.deadline_misses,
         "gnc": gnc,

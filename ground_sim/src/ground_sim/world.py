@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from ground_sim import quaternion as quat
 from ground_sim.icd import Icd
 from ground_sim.scenario import COMMANDS, Scenario
+from ground_sim.tables.mission import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
@@ -68,6 +69,7 @@ class World:
         self.commands_sent = 0
         self.delta_v_mps = 0.0
         self.cone_violations = 0
+        self.hold_point_arrivals: list[dict[str, float]] = []
         self.cone_half_angle = self.vehicle.cone_half_angle_rad
         snap = self.truth.snapshot()
         self.min_range_m = float(snap.range_m)
@@ -98,7 +100,16 @@ class World:
         mode = int(status["mode"])
         if mode == MODE_HOLD and self._last_mode in (MODE_TRANSFER, MODE_GLIDESLOPE):
             self._hold_point_switch = True
+            self._record_arrival()
         self._last_mode = mode
+
+    def _record_arrival(self) -> None:
+        """Truth error against the nominal hold point the flight has just arrived at (the nearest one)."""
+        s = self._snap
+        errors = [float(np.linalg.norm(s.rho_m - np.array(hp))) for hp in HOLD_POINTS_M[:-1]]
+        k = int(np.argmin(errors))
+        self.hold_point_arrivals.append({"hp": k, "t_s": round(float(s.t_s), 3), "error_m": errors[k],
+                                         "speed_mps": float(np.linalg.norm(s.rho_dot_mps))})
 
     def uplink_frames(self, icd: Icd, k: int) -> list[tuple[int, bytes]]:
         """Everything the ground sends before tick k: sensors, the ephemeris when due, due commands."""

@@ -12,10 +12,13 @@ from pathlib import Path
 GROUND_SIM = Path(sys.executable).with_name("ground-sim")
 
 
+RUN_CYCLES = 3000  # long enough (~40 s) that the signal lands mid-run even on a loaded machine
+
+
 def _start(out: Path) -> subprocess.Popen[str]:
     return subprocess.Popen([str(GROUND_SIM), "run", "--scenario", "attitude_slew", "--mode", "sil",
-                             "--no-progress", "--out", str(out)], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                             "--duration", str(RUN_CYCLES * 0.5), "--no-progress", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _wait_for_rows(partial: Path, rows: int, timeout_s: float = 60.0) -> None:
@@ -37,7 +40,7 @@ def test_sigint_finishes_as_failed_and_keeps_telemetry(tmp_path: Path) -> None:
     assert proc.returncode == 1
     s = json.loads((out / "summary.json").read_text())
     assert s["outcome"] == "failed" and s["reason"] == "interrupted"
-    assert 10 <= s["cycles"] < 300
+    assert 10 <= s["cycles"] < RUN_CYCLES
     assert (out / "telemetry.csv").read_text().count("\n") == s["cycles"] + 1
 
 

@@ -15,10 +15,17 @@ GROUND_SIM = Path(sys.executable).with_name("ground-sim")
 RUN_CYCLES = 3000  # long enough (~40 s) that the signal lands mid-run even on a loaded machine
 
 
+def _default_sigint() -> None:
+    # A test runner started in the background (`cmd &`) inherits SIGINT ignored, and Python then installs
+    # no KeyboardInterrupt handler: give the child the default disposition, as a terminal would.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(out: Path) -> subprocess.Popen[str]:
     return subprocess.Popen([str(GROUND_SIM), "run", "--scenario", "attitude_slew", "--mode", "sil",
                              "--duration", str(RUN_CYCLES * 0.5), "--no-progress", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def _wait_for_rows(partial: Path, rows: int, timeout_s: float = 60.0) -> None:

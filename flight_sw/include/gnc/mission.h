@@ -140,6 +140,7 @@ typedef struct {
     gnc_attitude_state_t att;
     gnc_target_att_state_t tgt_att;
     gnc_attitude_ref_t att_ref;
+    double att_profile_q[GNC_HP_COUNT][4];  ///< cfg->att_profile_euler_rad as q_d/l, formed at reset
     gnc_guid_output_t guid_prev;
     sdre_output_t sdre_out;
     bool sdre_fault;
@@ -165,6 +166,13 @@ typedef struct {
 /// berthing point with a 0.1 m margin; contact with the guidance's position and speed tolerances,
 /// 0.5 deg and 0.02 deg/s (half the [B21] criteria), held 6 cycles (3 s).
 void gnc_mission_config_default(gnc_mission_config_t *cfg);
+
+/// Sets every period-dependent field for control period `dt_s` [s] (> 0): guidance, target-attitude
+/// filter and attitude PID dt (the PID re-tuned by gnc_attitude_default_config at dt_s, keeping the
+/// torque authority), and the persistence counts converted to the same times (bad input, cone,
+/// target-attitude coast, berthing dwell, SDRE gain hold; at least 2 cycles). Call it on a default
+/// configuration (it overwrites the attitude tuning).
+void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s);
 
 /// True if every module's config is usable and the mission fields are in range.
 bool gnc_mission_config_ok(const gnc_mission_config_t *cfg);

@@ -124,8 +124,9 @@ void gnc_node_default_config(gnc_node_config_t *cfg);
 bool gnc_node_period_ok(double period_s);
 
 /// The default configuration for control (= PWM) period `period_s` [s]: every period-dependent
-/// field follows it, so that gnc_node_config_ok holds:
-///   alloc.pwm_period_s = mission.guid.dt_s = mission.tgt_att.dt_s = period_s;
+/// field follows it, so that gnc_node_config_ok holds: alloc.pwm_period_s = period_s and the mission's
+/// fields by gnc_mission_config_set_period (gnc/mission.h):
+///   mission.guid.dt_s = mission.tgt_att.dt_s = period_s;
 ///   mission.att = gnc_attitude_default_config(inertia, torque limits of the default, period_s);
 ///   persistence counted in cycles keeps the default's TIME (rounded, at least 2 cycles):
 ///     modes.bad_input_cycles (3 s), modes.cone_cycles (2 s), tgt_att.max_coast_cycles (10 s),

@@ -47,6 +47,10 @@ void gnc_q_derivative(const double q[4], const double w[3], double q_dot[4]);
 void gnc_q_relative(const double q_t_l[4], const double q_c_l[4], double q_c_t[4]);
 /// True if every component is finite.
 bool gnc_q_is_finite(const double q[4]);
+/// Validates a quaternion from outside (a measurement, a configured reference): finite and
+/// | |q| - 1 | <= tol. On success writes the normalised copy (eta >= 0) and returns true; otherwise
+/// leaves `out` untouched.
+bool gnc_q_unit(const double q[4], double tol, double out[4]);
 /// Rotation vector (axis * angle, angle in [0, pi]) of a unit quaternion of either sign [rad].
 void gnc_q_to_rotvec(const double q[4], double v[3]);
 /// The unit quaternion (eta >= 0) of the rotation vector v = axis * angle [rad], |v| <= pi.

@@ -192,15 +192,7 @@ static void integrate(const gnc_attitude_config_t *cfg, gnc_attitude_state_t *st
     }
 }
 
-// A unit copy of a reference quaternion; false if it is not close to unit norm.
-static bool unit_ref(const double q[4], double out[4])
-{
-    if (!gnc_q_is_finite(q)) {
-        return false;
-    }
-    const double n = sqrt((q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]));
-    return (fabs(n - 1.0) <= 1e-6) && gnc_q_normalize(q, out);
-}
+static const double REF_NORM_TOL = 1e-6;  // a reference quaternion must be unit to this
 
 // The desired attitude of this cycle into state->q_d_l (held when unusable) and its rate w.r.t.
 // LVLH in LVLH axes.
@@ -209,12 +201,12 @@ static gnc_attitude_status_t desired(const gnc_attitude_config_t *cfg, gnc_attit
 {
     gnc_v3_set(w_d_lvlh, 0.0, 0.0, 0.0);  // a held or profile attitude does not move w.r.t. LVLH
     if (in->ref == GNC_ATT_REF_PROFILE) {
-        return unit_ref(in->q_ref, state->q_d_l) ? GNC_ATT_OK : GNC_ATT_BAD_REF;
+        return gnc_q_unit(in->q_ref, REF_NORM_TOL, state->q_d_l) ? GNC_ATT_OK : GNC_ATT_BAD_REF;
     }
     if (in->ref == GNC_ATT_REF_RELATIVE) {
         double q_t_l[4];
         double q_d_t[4];
-        if (!unit_ref(in->q_t_l, q_t_l) || !unit_ref(in->q_ref, q_d_t) || !gnc_v3_is_finite(in->w_t_l)) {
+        if (!gnc_q_unit(in->q_t_l, REF_NORM_TOL, q_t_l) || !gnc_q_unit(in->q_ref, REF_NORM_TOL, q_d_t) || !gnc_v3_is_finite(in->w_t_l)) {
             return GNC_ATT_BAD_REF;
         }
         gnc_q_mul(q_t_l, q_d_t, state->q_d_l);  // q_d/l = q_t/l (x) q_d/t

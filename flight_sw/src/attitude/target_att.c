@@ -100,12 +100,7 @@ static bool correct(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *
 static bool measurement(const gnc_target_att_config_t *cfg, const double q_meas[4], double z[3])
 {
     double q[4];
-    if (!gnc_q_is_finite(q_meas)) {
-        return false;
-    }
-    const double n = sqrt((q_meas[0] * q_meas[0]) + (q_meas[1] * q_meas[1]) + (q_meas[2] * q_meas[2]) +
-                          (q_meas[3] * q_meas[3]));
-    if (!(fabs(n - 1.0) <= 1e-3) || !gnc_q_normalize(q_meas, q)) {
+    if (!gnc_q_unit(q_meas, 1e-3, q)) {
         return false;
     }
     gnc_q_to_rotvec(q, z);

@@ -160,3 +160,17 @@ void gnc_q_from_rotvec(const double v[3], double out[4])
     const double k = (a > 1e-8) ? (sin(0.5 * a) / a) : 0.5;
     q_set(out, cos(0.5 * a), k * v[0], k * v[1], k * v[2]);
 }
+
+bool gnc_q_unit(const double q[4], double tol, double out[4])
+{
+    if (!gnc_q_is_finite(q)) {
+        return false;
+    }
+    const double n = sqrt((q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]));
+    double tmp[4];
+    if (!(fabs(n - 1.0) <= tol) || !gnc_q_normalize(q, tmp)) {
+        return false;
+    }
+    gnc_q_copy(tmp, out);
+    return true;
+}

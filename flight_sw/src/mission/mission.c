@@ -50,6 +50,30 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->berth_dwell_cycles = 6U;
 }
 
+// A persistence of `cycles` cycles at period `from_s`, as cycles at `to_s` (the same time, rounded,
+// at least 2 cycles so one bad sample never decides alone).
+static uint32_t same_time_cycles(uint32_t cycles, double from_s, double to_s)
+{
+    const double c = floor((((double)cycles * from_s) / to_s) + 0.5);
+    return (c < 2.0) ? 2U : (uint32_t)c;
+}
+
+void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s)
+{
+    GNC_ASSERT((cfg != NULL) && (dt_s > 0.0));
+    const double from = cfg->guid.dt_s;
+    cfg->guid.dt_s = dt_s;
+    cfg->tgt_att.dt_s = dt_s;
+    // The attitude tuning at the new period, from the same inertia and torque authority.
+    const double tmax[3] = {cfg->att.torque_max_nm[0], cfg->att.torque_max_nm[1], cfg->att.torque_max_nm[2]};
+    gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, dt_s);
+    cfg->modes.bad_input_cycles = same_time_cycles(cfg->modes.bad_input_cycles, from, dt_s);
+    cfg->modes.cone_cycles = same_time_cycles(cfg->modes.cone_cycles, from, dt_s);
+    cfg->tgt_att.max_coast_cycles = same_time_cycles(cfg->tgt_att.max_coast_cycles, from, dt_s);
+    cfg->berth_dwell_cycles = same_time_cycles(cfg->berth_dwell_cycles, from, dt_s);
+    cfg->sdre.hold_cycles_max = same_time_cycles(cfg->sdre.hold_cycles_max, from, dt_s);
+}
+
 static bool pos(double v)
 {
     return (v > 0.0) && isfinite(v);
@@ -59,9 +83,8 @@ static bool attitude_tables_ok(const gnc_mission_config_t *cfg)
 {
     bool ok = true;
     for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
-        const double *q = cfg->att_relative_q[k];
-        const double n = sqrt((q[0] * q[0]) + (q[1] * q[1]) + (q[2] * q[2]) + (q[3] * q[3]));
-        ok = ok && gnc_v3_is_finite(cfg->att_profile_euler_rad[k]) && gnc_q_is_finite(q) && (fabs(n - 1.0) <= 1e-9);
+        double q[4];
+        ok = ok && gnc_v3_is_finite(cfg->att_profile_euler_rad[k]) && gnc_q_unit(cfg->att_relative_q[k], 1e-9, q);
     }
     return ok;
 }
@@ -94,6 +117,9 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     gnc_attitude_reset(&st->att);
     gnc_target_att_reset(&st->tgt_att);
     st->att_ref = GNC_ATT_REF_POINTING;
+    for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
+        gnc_attitude_euler321_to_q(cfg->att_profile_euler_rad[k], st->att_profile_q[k]);  // once, not per cycle
+    }
     gnc_q_identity(st->q_c_l);
     // First solution at a nominal hand-over point (the SDRE's example NRHO geometry, at rest 10 m out
     // on the approach axis): FINAL then starts warm, and KLU's pivot sequence comes from a
@@ -125,15 +151,6 @@ gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st)
     return st->counters;
 }
 
-static bool unit_quat(const gnc_mission_config_t *cfg, const double q[4], double out[4])
-{
-    if (!gnc_q_is_finite(q)) {
-        return false;
-    }
-    const double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    return (fabs(n - 1.0) <= cfg->quat_norm_tol) && gnc_q_normalize(q, out);
-}
-
 // Plausible ephemeris: finite, target 1e5..1e9 m from the Moon, Earth 1e8..1e9 m, rates < 1e-2 rad/s.
 static bool ephem_plausible(const gnc_ephem_t *e)
 {
@@ -151,7 +168,7 @@ static bool validate_attitude(const gnc_mission_config_t *cfg, gnc_mission_state
     bool bad = false;
     if (in->att_valid && in->att_fresh) {
         double q[4];
-        if (unit_quat(cfg, in->q_c_l, q)) {
+        if (gnc_q_unit(in->q_c_l, cfg->quat_norm_tol, q)) {
             gnc_q_copy(q, st->q_c_l);
             st->t_att_s = in->t_s;
             st->have_att = true;
@@ -201,7 +218,7 @@ static void target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t
     (void)memset(&ti, 0, sizeof(ti));
     if (in->tgt_att_valid && in->tgt_att_fresh) {
         double q[4];
-        if (unit_quat(cfg, in->q_c_t, q)) {
+        if (gnc_q_unit(in->q_c_t, cfg->quat_norm_tol, q)) {
             double conj[4];
             gnc_q_conj(q, conj);
             gnc_q_mul(st->q_c_l, conj, ti.q_t_l_meas);  // q_t/l = q_c/l (x) q_c/t*
@@ -306,7 +323,7 @@ static void attitude_reference(const gnc_mission_config_t *cfg, gnc_mission_stat
     const size_t k = (st->guid_prev.hp_index < GNC_HP_COUNT) ? (size_t)st->guid_prev.hp_index : (GNC_HP_COUNT - 1U);
     ai->ref = st->att_ref;
     if (st->att_ref == GNC_ATT_REF_PROFILE) {
-        gnc_attitude_euler321_to_q(cfg->att_profile_euler_rad[k], ai->q_ref);
+        gnc_q_copy(st->att_profile_q[k], ai->q_ref);
     } else {
         gnc_q_copy(cfg->att_relative_q[k], ai->q_ref);
     }

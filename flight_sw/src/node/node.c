@@ -48,14 +48,6 @@ size_t gnc_node_config_sizeof(void)
     return sizeof(gnc_node_config_t);
 }
 
-// A persistence of `cycles_at_default` cycles at the default period, as cycles at `period_s`
-// (the same time, rounded, at least 2 cycles so one bad sample never decides alone).
-static uint32_t same_time_cycles(uint32_t cycles_at_default, double period_s)
-{
-    const double c = floor((((double)cycles_at_default * PWM_PERIOD_S) / period_s) + 0.5);
-    return (c < 2.0) ? 2U : (uint32_t)c;
-}
-
 bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
 {
     GNC_ASSERT(cfg != NULL);
@@ -63,26 +55,8 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
     if (!gnc_node_period_ok(period_s)) {
         return false;  // cfg keeps the default period: never a half-set configuration
     }
-    gnc_mission_config_t *m = &cfg->mission;
     cfg->alloc.pwm_period_s = period_s;
-    m->guid.dt_s = period_s;
-    // The attitude tuning at the new period, from the same inertia and torque authority the
-    // mission default used (gnc_mission_config_default).
-    double inertia[3];
-    double torque_max[3];
-    for (unsigned i = 0U; i < 3U; i++) {
-        inertia[i] = m->sdre.inertia_kgm2[i];
-        torque_max[i] = m->att.torque_max_nm[i];
-    }
-    gnc_attitude_default_config(&m->att, inertia, torque_max, period_s);
-    // The target-attitude filter steps once per cycle (its dt); persistence counted in cycles keeps
-    // its time: bad input, cone violation, target-attitude coast, berthing dwell, SDRE gain hold.
-    m->tgt_att.dt_s = period_s;
-    m->modes.bad_input_cycles = same_time_cycles(m->modes.bad_input_cycles, period_s);
-    m->modes.cone_cycles = same_time_cycles(m->modes.cone_cycles, period_s);
-    m->tgt_att.max_coast_cycles = same_time_cycles(m->tgt_att.max_coast_cycles, period_s);
-    m->berth_dwell_cycles = same_time_cycles(m->berth_dwell_cycles, period_s);
-    m->sdre.hold_cycles_max = same_time_cycles(m->sdre.hold_cycles_max, period_s);
+    gnc_mission_config_set_period(&cfg->mission, period_s);  // the mission owns its period-dependent fields
     return gnc_node_config_ok(cfg);
 }
 

@@ -169,7 +169,7 @@ static double range_factor(const sdre_config_t *cfg, const double rho_m[3])
 
 // Q_bar = Q + W_z C'C on the rho_dot block; returns l(x) and W_z through p.
 static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_inputs_t *in, const double q_tl[4],
-                        sdre_problem_t *p)
+                        double s_range, sdre_problem_t *p)
 {
     gnc_mat3_t r_tl;
     gnc_q_to_dcm(q_tl, &r_tl);
@@ -191,7 +191,7 @@ static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_in
         grad_t[i] = -axis[i] + (cos_beta * rho_t[i] / rn);
     }
     gnc_m3_tmul_v3(&r_tl, grad_t, grad_l);  // back to LVLH components
-    const double dp = range_factor(cfg, in->rho_m) * gnc_v3_norm(perp) / cfg->cone_d_ref_m;
+    const double dp = s_range * gnc_v3_norm(perp) / cfg->cone_d_ref_m;
     p->cone_wz = cfg->cone_w0 * dp * dp;
     for (size_t i = 0U; i < 3U; i++) {
         for (size_t j = 0U; j < 3U; j++) {
@@ -233,7 +233,7 @@ bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_in
     for (size_t i = 0U; i < NU; i++) {
         p->r[i * NU + i] = cfg->r_diag[i];
     }
-    cone_weight(cfg, cos_beta, in, q_tl, p);
+    cone_weight(cfg, cos_beta, in, q_tl, s, p);
     for (size_t i = 0U; i < 3U; i++) {
         p->x[IX_RHO + i] = in->rho_m[i];
         p->x[IX_VEL + i] = in->rho_dot_mps[i];

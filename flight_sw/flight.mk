@@ -13,7 +13,7 @@ FLIGHT_WARN := -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wstrict-pr
 # the stack bound in $(BUILD)/size-report.txt (they write .su/.ci next to each .o).
 FLIGHT_CFLAGS := -std=c99 $(FLIGHT_WARN) -O2 -g -ffp-contract=off -fno-strict-aliasing \
                  -fstack-usage -fcallgraph-info=su \
-                 -I$(FSW)/include -I$(FSW)/src -I$(FSW)/tables
+                 -I$(FSW)/include -I$(FSW)/src -I$(FSW)/tables -Iicd/c
 
 ifeq ($(TARGET),host)
 CC := gcc
@@ -33,7 +33,8 @@ endif
 
 CFLAGS_ALL = $(FLIGHT_CFLAGS) $(ARCH_CFLAGS) $(KLU_CFLAGS)
 
-CORE_SRC := $(shell find $(FSW)/src -name '*.c' -not -path '*/platform/*' | sort)
+# The C codec generated from the ICD (icd/c, `cantools generate_c_source`) is part of the core.
+CORE_SRC := $(shell find $(FSW)/src -name '*.c' -not -path '*/platform/*' | sort) icd/c/gnc_icd.c
 CORE_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(CORE_SRC))
 LINUX_SRC := $(sort $(wildcard $(FSW)/src/platform/linux/*.c))
 LINUX_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(LINUX_SRC))

@@ -6,7 +6,7 @@
 
 #include "gnc/e2e.h"
 #include "gnc/frame.h"
-#include "io/generated/gnc_icd.h"
+#include "gnc_icd.h"
 
 typedef struct {
     uint8_t counter[12];  // per ID 0x100..0x10B

@@ -65,7 +65,7 @@ def test_every_logged_frame_decodes_with_cantools(session: Path) -> None:
     s = _summary(session / "slew")
     # Every frame either side sent is on the bus log (tx by the ground, rx from the flight).
     assert len(lines) == s["frames"]["tx"] + s["frames"]["rx"]
-    dbc = REPO / "hil" / "icd" / "gnc_icd.dbc"
+    dbc = REPO / "icd" / "gnc_icd.dbc"
     out = subprocess.run([str(GROUND_SIM.with_name("cantools")), "decode", str(dbc)], input=log.read_text(),
                          capture_output=True, text=True, check=True).stdout
     assert "Unknown frame id" not in out

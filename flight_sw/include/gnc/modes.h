@@ -1,7 +1,7 @@
 /// @file modes.h
 /// GNC mode manager: the state machine of the rendezvous (docs/gnc.md draws it).
 ///
-/// Modes, reasons and ground commands carry the ICD's values (hil/icd/gnc_icd.dbc: GNC_STATUS.mode,
+/// Modes, reasons and ground commands carry the ICD's values (icd/gnc_icd.dbc: GNC_STATUS.mode,
 /// GNC_STATUS.reason, GND_CMD.command). The manager is pure logic: it sees this cycle's ground
 /// command and the health and progress flags the other modules raised, and decides the mode. It
 /// never computes a command itself.

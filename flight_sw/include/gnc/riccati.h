@@ -65,7 +65,7 @@
 /// Hard bound on Newton steps per solve (config max_iter is clipped to it).
 #define RICCATI_ITER_MAX 100U
 
-/// Solver status. The values are the ICD's (hil/icd/gnc_icd.dbc, GNC_STATUS.solver).
+/// Solver status. The values are the ICD's (icd/gnc_icd.dbc, GNC_STATUS.solver).
 typedef enum {
     RICCATI_NOT_RUN = 0,              ///< no solve yet
     RICCATI_CONVERGED = 1,            ///< X solves the CARE to tolerance and is stabilising

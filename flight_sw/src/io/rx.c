@@ -7,7 +7,7 @@
 
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
-#include "io/generated/gnc_icd.h"
+#include "gnc_icd.h"
 
 // |v|^2 of a decoded attitude vector part may exceed 1 by quantisation (3 x 2^-17 per component);
 // beyond this it is not an attitude.

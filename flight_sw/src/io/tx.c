@@ -6,9 +6,9 @@
 
 #include "gnc/e2e.h"
 #include "gnc/gnc_assert.h"
-#include "io/generated/gnc_icd.h"
+#include "gnc_icd.h"
 
-// Physical ranges of the DBC signals (hil/icd/gnc_icd.dbc); test_node.c checks them against the
+// Physical ranges of the DBC signals (icd/gnc_icd.dbc); test_node.c checks them against the
 // generated range functions, so a DBC change that is not mirrored here fails the tests.
 #define WRENCH_MIN (-65.536)
 #define WRENCH_MAX 65.535

@@ -1,6 +1,6 @@
 """The interface control document at run time: encode and check frames with cantools.
 
-The DBC file ``hil/icd/gnc_icd.dbc`` defines every frame once. This module adds
+The DBC file ``icd/gnc_icd.dbc`` defines every frame once. This module adds
 the end-to-end protection that the DBC describes but cantools does not apply:
 
 * bits 52..55 of every frame are a 4-bit rolling ``counter`` (+1 mod 16 per
@@ -37,7 +37,7 @@ def repo_root() -> Path:
 
 
 def default_dbc_path() -> Path:
-    return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "hil" / "icd" / "gnc_icd.dbc"))
+    return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "icd" / "gnc_icd.dbc"))
 
 
 def crc8(frame_id: int, data: bytes) -> int:

@@ -31,7 +31,7 @@ test: setup flight test-c
 endif
 
 test-py: setup flight
-	$(PY) -m pytest -q tests/python
+	$(PY) -m pytest -q tests/python tests/studies
 
 test-cross: setup
 	@set -e; for t in $(CROSS_TARGETS); do \

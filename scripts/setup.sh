@@ -24,7 +24,7 @@ fi
 
 py=${PYTHON:-/usr/bin/python3}
 lock=ground_sim/requirements.lock
-want=$(cat "$lock" ground_sim/pyproject.toml | sha256sum | cut -d' ' -f1)
+want=$(cat "$lock" ground_sim/pyproject.toml studies/pyproject.toml | sha256sum | cut -d' ' -f1)
 stamp=.venv/.setup-stamp
 if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "setup: creating .venv with $py and the pinned dependencies"
@@ -32,5 +32,7 @@ if [ ! -x .venv/bin/python ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; th
   "$py" -m venv .venv
   .venv/bin/pip install -q --disable-pip-version-check -r "$lock"
   .venv/bin/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e ground_sim
+  # The studies (gnc-studies) depend on the product, never the reverse.
+  .venv/bin/pip install -q --disable-pip-version-check --no-deps --no-build-isolation -e studies
   echo "$want" > "$stamp"
 fi

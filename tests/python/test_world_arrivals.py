@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ground_sim import scenario as scn
-from ground_sim.tables.mission import HOLD_POINTS_M
+from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.world import World
 
 

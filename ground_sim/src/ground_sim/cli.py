@@ -19,7 +19,6 @@ SUBCOMMANDS: tuple[str, ...] = (
     "run",
     "report",
     "icd",
-    "compare",
 )
 
 

@@ -14,6 +14,7 @@ receive checks run in the same order: unknown ID, DLC, CRC, counter.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from collections.abc import Mapping
@@ -38,6 +39,47 @@ def repo_root() -> Path:
 
 def default_dbc_path() -> Path:
     return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "icd" / "gnc_icd.dbc"))
+
+
+@functools.cache
+def load_database(path: str | None = None) -> cantools.database.can.Database:
+    """The DBC as a cantools database (strict), loaded once per path."""
+    db = cantools.database.load_file(str(path or default_dbc_path()), strict=True)
+    assert isinstance(db, cantools.database.can.Database)
+    return db
+
+
+def choices(message: str, signal: str, dbc: str | None = None) -> dict[str, int]:
+    """The value table (``VAL_``) of one signal: name -> value, as the DBC defines it."""
+    sig = load_database(dbc).get_message_by_name(message).get_signal_by_name(signal)
+    if not sig.choices:
+        raise KeyError(f"{message}.{signal} has no value table in the ICD")
+    return {str(name): int(value) for value, name in sig.choices.items()}
+
+
+def thruster_count(dbc: str | None = None) -> int:
+    """How many thrusters the ICD commands: the ``t_on_<j>`` signals of the GNC_THR_* frames."""
+    db = load_database(dbc)
+    return sum(1 for m in db.messages if m.name.startswith("GNC_THR_") for s in m.signals if s.name.startswith("t_on_"))
+
+
+#: The interface's enumerations, read from the DBC value tables (the flight's C enums are checked against
+#: the same tables at compile time). Names are the DBC's: ``MODES["SAFE"]``.
+MODES: dict[str, int] = choices("GNC_STATUS", "mode")
+REASONS: dict[str, int] = choices("GNC_STATUS", "reason")
+SOLVER_STATUS: dict[str, int] = choices("GNC_STATUS", "solver")
+ATTITUDE_REFERENCES: dict[str, int] = choices("GNC_STATUS", "att_ref")
+COMMANDS: dict[str, int] = choices("GND_CMD", "command")
+SUITES: dict[str, int] = choices("SNS_POS_Z", "suite")
+THRUSTER_COUNT: int = thruster_count()
+
+
+def name_of(table: Mapping[str, int], value: int) -> str:
+    """The DBC name of `value` in a value table, or ``"?<value>"`` for a value the ICD does not define."""
+    for name, v in table.items():
+        if v == value:
+            return name
+    return f"?{value}"
 
 
 def crc8(frame_id: int, data: bytes) -> int:
@@ -71,9 +113,7 @@ class Icd:
 
     def __init__(self, dbc_path: str | os.PathLike[str] | None = None) -> None:
         self.path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
-        db = cantools.database.load_file(str(self.path), strict=True)
-        assert isinstance(db, cantools.database.can.Database)
-        self.db = db
+        self.db = load_database(str(self.path))
         self._tx_counter: dict[int, int] = {}
         self._rx_counter: dict[int, int] = {}
         self.rejects = RejectCounts()

@@ -19,12 +19,14 @@ from typing import Protocol
 
 import can
 
+from ground_sim.icd import MODES
+
 Frame = tuple[int, bytes]
 
 #: Frames from the flight side: IDs 0x200..0x2FF (kernel filter on the ground's socket).
 FLIGHT_FILTER = [{"can_id": 0x200, "can_mask": 0x700, "extended": False}]
 GNC_RX_TICK = 1  # gnc_rx_result_t (flight_sw/include/gnc/rx.h): a valid tick, a cycle is due
-START_MODES = {"init": 0, "final": 4}  # GNC_STATUS.mode values the node can start in
+START_MODES = {"init": MODES["INIT"], "final": MODES["FINAL"]}  # GNC_STATUS.mode values the node can start in
 
 
 class Link(Protocol):
@@ -76,7 +78,6 @@ class _GncAllocConfig(ctypes.Structure):
     _fields_ = [("pwm_period_s", ctypes.c_double), ("min_on_s", ctypes.c_double)]
 
 
-THRUSTERS = 16
 
 
 class SilLink:
@@ -110,8 +111,6 @@ class SilLink:
         lib.gnc_node_cycle.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame), ctypes.c_size_t]
         lib.gnc_node_alloc_config.restype = ctypes.POINTER(_GncAllocConfig)
         lib.gnc_node_alloc_config.argtypes = [ctypes.c_void_p]
-        lib.gnc_node_set_applied_on_times.restype = ctypes.c_bool
-        lib.gnc_node_set_applied_on_times.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint16)]
         self._lib = lib
         self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
         cfg = ctypes.create_string_buffer(int(lib.gnc_node_config_sizeof()))
@@ -141,16 +140,6 @@ class SilLink:
                 for i in range(n):
                     o = self._out[i]
                     self._queue.append((int(o.id), bytes(o.data[: o.dlc])))
-
-    def set_applied_on_times(self, ticks: Sequence[int]) -> None:
-        """Allocation experiment: the truth flies these on-times [0.125 ms ticks] instead of the flight's.
-
-        Call after the cycle ran and before the next tick; the node's navigation then propagates with the
-        force they make (gnc_node_set_applied_on_times). Raises if the node refuses them.
-        """
-        arr = (ctypes.c_uint16 * THRUSTERS)(*(int(t) for t in ticks))
-        if len(ticks) != THRUSTERS or not self._lib.gnc_node_set_applied_on_times(self._node, arr):
-            raise RuntimeError(f"gnc_node_set_applied_on_times refused {list(ticks)}")
 
     def recv(self, timeout_s: float) -> Frame | None:
         if not self._queue:

@@ -19,6 +19,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
+from ground_sim.icd import MODES  # noqa: E402
+from ground_sim.timeline import HOLD_POINT_NAMES, HOLD_POINTS_M  # noqa: E402
+
 Columns = dict[str, NDArray[np.float64]]
 
 
@@ -79,9 +82,6 @@ def _plot_dv(c: Columns, ax: plt.Axes) -> None:
     ax.set_title("Cumulative delta-v (integral of thrust acceleration)")
 
 
-# [B21] §7 hold points, LVLH [m] (HP4 is berthing at the target).
-HOLD_POINTS_M = {"HP0": (-50000.0, -7602.4, 5994.6), "HP1": (-11457.3, -7602.4, 5994.6),
-                 "HP2": (-900.3, -1909.7, 477.7), "HP3": (-100.0, 0.0, 0.0), "HP4": (0.0, 0.0, 0.0)}
 CONE_HALF_ANGLE_DEG = 25.0
 
 
@@ -96,7 +96,7 @@ def _plot_trajectory(c: Columns, ax: plt.Axes, second: str) -> None:
     ax.plot(x[-1:], y[-1:], "rs", ms=5, label="end")
     span = max(float(np.max(np.abs(x))), float(np.max(np.abs(y))), 1.0) * 1.15
     k = 1 if second == "y" else 2
-    for name, hp in HOLD_POINTS_M.items():
+    for name, hp in zip(HOLD_POINT_NAMES, HOLD_POINTS_M):
         if abs(hp[0]) <= span and abs(hp[k]) <= span:
             ax.plot(hp[0], hp[k], "k^", ms=6)
             ax.annotate(name, (hp[0], hp[k]), textcoords="offset points", xytext=(4, 4), fontsize=8)
@@ -125,7 +125,7 @@ def _plot_sdre_iter(c: Columns, ax: plt.Axes) -> None:
 
 def _plot_mode(c: Columns, ax: plt.Axes) -> None:
     ax.step(c["t_s"], c["mode"], where="post", label="mode")
-    ax.set_yticks(range(8), ["INIT", "HOLD", "TRANSFER", "GLIDESLOPE", "FINAL", "SAFE", "BERTHED", "ATTITUDE"])
+    ax.set_yticks(list(MODES.values()), list(MODES))
     ax.set_title("GNC mode (flight status)")
 
 

@@ -19,22 +19,20 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ground_sim.alloc_experiment import TICK_S, LpAllocator
-from ground_sim.icd import FLIGHT_TO_GROUND, Icd
+from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
 from ground_sim.rundir import RunDir, TelemetryWriter
 from ground_sim.scenario import Scenario
 from ground_sim.world import World
 
-THRUSTERS = 16
+THRUSTERS = THRUSTER_COUNT
 MAX_CONSECUTIVE_TIMEOUTS = 3
-REASONS = {0: "NONE", 1: "CONE", 2: "SENSOR_LOSS", 3: "SOLVER", 4: "GROUND_ABORT", 5: "BAD_INPUT"}
 
 TELEMETRY_COLUMNS: tuple[str, ...] = (
     ("cycle", "t_s", "mode", "solver", "reason", "sdre_iter")
@@ -48,7 +46,7 @@ TELEMETRY_COLUMNS: tuple[str, ...] = (
        "nav_sig_pos_m", "nav_sig_vel_mps", "suite")
     + ("att_ref", "tgt_att")
 )
-MODE_SAFE, MODE_BERTHED = 5, 6
+MODE_SAFE, MODE_BERTHED = MODES["SAFE"], MODES["BERTHED"]
 NAV_FIELDS = {"GNC_TLM_NAV_XY": ("nav_x", "nav_y"), "GNC_TLM_NAV_Z": ("nav_z", "hp_index", "nav_status"),
               "GNC_TLM_NAV_VEL": ("nav_vx", "nav_vy", "nav_vz"), "GNC_TLM_NAV_SIG": ("sig_pos", "sig_vel")}
 
@@ -100,14 +98,31 @@ class LoopResult:
     last_status: dict[str, Any] = field(default_factory=dict)
 
 
+class Actuation(Protocol):
+    """A strategy that replaces the on-times the flight commanded before the world applies them.
+
+    The product flies the flight's own on-times (no strategy); a study (for instance the per-cycle optimal
+    allocation of ``gnc_studies``) injects one to answer a what-if question. Lockstep SIL only: the ground
+    then owns what the thrusters do, which no real bus would allow.
+    """
+
+    label: str  # summary.json "allocation"
+
+    def start(self, run_dir: RunDir, period_s: float, min_on_s: float) -> None: ...
+
+    def on_times(self, k: int, out: CycleOutput) -> NDArray[np.float64]: ...
+
+    def finish(self, mass_kg: float) -> dict[str, Any]: ...
+
+
 class Runner:
     """Runs one scenario over one link and writes the run directory."""
 
     def __init__(self, scenario: Scenario, link: Link, run_dir: RunDir, *, lockstep: bool = True,
                  status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False,
-                 allocator: LpAllocator | None = None) -> None:
-        if allocator is not None and not (lockstep and isinstance(link, SilLink)):
-            raise ValueError("the ground allocation experiment runs in lockstep SIL only")
+                 actuation: Actuation | None = None) -> None:
+        if actuation is not None and not (lockstep and isinstance(link, SilLink)):
+            raise ValueError("an actuation strategy runs in lockstep SIL only")
         self.sc = scenario
         self.link = link
         self.rd = run_dir
@@ -120,12 +135,7 @@ class Runner:
         self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"), TELEMETRY_COLUMNS)
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
         self.result = LoopResult()
-        # Allocation experiment (alloc_experiment.py): the ground's LP on-times replace the flight's.
-        self.allocator = allocator
-        self.alloc_log = (TelemetryWriter(run_dir.file("allocation.csv"),
-                                          ("cycle", "flight_lut_duty_sum", "lp_duty_sum", "lp_scale",
-                                           "lp_residual", "lp_solve_us"))
-                          if allocator is not None else None)
+        self.actuation = actuation
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
@@ -163,17 +173,6 @@ class Runner:
         if out.flight_rejects is not None:
             self.result.flight_rejects = out.flight_rejects
 
-    def _ground_allocate(self, k: int, out: CycleOutput) -> None:
-        """Replace the flight's LUT on-times by the LP's for the flight's own commanded wrench."""
-        assert self.allocator is not None and self.alloc_log is not None and isinstance(self.link, SilLink)
-        lut_sum = float(np.sum(out.on_times)) / self.sc.control_period_s
-        self.allocator.note_flight_on_times(out.on_times)
-        lp = self.allocator.allocate(out.force, out.torque)
-        self.link.set_applied_on_times([int(t) for t in lp.ticks])  # the node's nav propagates with these
-        out.on_times = lp.ticks.astype(np.float64) * TICK_S
-        self.alloc_log.write((k, lut_sum, float(np.sum(lp.ticks)) * TICK_S / self.sc.control_period_s,
-                              lp.scale, lp.residual, round(lp.solve_s * 1e6, 1)))
-
     def run(self) -> LoopResult:
         r = self.result
         period = self.sc.control_period_s
@@ -199,8 +198,8 @@ class Runner:
                             break
                     else:
                         consecutive = 0
-                        if self.allocator is not None and out.status is not None:
-                            self._ground_allocate(k, out)
+                        if self.actuation is not None and out.status is not None:
+                            out.on_times = self.actuation.on_times(k, out)
                 else:
                     deadline = t0_wall + (k + 1) * period
                     while time.monotonic() < t0_wall + k * period:
@@ -237,8 +236,6 @@ class Runner:
         return r
 
     def close(self) -> tuple[str, str]:
-        if self.alloc_log is not None:
-            self.alloc_log.close()
         return self.telemetry.close(), self.timing.close()
 
 
@@ -271,7 +268,7 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
         flight_mode = int(result.last_status.get("mode", -1)) if result.last_status else -1
         if flight_mode == MODE_SAFE:
             outcome = "aborted"
-            result.reason = f"flight in SAFE, reason {REASONS.get(int(result.last_status['reason']), '?')}"
+            result.reason = f"flight in SAFE, reason {name_of(REASONS, int(result.last_status['reason']))}"
         else:
             outcome = world.judge(final)
     summary: dict[str, Any] = {

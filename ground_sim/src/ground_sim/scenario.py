@@ -18,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from ground_sim import icd
 from ground_sim import validate as v
 
 TOP_FIELDS = ("name", "description", "seed", "duration_s", "control_period_s", "ideal", "vehicle",
@@ -25,7 +26,8 @@ TOP_FIELDS = ("name", "description", "seed", "duration_s", "control_period_s", "
 START_MODES = ("init", "final")
 #: Control (= PWM) periods the flight node accepts (GNC_NODE_PERIOD_MIN_S / _MAX_S, flight_sw/include/gnc/node.h).
 PERIOD_MIN_S, PERIOD_MAX_S = 0.05, 1.0
-COMMANDS = {"GO": 1, "HOLD": 2, "ABORT": 3}
+#: Ground commands a scenario may schedule: the ICD's GND_CMD.command values except NONE.
+COMMANDS = tuple(name for name in icd.COMMANDS if name != "NONE")
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,7 @@ def _commands(node: Any) -> tuple[Command, ...]:
         p = f"{path}[{i}]"
         m = v.mapping(item, p)
         v.reject_unknown(m, ("t_s", "command"), p)
-        out.append(Command(t_s=v.number(m, "t_s", p, lo=0.0), command=v.choice(m, "command", p, tuple(COMMANDS))))
+        out.append(Command(t_s=v.number(m, "t_s", p, lo=0.0), command=v.choice(m, "command", p, COMMANDS)))
     if any(b.t_s < a.t_s for a, b in zip(out, out[1:])):
         raise v.ConfigError(path, "commands must be in time order")
     return tuple(out)

@@ -16,12 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
 from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
 from ground_sim.icd import repo_root
 from ground_sim.link import Link, SilLink, SocketCanLink
 from ground_sim.rundir import RunDir
-from ground_sim.runner import Runner, gnc_stats, write_summary
+from ground_sim.runner import Actuation, Runner, gnc_stats, write_summary
 from ground_sim.scenario import Scenario
 
 
@@ -38,7 +37,7 @@ class RunRequest:
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
-    alloc: str = "flight"     # "flight": the flight's LUT on-times; "optimal": the ground LP experiment (SIL)
+    actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
 
 
 def build_dir() -> Path:
@@ -66,18 +65,15 @@ def run_in_vm(argv: list[str], out: Path) -> int:
 def execute(req: RunRequest) -> tuple[int, Path]:
     """Run one scenario; returns (exit status, final run directory)."""
     sc = req.scenario
+    if req.actuation is not None and (req.mode != "sil" or req.realtime):
+        raise ValueError("an actuation strategy runs in lockstep SIL only (mode sil, no realtime)")
     rd = RunDir(req.out)
     flight: FlightProcess | None = None
     candump: CanDump | None = None
     link: Link
     extra: dict[str, Any] = {}
     wall0 = time.monotonic()
-    if req.alloc not in ALLOCATION_LABELS:
-        raise ValueError(f"alloc must be one of {', '.join(ALLOCATION_LABELS)}, got {req.alloc!r}")
-    if req.alloc != "flight" and (req.mode != "sil" or req.realtime):
-        raise ValueError("--alloc optimal is a SIL experiment (lockstep, --mode sil)")
-    allocator: LpAllocator | None = None
-    extra["allocation"] = ALLOCATION_LABELS[req.alloc]
+    extra["allocation"] = req.actuation.label if req.actuation is not None else "flight LUT"
     extra["control_period_s"] = sc.control_period_s
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
@@ -86,9 +82,8 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
         extra["flight_period_s"] = sil.period_s
-        if req.alloc == "optimal":
-            from ground_sim.tables.thruster_lut import layout_from_vehicle
-            allocator = LpAllocator(layout_from_vehicle(str(sc.vehicle_path())), sil.period_s, sil.min_on_s)
+        if req.actuation is not None:
+            req.actuation.start(rd, sil.period_s, sil.min_on_s)
     else:
         mode = "hil-vm" if req.inside_vm else "hil-vcan"
         binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
@@ -102,7 +97,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         link = SocketCanLink(req.channel, mode)
         extra["transport"] = f"SocketCAN {req.channel}"
     runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                    progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
+                    progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
     result = runner.run()
     flight_summary: dict[str, Any] = {}
     if flight is not None:
@@ -124,8 +119,8 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         extra["flight_process"] = flight_summary
         if "period_s" in flight_summary:
             extra["flight_period_s"] = flight_summary["period_s"]
-    if allocator is not None:
-        extra["allocation_experiment"] = allocator.summary(runner.world.vehicle.mass_kg)
+    if req.actuation is not None:
+        extra["allocation_experiment"] = req.actuation.finish(runner.world.vehicle.mass_kg)
     cycle_us = result.cycle_us
     if flight_summary.get("cycle_us"):
         extra["gnc_cycle_time_source"] = "flight process: CLOCK_MONOTONIC around each GNC cycle"

@@ -16,9 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
-from ground_sim.icd import Icd
-from ground_sim.scenario import COMMANDS, Scenario
-from ground_sim.tables.mission import HOLD_POINTS_M
+from ground_sim.icd import COMMANDS, MODES, Icd
+from ground_sim.scenario import Scenario
+from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
@@ -26,7 +26,7 @@ from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_map
 Arr = NDArray[np.float64]
 SUITE_CODES = {"NONE": 0, "ISL": 1, "NAC": 2, "WAC": 3}
 EPHEMERIS_EVERY_S = 10.0          # the target ephemeris uplink period (GND_EPH_*, DBC cycle time)
-MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE, MODE_FINAL = 1, 2, 3, 4
+MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE, MODE_FINAL = (MODES[m] for m in ("HOLD", "TRANSFER", "GLIDESLOPE", "FINAL"))
 
 
 def pointing_error_deg(snap: TruthSnapshot) -> float:

@@ -19,10 +19,6 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
     p.add_argument("--channel", default="vcan0", help="SocketCAN interface (HIL)")
     p.add_argument("--status-timeout", type=float, default=5.0, help="lockstep wait for the flight status [s]")
-    p.add_argument("--alloc", choices=("flight", "optimal"), default="flight",
-                   help="thruster allocation flown: the flight's LUT (default), or the experiment of issue 7 "
-                        "where the ground re-allocates the flight's commanded wrench every cycle with the "
-                        "[B21] eq 33 LP (HiGHS), same PWM quantisation and minimum on-time (SIL only)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
@@ -43,9 +39,6 @@ def main(args: argparse.Namespace) -> int:
     if args.realtime and args.mode == "sil":
         print("ground-sim run: --realtime needs --mode hil", file=sys.stderr)
         return 2
-    if args.alloc != "flight" and args.mode != "sil":
-        print("ground-sim run: --alloc optimal is a SIL experiment (needs --mode sil)", file=sys.stderr)
-        return 2
     if args.mode == "hil" and not args.inside_vm:
         ok, why = native_vcan(args.channel)
         if not ok:
@@ -53,7 +46,7 @@ def main(args: argparse.Namespace) -> int:
             return run_in_vm(sys.argv[1:], args.out)  # the same command line, inside the VM
     req = RunRequest(scenario=sc, mode=args.mode, out=args.out, realtime=args.realtime, channel=args.channel,
                      inside_vm=args.inside_vm, progress=not args.no_progress, report=not args.inside_vm,
-                     status_timeout_s=args.status_timeout, alloc=args.alloc)
+                     status_timeout_s=args.status_timeout)
     try:
         status, _ = execute(req)
     except (FlightProcessError, OSError) as exc:

@@ -18,7 +18,6 @@ import json
 import math
 import re
 import sys
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -274,43 +273,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    """The figures of docs/tables.md: LUT vs optimal fuel, table lookup vs fresh LP."""
-    import dataclasses
-
-    from ground_sim.tables import mission as M
-    from ground_sim.tables.demand_history import demand_history, setup_from_vehicle
-    from ground_sim.tables.table_vs_fresh import compare
-    from ground_sim.tables.thruster_lut import (build_lut, fuel_delta_v, layout_from_vehicle, lut_allocation,
-                                                optimal_allocation)
-
-    setup = dataclasses.replace(setup_from_vehicle(), duration_s=args.history_s)
-    hist = demand_history(setup, seed=args.seed)
-    layout = layout_from_vehicle()
-    lut = build_lut(layout)
-    f_opt = fuel_delta_v(layout, np.array([optimal_allocation(layout, t).duty for t in hist]), setup.period_s,
-                         setup.mass_kg)
-    f_lut = fuel_delta_v(layout, np.array([lut_allocation(lut, t).duty for t in hist]), setup.period_s,
-                         setup.mass_kg)
-    mission = M.default_mission()
-    model, _, plan = M.glideslope_leg(mission)
-    res: dict[str, Any] = {"lut_vs_optimal": {"history_s": args.history_s, "cycles": len(hist), "seed": args.seed,
-                                              "optimal_mps": f_opt, "lut_mps": f_lut,
-                                              "lut_extra_percent": 100.0 * (f_lut / f_opt - 1.0)}}
-    for name, c in (("nominal", compare(mission, model, plan, 0.0, (0.0, 0.0, 0.0), 0.0)),
-                    ("dispersed", compare(mission, model, plan))):
-        res[f"table_vs_fresh_{name}"] = {
-            "rho0_m": c.rho0_m.tolist(), "v0_mps": c.v0_mps.tolist(), "epoch_shift_s": c.epoch_shift_s,
-            "table": dataclasses.asdict(c.table), "fresh": dataclasses.asdict(c.fresh)}
-    print(json.dumps(res, indent=1))
-    return EXIT_OK
-
-
 def _add_others(sub: Any) -> None:
-    p = sub.add_parser("compare", help="LUT vs optimal allocation fuel; table lookup vs fresh LP (report figures)")
-    p.add_argument("--history-s", type=float, default=900.0, help="length of the final-approach demand history")
-    p.add_argument("--seed", type=int, default=1)
-    p.set_defaults(func=_cmd_compare)
     p = sub.add_parser("lut", help="thruster look-up table ([B21] eq 33 per signed unit demand)")
     p.add_argument("--vehicle", help="vehicle YAML (default: the packaged HERACLES LAE)")
     p.add_argument("--json", action="store_true")

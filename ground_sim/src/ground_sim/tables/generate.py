@@ -9,16 +9,22 @@ flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 from pathlib import Path
 
 import numpy as np
 import scipy
 
+from ground_sim.tables import GENERATOR_VERSION
 from ground_sim.tables.cgen import c_array, c_double, digest, emit_file, join_defs, struct_fields
 from ground_sim.tables.thruster_lut import ThrusterLayout, build_lut, layout_from_vehicle
+from ground_sim.timeline import GLS_ARCS, GLS_DURATION_S, GLS_HANDOVER_M, HOLD_POINTS_M, LEG_TOF_S
 
 GENERATOR = "ground_sim.tables"
 LUT_PATH = "flight_sw/src/tables/thruster_lut.c"
+if TYPE_CHECKING:
+    from ground_sim.tables.mission import Mission
+
 GLS_PATH = "flight_sw/src/tables/glideslope_table.c"
 XFER_PATH = "flight_sw/src/tables/transfer_table.c"
 THRUSTER_COUNT = 16  # GNC_THRUSTER_COUNT in thruster_lut.h
@@ -115,10 +121,34 @@ def generate_lut(vehicle: str | None = None) -> dict[str, str]:
     return {LUT_PATH: thruster_lut_c(layout, label)}
 
 
-def generate_mission(scenario: str | None = None) -> dict[str, str]:
-    from ground_sim.tables import mission  # ELERM tables need the dynamics package
+def _mission_inputs(mission: Mission) -> dict[str, object]:
+    return {"mission": mission.label, "moon_ecc": mission.moon.ecc, "moon_nu0_rad": mission.moon.nu0,
+            "target_epoch_m_mps": [float(x) for x in mission.target_epoch_si],
+            "hold_points_m": [list(hp) for hp in HOLD_POINTS_M], "hp_epochs_s": list(mission.hp_epochs_s),
+            "model": "ELERM (ground_sim.dynamics.relative.elerm_matrix_si), DOP853 rtol 1e-12"}
 
-    return mission.generate_c(scenario)
+
+def generate_mission(scenario: str | None = None) -> dict[str, str]:
+    """The transfer and glideslope tables of a mission (the default one, or a scenario's target orbit)."""
+    # The ELERM tables need the dynamics package: imported only when asked for.
+    from ground_sim.tables.mission import glideslope_leg, glideslope_table_fields, mission_for, transfer_legs
+
+    mission = mission_for(scenario)
+    base = _mission_inputs(mission)
+    legs = []
+    for k, t0, d in transfer_legs(mission):
+        legs.append({"from_hp": k, "to_hp": k + 1, "leg_epoch_s": t0, "duration_s": d.duration_s,
+                     "rho0_m": d.rho0_m, "rhodot0_mps": d.rhodot0_mps, "rhof_m": d.rhof_m,
+                     "rhodotf_mps": d.rhodotf_mps, "x_f0": d.x_f0, "y_rho_inv": d.y_rho_inv,
+                     "y_rhodot": d.y_rhodot, "dv1_mps": d.dv1_mps, "dv2_mps": d.dv2_mps})
+    xfer = transfer_c(legs, {**base, "method": "adjoint (dual system), t1 = t0, t2 = tf",
+                             "tof_s": list(LEG_TOF_S[:3])})
+    model, spec, plan = glideslope_leg(mission)
+    gls = glideslope_c(glideslope_table_fields(model, plan, mission.leg_epoch_s(3)),
+                       {**base, "law": "U17 GL#3 LP (HiGHS), per-arc ELERM, sampled + exchange excursion cuts",
+                        "rho0_m": list(HOLD_POINTS_M[3]), "rhof_m": list(GLS_HANDOVER_M), "T_s": GLS_DURATION_S,
+                        "N": GLS_ARCS, "delta_m": list(spec.delta_m), "generator_version": GENERATOR_VERSION})
+    return {XFER_PATH: xfer, GLS_PATH: gls}
 
 
 GENERATORS: dict[str, Callable[[], dict[str, str]]] = {"lut": generate_lut, "mission": generate_mission}

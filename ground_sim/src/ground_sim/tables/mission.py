@@ -1,13 +1,10 @@
 """The mission the flight tables are generated for: hold points, epochs, the target orbit, and the tables.
 
-Default mission ([B21] §7, seed notes 2.1, G4, G5): target on the 9:2 southern L2 NRHO at mean anomaly 113°
-at the scenario epoch (t = 0), the chaser then at HP0; Moon eccentricity 0.0549 and true anomaly 0 at the
-epoch. Each hold point is held before its departure (``HOLD_S``: [B21] gives the transfer times only; the
-holds let the navigation converge, an open-loop leg flying on the estimate at departure: 5 h at HP0 for
-the ISL's 3 % range noise at 50 km, 2 h at HP2 where the filter restarts on the NAC, 1 h at HP1 and HP3).
-Legs HP0 -> HP1 -> HP2 -> HP3 (40 h, 12 h, 8 h) are two-impulse transfers (``transfer``); the
-HP3 -> HP4 leg (6 h, 100 m on V-bar) is flown as a fuel-optimal glideslope (``glideslope``) from HP3 to the
-SDRE hand-over point 10 m short of the target in the first 5 h, the last hour being left to the SDRE.
+Default mission ([B21] §7): target on the 9:2 southern L2 NRHO at mean anomaly 113° at the scenario epoch
+(t = 0), the chaser then at HP0; Moon eccentricity 0.0549 and true anomaly 0 at the epoch. The hold points,
+transfer times and holds are the mission timeline's (``ground_sim.timeline``). Legs HP0 -> HP1 -> HP2 -> HP3
+are two-impulse transfers (``transfer``); HP3 -> HP4 is the fuel-optimal glideslope (``glideslope``).
+``ground_sim.tables.generate`` writes the C tables from what this module computes.
 
 A scenario file can replace the target orbit and the Moon (its ``truth.moon`` and ``truth.target`` sections,
 read by the physics package's loader); the hold-point timeline stays the one above.
@@ -24,32 +21,13 @@ from numpy.typing import NDArray
 from ground_sim.dynamics.constants import DU_M, VU_MPS
 from ground_sim.dynamics.nrho import state_at_mean_anomaly
 from ground_sim.dynamics.primaries import MoonOrbit
-from ground_sim.tables import GENERATOR_VERSION
 from ground_sim.tables.elerm import elerm_model
 from ground_sim.tables.glideslope import GlideslopePlan, GlideslopeSpec, solve_lp
 from ground_sim.tables.transfer import TransferData, adjoint_transfer
 from ground_sim.tables.transition import LtvModel
+from ground_sim.timeline import GLS_ARCS, GLS_DURATION_S, GLS_HANDOVER_M, HOLD_POINTS_M, LEG_TOF_S, departure_epochs_s
 
 Arr = NDArray[np.float64]
-HOUR = 3600.0
-HOLD_POINTS_M: tuple[tuple[float, float, float], ...] = (
-    (-50_000.0, -7_602.4, 5_994.6), (-11_457.3, -7_602.4, 5_994.6), (-900.3, -1_909.7, 477.7),
-    (-100.0, 0.0, 0.0), (0.0, 0.0, 0.0))  # [B21] §7, LVLH, m
-LEG_TOF_S: tuple[float, ...] = (40 * HOUR, 12 * HOUR, 8 * HOUR, 6 * HOUR)  # HPk -> HPk+1
-HOLD_S: tuple[float, ...] = (5 * HOUR, 1 * HOUR, 2 * HOUR, 1 * HOUR)  # at HPk before its departure
-
-
-def departure_epochs_s() -> tuple[float, ...]:
-    """Planned departures from HP0..HP3 and the nominal HP4 time, s after the scenario epoch."""
-    out, t = [], 0.0
-    for hold, tof in zip(HOLD_S, LEG_TOF_S):
-        t += hold
-        out.append(t)
-        t += tof
-    return (*out, t)
-GLS_HANDOVER_M: tuple[float, float, float] = (-10.0, 0.0, 0.0)  # glideslope end, SDRE takes over
-GLS_DURATION_S = 5 * HOUR
-GLS_ARCS = 10
 
 
 def gls_bounds_m(n_arcs: int = GLS_ARCS) -> tuple[float, ...]:
@@ -131,31 +109,3 @@ def glideslope_table_fields(model: LtvModel, plan: GlideslopePlan, leg_epoch_s: 
                      "phi_vv": phi[3:, 3:], "delta_m": plan.delta_m[k], "excursion_m": float(plan.excursion_m[k])})
     return {"nodes": nodes, "arcs": arcs, "leg_epoch_s": leg_epoch_s, "duration_s": float(plan.times_s[-1]),
             "v_initial_mps": np.zeros(3), "v_final_mps": plan.v_plus_mps[-1], "cost_mps": plan.cost_1norm_mps()}
-
-
-def _mission_inputs(mission: Mission) -> dict[str, object]:
-    return {"mission": mission.label, "moon_ecc": mission.moon.ecc, "moon_nu0_rad": mission.moon.nu0,
-            "target_epoch_m_mps": [float(x) for x in mission.target_epoch_si],
-            "hold_points_m": [list(hp) for hp in HOLD_POINTS_M], "hp_epochs_s": list(mission.hp_epochs_s),
-            "model": "ELERM (ground_sim.dynamics.relative.elerm_matrix_si), DOP853 rtol 1e-12"}
-
-
-def generate_c(scenario: str | None = None) -> dict[str, str]:
-    from ground_sim.tables.generate import GLS_PATH, XFER_PATH, glideslope_c, transfer_c
-
-    mission = mission_for(scenario)
-    base = _mission_inputs(mission)
-    legs = []
-    for k, t0, d in transfer_legs(mission):
-        legs.append({"from_hp": k, "to_hp": k + 1, "leg_epoch_s": t0, "duration_s": d.duration_s,
-                     "rho0_m": d.rho0_m, "rhodot0_mps": d.rhodot0_mps, "rhof_m": d.rhof_m,
-                     "rhodotf_mps": d.rhodotf_mps, "x_f0": d.x_f0, "y_rho_inv": d.y_rho_inv,
-                     "y_rhodot": d.y_rhodot, "dv1_mps": d.dv1_mps, "dv2_mps": d.dv2_mps})
-    xfer = transfer_c(legs, {**base, "method": "adjoint (dual system), t1 = t0, t2 = tf",
-                             "tof_s": list(LEG_TOF_S[:3])})
-    model, spec, plan = glideslope_leg(mission)
-    gls = glideslope_c(glideslope_table_fields(model, plan, mission.leg_epoch_s(3)),
-                       {**base, "law": "U17 GL#3 LP (HiGHS), per-arc ELERM, sampled + exchange excursion cuts",
-                        "rho0_m": list(HOLD_POINTS_M[3]), "rhof_m": list(GLS_HANDOVER_M), "T_s": GLS_DURATION_S,
-                        "N": GLS_ARCS, "delta_m": list(spec.delta_m), "generator_version": GENERATOR_VERSION})
-    return {XFER_PATH: xfer, GLS_PATH: gls}

@@ -17,6 +17,7 @@ import yaml
 from numpy.typing import NDArray
 
 from ground_sim import validate as v
+from ground_sim.icd import THRUSTER_COUNT
 
 Arr = NDArray[np.float64]
 DEFAULT_VEHICLE = "heracles_lae.yaml"
@@ -81,8 +82,8 @@ def _thrusters(node: Any, path: str) -> ThrusterConfig:
     n = v.mapping(node, path)
     layout = v.get(n, "layout", path)
     lp = f"{path}.layout"
-    if not isinstance(layout, list) or len(layout) != 16:
-        raise v.ConfigError(lp, f"expected a list of 16 thrusters, got {layout!r:.60}")
+    if not isinstance(layout, list) or len(layout) != THRUSTER_COUNT:
+        raise v.ConfigError(lp, f"expected a list of {THRUSTER_COUNT} thrusters (the ICD's), got {layout!r:.60}")
     pos, dirs = [], []
     for i, item in enumerate(layout):
         ip = f"{lp}[{i}]"

@@ -30,10 +30,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from ground_sim.dynamics.vec3 import cross
 
+from ground_sim.icd import THRUSTER_COUNT
 from ground_sim.vehicle.config import ThrusterConfig
 
 Arr = NDArray[np.float64]
-N_THRUSTERS = 16
+N_THRUSTERS = THRUSTER_COUNT  # the vehicle file's layout has exactly the ICD's count
 BREAKPOINT_MERGE_S = 1e-9   # switching instants closer than this are one integration breakpoint
 _TAIL_TIME_CONSTANTS = 40.0   # exp(-40) ~ 4e-18: a pulse's tail is negligible after this many T
 

@@ -1,9 +1,9 @@
-"""The per-cycle optimal allocation experiment (``ground-sim run --alloc optimal``, SIL only; issue 7).
+"""The per-cycle optimal allocation experiment: what the flight's look-up table costs in fuel.
 
-The flight allocates its commanded body wrench with the look-up table (``flight_sw/src/alloc/alloc.c``,
-seed notes G10). For [B21] Table 5's "optimal" column the ground replaces those on-times, every cycle, by
-the [B21] eq 33 LP solved by HiGHS on the wrench the flight commanded (its GNC_TLM_FORCE / GNC_TLM_TORQUE
-telemetry, 1 mN / 1 mN m resolution, docs/icd.md):
+The flight allocates its commanded body wrench with the look-up table (``flight_sw/src/alloc/alloc.c``).
+For the "optimal" column of [B21] Table 5 this study replaces those on-times, every cycle, by the fuel-optimal
+allocation LP (the L1 problem of [B21] eq 33) solved by HiGHS on the wrench the flight commanded (its
+GNC_TLM_FORCE / GNC_TLM_TORQUE telemetry, 1 mN / 1 mN m resolution, docs/icd.md):
 
 * the LP is :func:`ground_sim.tables.thruster_lut.optimal_allocation` (the same one the offline
   LUT-vs-optimal figure of docs/tables.md uses; a demand out of reach is scaled down uniformly);
@@ -13,10 +13,11 @@ telemetry, 1 mN / 1 mN m resolution, docs/icd.md):
   at most one period;
 * the layout is the vehicle file's, the one the flight's tables are generated from.
 
-Only the distribution over the thrusters differs from the flight run; the demand, the PWM and the
-minimum impulse bit are the same. The node is told (``SilLink.set_applied_on_times`` ->
-``gnc_node_set_applied_on_times``) so its navigation propagates with the force of the LP on-times, as
-it does with its own on-times in a normal run.
+It is injected into the product's runner as an actuation strategy (``ground_sim.runner.Actuation``,
+lockstep SIL only). Only the distribution over the thrusters differs from the flight run; the demand, the
+PWM and the minimum impulse bit are the same. The flight's navigation is not told: it propagates with the
+force of its own commanded wrench, which the LP delivers within quantisation (the LP meets the wrench
+exactly unless the demand is out of reach, counted as ``saturated_cycles``).
 """
 
 from __future__ import annotations
@@ -24,16 +25,19 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ground_sim.rundir import RunDir, TelemetryWriter
+from ground_sim.runner import CycleOutput
 from ground_sim.tables.thruster_lut import ThrusterLayout, optimal_allocation
 
 Arr = NDArray[np.float64]
 TICK_S = 0.000125          # GNC_ALLOC_TICK_S, the ICD's on-time resolution
 DUTY_FLOOR = 1e-9          # HiGHS leaves ~1e-12 on unused thrusters: those are not "asked for"
-ALLOCATION_LABELS = {"flight": "flight LUT", "optimal": "ground per-cycle LP (experiment)"}
+LABEL = "ground per-cycle LP (experiment)"
 
 
 def quantise_carry(duty: Arr, period_s: float, min_on_s: float, owed_ticks: Arr) -> NDArray[np.int64]:
@@ -117,6 +121,66 @@ class LpAllocator:
             "commanded_dv_lp_mps": self.lp_duty_sum * k,
             "commanded_dv_flight_lut_same_demand_mps": self.lut_duty_sum * k,
             "min_on_s": self.min_on_s,
-            "nav_feedback": "node told the LP on-times (gnc_node_set_applied_on_times): the navigation "
-                            "propagates with the force the truth gets",
+            "nav_feedback": "none: the navigation propagates with the force of the flight's commanded wrench",
         }
+
+
+class LpActuation:
+    """The experiment as a runner actuation strategy: LP on-times instead of the flight's, logged per cycle."""
+
+    label = LABEL
+    COLUMNS = ("cycle", "flight_lut_duty_sum", "lp_duty_sum", "lp_scale", "lp_residual", "lp_solve_us")
+
+    def __init__(self, layout: ThrusterLayout) -> None:
+        self.layout = layout
+        self.allocator: LpAllocator | None = None
+        self.log: TelemetryWriter | None = None
+
+    def start(self, run_dir: RunDir, period_s: float, min_on_s: float) -> None:
+        self.allocator = LpAllocator(self.layout, period_s, min_on_s)
+        self.log = TelemetryWriter(run_dir.file("allocation.csv"), self.COLUMNS)
+
+    def on_times(self, k: int, out: CycleOutput) -> Arr:
+        assert self.allocator is not None and self.log is not None, "start() first"
+        a = self.allocator
+        lut_sum = float(np.sum(out.on_times)) / a.period_s
+        a.note_flight_on_times(out.on_times)
+        lp = a.allocate(out.force, out.torque)
+        self.log.write((k, lut_sum, float(np.sum(lp.ticks)) * TICK_S / a.period_s, lp.scale, lp.residual,
+                        round(lp.solve_s * 1e6, 1)))
+        return lp.ticks.astype(np.float64) * TICK_S
+
+    def finish(self, mass_kg: float) -> dict[str, Any]:
+        assert self.allocator is not None and self.log is not None, "start() first"
+        self.log.close()
+        return dict(self.allocator.summary(mass_kg))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``gnc-studies run-optimal``: one lockstep SIL run with the per-cycle LP allocation."""
+    import argparse
+    import sys
+    from pathlib import Path
+
+    from ground_sim import scenario as scn
+    from ground_sim.session import RunRequest, execute
+    from ground_sim.tables.thruster_lut import layout_from_vehicle
+    from ground_sim.validate import ConfigError
+
+    ap = argparse.ArgumentParser(prog="gnc-studies run-optimal", description=main.__doc__)
+    ap.add_argument("--scenario", required=True, help="packaged scenario name or a YAML path")
+    ap.add_argument("--out", required=True, type=Path, help="run directory to write")
+    ap.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
+    ap.add_argument("--no-report", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        sc = scn.load(args.scenario)
+        if args.duration is not None:
+            sc = scn.with_duration(sc, args.duration)
+    except ConfigError as exc:
+        print(f"gnc-studies run-optimal: {exc}", file=sys.stderr)
+        return 2
+    actuation = LpActuation(layout_from_vehicle(str(sc.vehicle_path())))
+    status, _ = execute(RunRequest(scenario=sc, mode="sil", out=args.out, progress=False,
+                                   report=not args.no_report, actuation=actuation))
+    return status

@@ -1,6 +1,6 @@
 """Truth-propagation throughput benchmark: HP3 -> HP4 leg at a 2 Hz control rate.
 
-    python -m ground_sim.bench_truth [--cycles N] [--ideal] [--repeat R]
+    gnc-studies truth-bench [--cycles N] [--ideal] [--repeat R]
 
 Starts the chaser at HP3 (100 m on V-bar, [B21] §7) with the target at mean
 anomaly 113° + the 60 h HP0->HP3 transfer, and steps the truth with a PWM
@@ -46,12 +46,12 @@ def run(cycles: int, ideal: bool) -> tuple[float, float, float]:
     return time.perf_counter() - w0, time.process_time() - c0, segs / cycles
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cycles", type=int, default=400)
     ap.add_argument("--ideal", action="store_true")
     ap.add_argument("--repeat", type=int, default=1)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     runs = [run(args.cycles, args.ideal) for _ in range(max(args.repeat, 1))]
     wall = statistics.median(r[0] for r in runs)
     cpu = statistics.median(r[1] for r in runs)

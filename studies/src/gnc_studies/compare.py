@@ -1,4 +1,4 @@
-"""``ground-sim compare``: the allocation / PWM comparison runs of issue 7, against [B21] Table 5's direction.
+"""``gnc-studies compare``: the allocation / PWM comparison matrix, against [B21] Table 5's direction.
 
 The matrix {flight LUT, ground per-cycle LP} x {ideal, non-ideal} x {2 Hz, 1 Hz} of one scenario in
 SIL (lockstep, in-process flight core):
@@ -7,7 +7,8 @@ SIL (lockstep, in-process flight core):
   and thrusters);
 * 2 Hz / 1 Hz: the file's control (= PWM) period (0.5 s) and a copy at 1.0 s built in memory with
   :func:`ground_sim.scenario.with_control_period` (the flight node follows it, ``gnc_node_default_config_period``);
-* LUT / optimal: ``--alloc flight`` and ``--alloc optimal`` of ``ground-sim run`` (alloc_experiment.py).
+* LUT / optimal: the flight's own on-times, or the per-cycle LP of :mod:`gnc_studies.alloc_optimal`
+  injected into the runner as an actuation strategy.
 
 Each case is one run directory ``DIR/<case>/`` written by a fresh process (the flight core keeps its
 SuiteSparse arena per process). ``DIR/compare.json`` has every case's figures, ``DIR/compare.md`` the
@@ -65,8 +66,8 @@ def cases() -> list[Case]:
 
 
 def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None:
-    p = sub.add_parser("compare", help="issue 7 comparison: LUT vs per-cycle optimal allocation, ideal vs "
-                                       "non-ideal, 2 Hz vs 1 Hz PWM (SIL), against [B21] Table 5's direction")
+    p = sub.add_parser("compare", help="LUT vs per-cycle optimal allocation, ideal vs non-ideal, 2 Hz vs 1 Hz "
+                                       "PWM (SIL), against the direction of [B21] Table 5")
     p.add_argument("--scenario", default=DEFAULT_SCENARIO,
                    help=f"packaged scenario with an _ideal variant (default {DEFAULT_SCENARIO})")
     p.add_argument("--out", required=True, type=Path, help="directory for the runs, compare.json/.md and the chart")
@@ -93,8 +94,13 @@ def _variants(name: str, duration: float | None) -> dict[tuple[bool, float], scn
 def _run_case(sc: scn.Scenario, alloc: str, out: Path, report: bool) -> dict[str, Any]:
     """One SIL run in this (fresh) process; returns its summary."""
     from ground_sim.session import RunRequest, execute
+    from ground_sim.tables.thruster_lut import layout_from_vehicle
 
-    _, final = execute(RunRequest(scenario=sc, mode="sil", out=out, progress=False, report=report, alloc=alloc))
+    from gnc_studies.alloc_optimal import LpActuation
+
+    actuation = LpActuation(layout_from_vehicle(str(sc.vehicle_path()))) if alloc == "optimal" else None
+    _, final = execute(RunRequest(scenario=sc, mode="sil", out=out, progress=False, report=report,
+                                  actuation=actuation))
     return dict(json.loads((final / "summary.json").read_text()))
 
 
@@ -217,10 +223,10 @@ def main(args: argparse.Namespace) -> int:
     try:
         variants = _variants(args.scenario, args.duration)
     except ConfigError as exc:
-        print(f"ground-sim compare: {exc}", file=sys.stderr)
+        print(f"gnc-studies compare: {exc}", file=sys.stderr)
         return 2
     if args.jobs < 1:
-        print("ground-sim compare: --jobs must be >= 1", file=sys.stderr)
+        print("gnc-studies compare: --jobs must be >= 1", file=sys.stderr)
         return 2
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -240,7 +246,7 @@ def main(args: argparse.Namespace) -> int:
             print(f"compare: {c.name}: {s['outcome'] if s else 'error'}, "
                   f"dv {s['delta_v_mps'] if s else float('nan'):.4f} m/s", file=sys.stderr)
     rows = [_row(c, *results[c], out / c.name) for c in todo]
-    argv = ["ground-sim", "compare", "--scenario", args.scenario, "--out", str(out)]
+    argv = ["gnc-studies", "compare", "--scenario", args.scenario, "--out", str(out)]
     if args.duration is not None:
         argv += ["--duration", repr(args.duration)]
     result: dict[str, Any] = {
@@ -257,8 +263,8 @@ def main(args: argparse.Namespace) -> int:
                   "not given; seed notes 3.3: NR): its absolute values cannot be reproduced, only the direction "
                   "(optimal < LUT, ideal < non-ideal; higher PWM frequency better, Figs. 22-23) is compared. "
                   "The optimal cases are a ground experiment: the flight's commanded wrench re-allocated by the "
-                  "[B21] eq 33 LP every cycle, same quantisation and minimum on-time, the node's navigation told "
-                  "the LP on-times."),
+                  "fuel-optimal LP every cycle, same quantisation and minimum on-time; the node's navigation "
+                  "propagates with its own commanded wrench."),
     }
     (out / "compare.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     write_markdown(out / "compare.md", result)

@@ -1,4 +1,4 @@
-"""Issue 7 comparison tooling: the 1 Hz PWM path, the per-cycle optimal allocation experiment, ``ground-sim compare``.
+"""Comparison tooling: the 1 Hz PWM path, the per-cycle optimal allocation experiment, ``gnc-studies compare``.
 
 Fast (short durations, SIL): every run goes through the ``ground-sim`` console script in its own process, as the
 flight core's SuiteSparse arena holds a few nodes per process only.
@@ -19,11 +19,12 @@ import numpy as np
 import pytest
 
 from ground_sim import scenario as scn
-from ground_sim.alloc_experiment import TICK_S, LpAllocator, quantise_carry
+from gnc_studies.alloc_optimal import TICK_S, LpAllocator, quantise_carry
 from ground_sim.icd import repo_root
 from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle, lut_allocation
 
 GROUND_SIM = Path(sys.executable).with_name("ground-sim")
+STUDIES = Path(sys.executable).with_name("gnc-studies")
 SIL_LIB = repo_root() / "build" / "host" / "lib" / "libgnc_sil.so"
 THRUSTERS = 16
 MIN_ON_S = 0.010  # node.c MIN_ON_TIME_S (the valves' minimum)
@@ -125,13 +126,16 @@ def test_lp_allocator_reproduces_the_command_within_quantisation() -> None:
 
 def test_optimal_allocation_run_is_physical_and_recorded(tmp_path: Path) -> None:
     run = tmp_path / "opt"
-    s = _sil(run, "final_approach_short", 10.0, "--alloc", "optimal")
+    proc = subprocess.run([str(STUDIES), "run-optimal", "--scenario", "final_approach_short", "--out", str(run),
+                           "--duration", "10.0", "--no-report"], capture_output=True, text=True, timeout=120)
+    assert (run / "summary.json").exists(), proc.stderr[-2000:]
+    s = json.loads((run / "summary.json").read_text())
     assert s["allocation"] == "ground per-cycle LP (experiment)"
     assert s["outcome"] != "failed", s["reason"]
     exp = s["allocation_experiment"]
     assert exp["cycles"] == s["cycles"] == 20
     assert exp["lp_max_residual_unsaturated"] < 1e-6
-    assert exp["min_on_s"] == MIN_ON_S and "gnc_node_set_applied_on_times" in exp["nav_feedback"]
+    assert exp["min_on_s"] == MIN_ON_S and exp["nav_feedback"].startswith("none")
     # On the same demands the LP asks for less firing than the flight's LUT did.
     assert exp["commanded_dv_lp_mps"] < exp["commanded_dv_flight_lut_same_demand_mps"]
     layout = layout_from_vehicle()
@@ -188,15 +192,22 @@ def test_scenario_api_and_out_of_range_periods() -> None:
             scn.with_control_period(sc, bad)
 
 
-def test_alloc_optimal_is_sil_only(tmp_path: Path) -> None:
-    proc = _run("run", "--scenario", "attitude_slew", "--mode", "hil", "--alloc", "optimal", "--out",
-                str(tmp_path / "x"))
-    assert proc.returncode == 2 and "SIL" in proc.stderr
+def test_actuation_strategy_is_sil_only(tmp_path: Path) -> None:
+    from ground_sim.session import RunRequest, execute
+
+    from gnc_studies.alloc_optimal import LpActuation
+
+    req = RunRequest(scenario=scn.load("attitude_slew"), mode="hil", out=tmp_path / "x",
+                     actuation=LpActuation(layout_from_vehicle()))
+    with pytest.raises(ValueError, match="lockstep SIL only"):
+        execute(req)
+    assert not any(tmp_path.iterdir())  # refused before anything was created
 
 
 def test_compare_writes_table_json_and_chart(tmp_path: Path) -> None:
     out = tmp_path / "cmp"
-    proc = _run("compare", "--out", str(out), "--duration", "1.5", "--jobs", "2")
+    proc = subprocess.run([str(STUDIES), "compare", "--out", str(out), "--duration", "1.5", "--jobs", "2"],
+                          capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     res = json.loads((out / "compare.json").read_text())
     assert len(res["cases"]) == 8 and {c["case"] for c in res["cases"]} == {

@@ -5,7 +5,7 @@ Why: the seeds do not give the target's attitude motion (seed notes G7); the ber
 (1 deg, 0.05 deg/s relative) can only be met when the chaser can follow the target, and its
 only relative-attitude sensor is the WAC (up to 5 deg per sample). This shows where that ends.
 
-Run:  .venv/bin/python scripts/study_target_rate.py [--out DIR] [--rates 0.005,0.01,...]
+Run:  .venv/bin/gnc-studies target-rate [--out DIR] [--rates 0.005,0.01,...]
 Writes DIR/target_rate.json and prints a Markdown table (docs/validation.md quotes it).
 """
 
@@ -23,7 +23,6 @@ import yaml
 
 from ground_sim import scenario as scen
 
-REPO = Path(__file__).resolve().parents[1]
 
 
 def run_case(rate_dps: float, work: Path, scenario_name: str) -> dict:
@@ -46,12 +45,12 @@ def run_case(rate_dps: float, work: Path, scenario_name: str) -> dict:
             "delta_v_mps": summary["delta_v_mps"], "cycles": summary["cycles"]}
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--rates", default="0.005,0.01,0.02,0.05,0.109")
     ap.add_argument("--scenario", default="final_approach_short")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     rates = [float(r) for r in args.rates.split(",")]
     with tempfile.TemporaryDirectory() as tmp:
         rows = [run_case(r, Path(tmp), args.scenario) for r in rates]

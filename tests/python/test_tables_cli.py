@@ -1,4 +1,4 @@
-"""The ``ground-sim tables`` command-line contract (issue 6, item 5), run as a real subprocess."""
+"""The ``ground-sim tables`` command-line contract, run as a real subprocess."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 # Attitude slew: the chaser holds at HP2 of [B21] §7 (2.2 km, the medium range where [B21] §6.2 points
 # the camera at the target; at HP3 the close-range relative attitude applies) with its camera axis
 # 30 deg off the line of sight; the flight code's quaternion PID points it at the target.
-# Passes when the final pointing error is below 0.5 deg (issue 2 acceptance).
+# Passes when the final pointing error is below 0.5 deg.
 name: attitude_slew_ideal
 description: 30 deg initial pointing error at the HP2 hold (2.2 km, NAC band) converges by target-pointing PID
 seed: 2

@@ -1,6 +1,6 @@
 # The last part of the approach: the chaser enters the final corridor 12 m behind the Gateway (9 m port to
 # port) and the flight code's SDRE (Newton-Kleinman on KLU, every cycle) brings the ports together inside the
-# 25 deg approach cone. At least 1 000 control cycles with the SDRE active ([B21] §6.3, issue 7).
+# 25 deg approach cone. At least 1 000 control cycles with the SDRE active ([B21] §6.3).
 name: final_approach_short_ideal
 description: SDRE final approach from 12 m to port contact, perfect sensors and ideal thrusters
 seed: 11

@@ -278,6 +278,75 @@ static void run_cycles(sim_t *s, gnc_mission_state_t *m, unsigned n, gnc_mission
     }
 }
 
+// The realised force of cycle k is an input of cycle k+1 (gnc_mission_input_t.applied_force_body_n):
+// giving the commanded force back reproduces the commanded-force fallback bit for bit; a different
+// realised force moves the next estimate in its direction; a non-finite one is not used (counted).
+#define AF_CYCLES 24U
+#define AF_CHANGED 16U
+static double af_nav[AF_CYCLES][6];
+
+// variant 0: no applied force; 1: the commanded force given back every cycle; 2: +1 N along body x
+// at cycle AF_CHANGED; 3: a non-finite applied force at cycle AF_CHANGED.
+static void af_run(unsigned variant, gnc_mission_output_t *out)
+{
+    reset_ok(&st);
+    sim_t s;
+    sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 200.0);
+    s.x[0] += 1.0;  // off the hold point: station keeping thrusts
+    s.noise = false;
+    gnc_mission_input_t in;
+    double prev_force[3] = {0.0, 0.0, 0.0};
+    for (unsigned k = 0U; k < AF_CYCLES; k++) {
+        sim_measure(&s, &in);
+        const bool here = (k == AF_CHANGED);
+        if ((variant == 1U) && (k > 0U)) {
+            gnc_v3_copy(prev_force, in.applied_force_body_n);
+            in.applied_force_valid = true;
+        } else if ((variant == 2U) && here) {
+            gnc_v3_copy(prev_force, in.applied_force_body_n);
+            in.applied_force_body_n[0] += 1.0;
+            in.applied_force_valid = true;
+        } else if ((variant == 3U) && here) {
+            gnc_v3_set(in.applied_force_body_n, NAN, 0.0, 0.0);
+            in.applied_force_valid = true;
+        }
+        gnc_mission_update(&cfg, &st, &in, out);
+        if ((variant == 0U) || (k < AF_CHANGED) || (variant == 1U)) {
+            CHECK((variant == 0U) || (memcmp(out->nav_x, af_nav[k], sizeof af_nav[k]) == 0));
+        }
+        if (variant == 0U) {
+            (void)memcpy(af_nav[k], out->nav_x, sizeof af_nav[k]);
+        }
+        if (here && (variant >= 2U)) {
+            break;
+        }
+        gnc_v3_copy(out->force_body_n, prev_force);
+        sim_advance(&s, out);
+    }
+}
+
+static void test_applied_force_is_an_input(void)
+{
+    configure(9U);
+    gnc_mission_output_t out;
+    af_run(0U, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD);
+    double dx_max = 0.0;
+    af_run(1U, &out);  // bit-identical every cycle (checked inside)
+    CHECK(gnc_mission_counters(&st).applied_force_rejects == 0U);
+    af_run(2U, &out);
+    // +1 N on 1000 kg for 0.5 s is 5e-4 m/s more along +x (body x = LVLH x here) before the update.
+    const double dv = out.nav_x[3] - af_nav[AF_CHANGED][3];
+    CHECK(dv > 0.0 && dv <= 0.5 / cfg.mass_kg + 1e-12);
+    for (unsigned i = 0U; i < 3U; i++) {
+        dx_max = fmax(dx_max, fabs(out.nav_x[i] - af_nav[AF_CHANGED][i]));
+    }
+    CHECK(dx_max > 0.0);
+    af_run(3U, &out);
+    CHECK(memcmp(out.nav_x, af_nav[AF_CHANGED], sizeof af_nav[AF_CHANGED]) == 0);
+    CHECK(gnc_mission_counters(&st).applied_force_rejects == 1U);
+}
+
 // Missing frames -> SENSOR_LOSS with no thrust; missing attitude -> thrust inhibited, then SAFE.
 static void test_sensor_loss_paths(void)
 {
@@ -448,6 +517,7 @@ void suite_mission(void)
     RUN_TEST(test_reset_and_config);
     RUN_TEST(test_glideslope_final_berthing);
     RUN_TEST(test_bad_inputs_never_reach_thrusters);
+    RUN_TEST(test_applied_force_is_an_input);
     RUN_TEST(test_sensor_loss_paths);
     RUN_TEST(test_commands_and_solver_fault);
     RUN_TEST(test_far_hold_with_isl_noise);

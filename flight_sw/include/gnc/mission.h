@@ -5,12 +5,13 @@
 /// cycle's decoded measurements and flags, and allocates the returned body force and torque to
 /// the thrusters (gnc/alloc.h).
 ///
-/// Cycle order (every step sees only this cycle's inputs and the previous cycle's outputs):
+/// Cycle order (every step sees only this cycle's inputs and the previous cycle's outputs; each
+/// module writes only its own outputs):
 ///   1. validate the chaser attitude, gyro and relative attitude (finite, unit, in range; counted);
 ///      hold the last good ephemeris for at most eph_max_age_s;
-///   2. navigation: propagate with the acceleration applied last cycle (the realised force the
-///      caller reported with gnc_mission_set_applied_force(), else the commanded one), fuse the
-///      measurements;
+///   2. navigation: propagate with the acceleration applied last cycle (the realised force of the
+///      previous cycle's on-times, an input of this cycle, else the previous commanded force), fuse
+///      the measurements;
 ///      a new sensor suite is accepted while in HOLD (sensors switch only at hold points) or in
 ///      FINAL (the continuous SDRE approach has no hold point);
 ///   3. target attitude: the WAC's q_t/l = q_c/l (x) q_c/t* filtered by gnc/target_att.h (without
@@ -94,6 +95,16 @@ typedef struct {
     uint8_t command;                ///< GND_CMD.command
     uint8_t command_seq;            ///< GND_CMD.seq
     bool command_fresh;             ///< GND_CMD arrived this cycle
+    /// The body force the thrusters really made from the previous cycle's command, after allocation,
+    /// PWM quantisation and the minimum impulse bit (gnc_alloc_realised() of its on-times) [N]. This
+    /// cycle's navigation propagates with it, rotated to LVLH with the attitude the previous command
+    /// was formed with and divided by the mass: a commanded force the allocation cannot make
+    /// (sub-minimum pulses, a dropped axis) would otherwise make the estimate drift from the truth.
+    double applied_force_body_n[3];
+    /// applied_force_body_n is given. Without it (first cycle, a caller with no allocation) the
+    /// filter uses the previous cycle's commanded force; a non-finite force is not used either
+    /// (counted in applied_force_rejects).
+    bool applied_force_valid;
 } gnc_mission_input_t;
 
 /// Outputs of one cycle.
@@ -129,6 +140,7 @@ typedef struct {
     uint32_t nonfinite_outputs;     ///< outputs replaced by zero (must stay 0)
     uint32_t cone_violations;       ///< cycles with l(x) > margin
     uint32_t force_limited;         ///< cycles with the force scaled to the axis limit
+    uint32_t applied_force_rejects; ///< applied_force_body_n given but non-finite (commanded force used)
 } gnc_mission_counters_t;
 
 /// State; private. Large (SDRE and Riccati solver): static storage.
@@ -156,6 +168,7 @@ typedef struct {
     bool have_rate;
     uint8_t mode_prev;
     uint32_t berth_dwell;           ///< consecutive FINAL cycles inside the berthing conditions
+    bool berthed;                   ///< contact declared this cycle (the mode manager sees it next cycle)
     gnc_mission_counters_t counters;
 } gnc_mission_state_t;
 
@@ -195,16 +208,6 @@ bool gnc_mission_set_start_mode(gnc_mission_state_t *st, uint8_t mode);
 /// One GNC cycle. `cfg` must be the one given to gnc_mission_reset().
 void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                         gnc_mission_output_t *out);
-
-/// The body force [N] the thrusters really make from this cycle's command, after allocation, PWM
-/// quantisation and the minimum impulse bit (gnc_alloc_realised()). Call after gnc_mission_update()
-/// and before the next one: the next cycle's navigation propagates with it, rotated to LVLH with
-/// the attitude this cycle's command was formed with and divided by the mass. Without the call the
-/// filter uses the commanded force; a commanded force the allocation cannot make (sub-minimum
-/// pulses, a dropped axis) would otherwise make the estimate drift from the truth. A non-finite
-/// force is ignored (counted in nonfinite_outputs).
-void gnc_mission_set_applied_force(const gnc_mission_config_t *cfg, gnc_mission_state_t *st,
-                                   const double force_body_n[3]);
 
 /// Counters since the last reset.
 gnc_mission_counters_t gnc_mission_counters(const gnc_mission_state_t *st);

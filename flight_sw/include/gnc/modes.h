@@ -113,7 +113,7 @@ typedef struct {
     bool departure_due;       ///< guidance: the planned departure time of this hold point has come
     bool leg_complete;        ///< guidance: transfer finished (second impulse done)
     bool plan_complete;       ///< guidance: glideslope plan finished (last impulse done)
-    bool berthed;             ///< guidance: berthing conditions met
+    bool berthed;             ///< mission: contact declared (guidance's box, attitude and rate, held)
     double rho_m[3];          ///< estimate (for the SAFE action) [m]
 } gnc_modes_input_t;
 

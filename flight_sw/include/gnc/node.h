@@ -20,8 +20,8 @@
 /// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
 /// mode manager, guidance, SDRE in FINAL, attitude PID) -> body force and torque -> LUT allocation
 /// with error feedback of sub-minimum pulses (gnc/alloc.h, gnc_alloc_run_carry) -> the force those
-/// on-times really make goes back to the mission for the next navigation step
-/// (gnc_mission_set_applied_force) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
+/// on-times really make (gnc_alloc_realised) is kept for the next cycle's mission input
+/// (gnc_mission_input_t.applied_force_body_n) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
 /// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY/_Z/_VEL/_SIG, GNC_STATUS.
 ///
 /// Memory. The struct is public so C callers can allocate it statically; Python allocates
@@ -106,7 +106,7 @@ typedef struct {
     gnc_tx_outputs_t out;         ///< The latest cycle's outputs.
     gnc_mission_output_t mission_out;  ///< The latest cycle's mission outputs.
     gnc_alloc_carry_t carry;      ///< Sub-minimum impulse owed per thruster (gnc_alloc_run_carry).
-    double realised_force_n[3];   ///< Body force the latest on-times make (fed to the next nav cycle) [N].
+    double realised_force_n[3];   ///< Body force the latest on-times make (the next cycle's mission input) [N].
     double realised_torque_nm[3]; ///< Body torque the latest on-times make [N m].
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
@@ -172,8 +172,8 @@ const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);
 /// SIL allocation experiment only (ground_sim `--alloc optimal`): the ground replaced the on-times
 /// of the latest cycle by its own (e.g. a per-cycle LP). Call after gnc_node_cycle and before the
 /// next receive/cycle: the node recomputes the realised body force and torque from `on_ticks`
-/// (gnc_alloc_realised, in GNC_ALLOC_TICK_S) and hands that force to the next navigation step
-/// (gnc_mission_set_applied_force), so the filter propagates with what the truth really gets. The
+/// (gnc_alloc_realised, in GNC_ALLOC_TICK_S), which the next cycle's navigation step is
+/// given as its applied force, so the filter propagates with what the truth really gets. The
 /// frames already sent (GNC_THR_*) and the LUT's sub-minimum carry are not changed. Returns false
 /// (nothing changed) before the first cycle, without a mission, or if an on-time exceeds the PWM
 /// period; counted in `applied_overrides` when accepted. Never called by the flight process.

@@ -274,7 +274,7 @@ static void berth_conditions(const gnc_mission_config_t *cfg, gnc_mission_state_
                         (gnc_q_angle(si->q_err) <= cfg->berth_att_tol_rad) &&
                         (gnc_v3_norm(si->omega_radps) <= cfg->berth_rate_tol_radps);
     st->berth_dwell = inside ? (st->berth_dwell + 1U) : 0U;
-    st->guid_prev.berthed = st->berth_dwell >= cfg->berth_dwell_cycles;
+    st->berthed = st->berth_dwell >= cfg->berth_dwell_cycles;
 }
 
 static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
@@ -374,7 +374,7 @@ static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_in
     mi->departure_due = g->departure_due;
     mi->leg_complete = g->leg_complete;
     mi->plan_complete = g->plan_complete;
-    mi->berthed = g->berthed;
+    mi->berthed = st->berthed;  // the mission's contact decision, not guidance's position box alone
     gnc_v3_copy(nav->x, mi->rho_m);
 }
 
@@ -398,7 +398,8 @@ static void finish(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, boo
         st->counters.nonfinite_outputs++;
     }
     gnc_v3_copy(f, out->force_body_n);
-    // What the filter will see as applied next cycle: the limited force back in LVLH.
+    // The limited force back in LVLH: what the next cycle's filter propagates with unless it is
+    // given the realised force (gnc_mission_input_t.applied_force_body_n).
     double a_l[3];
     double q_conj[4];
     gnc_q_conj(st->q_c_l, q_conj);
@@ -407,20 +408,25 @@ static void finish(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, boo
     gnc_v3_copy(st->accel_prev, out->accel_lvlh_mps2);
 }
 
-void gnc_mission_set_applied_force(const gnc_mission_config_t *cfg, gnc_mission_state_t *st,
-                                   const double force_body_n[3])
+// Step 2 input: the acceleration the previous cycle really applied, LVLH. st->q_c_l is still the
+// attitude finish() formed that cycle's body force with (call before validate_attitude).
+static void applied_accel(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
+                          double a_l[3])
 {
-    GNC_ASSERT((cfg != NULL) && (st != NULL) && (force_body_n != NULL));
-    if (!gnc_v3_is_finite(force_body_n)) {
-        st->counters.nonfinite_outputs++;
+    if (!in->applied_force_valid) {
+        gnc_v3_copy(st->accel_prev, a_l);
         return;
     }
-    // st->q_c_l is still the attitude finish() formed this cycle's body force with.
+    if (!gnc_v3_is_finite(in->applied_force_body_n)) {
+        st->counters.applied_force_rejects++;
+        gnc_v3_copy(st->accel_prev, a_l);
+        return;
+    }
     double q_conj[4];
-    double a_l[3];
+    double f_l[3];
     gnc_q_conj(st->q_c_l, q_conj);
-    gnc_q_rotate(q_conj, force_body_n, a_l);
-    gnc_v3_scale(a_l, 1.0 / cfg->mass_kg, st->accel_prev);
+    gnc_q_rotate(q_conj, in->applied_force_body_n, f_l);
+    gnc_v3_scale(f_l, 1.0 / cfg->mass_kg, a_l);
 }
 
 void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
@@ -431,6 +437,8 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gnc_q_identity(out->q_e);
     st->counters.cycles++;
     const double t = in->t_s;
+    double accel_applied[3];
+    applied_accel(cfg, st, in, accel_applied);
     bool bad = validate_attitude(cfg, st, in);
     const bool att_ok = recent(st->have_att, st->t_att_s, t, cfg->att_hold_s) &&
                         recent(st->have_rate, st->t_rate_s, t, cfg->att_hold_s);
@@ -442,7 +450,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gnc_nav_output_t nav;
     ni.t_s = t;
     ni.meas = in->rel;
-    gnc_v3_copy(st->accel_prev, ni.accel_applied_mps2);
+    gnc_v3_copy(accel_applied, ni.accel_applied_mps2);
     ni.ephem = eph_ok ? &st->ephem : NULL;
     ni.suite_change_allowed = (st->mode_prev == (uint8_t)GNC_MODE_HOLD) || (st->mode_prev == (uint8_t)GNC_MODE_FINAL);
     gnc_nav_update(&cfg->nav, &st->nav, &ni, &nav);
@@ -499,6 +507,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gnc_q_rotate(st->q_c_l, w_l_i, w_l_c);
     gnc_v3_sub(st->w_c_i, w_l_c, w_c_l);
     const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action == GNC_SAFE_RETREAT);
+    st->berthed = false;  // declared only in FINAL, with this cycle's SDRE inputs (berth_conditions)
     if ((mo.mode == GNC_MODE_FINAL) && nav_ok && att_ok) {
         run_sdre(cfg, st, &nav, eph_ok, &est, berth_l, w_c_l, out);
         out->att_ref = (uint8_t)GNC_ATT_REF_RELATIVE;
@@ -509,7 +518,6 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     } else {
         gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);  // INIT, SAFE stop, BERTHED, FINAL without inputs
         st->berth_dwell = 0U;
-        st->guid_prev.berthed = false;  // no contact is declared without this cycle's SDRE inputs
     }
     finish(cfg, st, att_ok, out);
 

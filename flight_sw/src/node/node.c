@@ -160,6 +160,9 @@ static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, gnc_mission_output_t
     if (node->mission_ok) {
         gnc_mission_input_t in;
         mission_input(m, &in);
+        // The force the previous cycle's on-times really make (zero before the first cycle).
+        gnc_v3_copy(node->realised_force_n, in.applied_force_body_n);
+        in.applied_force_valid = node->counters.cycles != 0U;
         gnc_mission_update(&node->cfg.mission, &node->mission, &in, mo);
         node->counters.attitude_invalid += mo->thrust_inhibited ? 1U : 0U;
     } else {
@@ -220,12 +223,10 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     gnc_alloc_output_t alloc;
     (void)gnc_alloc_run_carry(node->table, &node->cfg.alloc, wrench, &node->carry, &alloc);
     memcpy(o->on_ticks, alloc.on_ticks, sizeof o->on_ticks);
-    // The navigation must propagate with what the thrusters will do, not with what was asked.
+    // The navigation must propagate with what the thrusters will do, not with what was asked: the
+    // next cycle's mission input.
     gnc_alloc_realised(gnc_alloc_flight_geometry(), alloc.on_ticks, node->cfg.alloc.pwm_period_s,
                        node->realised_force_n, node->realised_torque_nm);
-    if (node->mission_ok) {
-        gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
-    }
     o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;
@@ -256,7 +257,6 @@ bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC
     }
     gnc_alloc_realised(gnc_alloc_flight_geometry(), on_ticks, period, node->realised_force_n,
                        node->realised_torque_nm);
-    gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
     node->counters.applied_overrides++;
     return true;
 }

@@ -12,6 +12,7 @@ import pytest
 
 from ground_sim.tables import cgen
 from ground_sim.tables.generate import GLS_PATH, LUT_PATH, XFER_PATH, generate_all, repo_root
+from ground_sim.tables.icd_choices import CHOICES_PATH
 from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
 
 ROOT = repo_root(Path(__file__).parent)
@@ -40,7 +41,7 @@ def regenerated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_generated_files_have_not_drifted(regenerated: dict[str, Path]) -> None:
-    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH}
+    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH, CHOICES_PATH}
     for rel, path in regenerated.items():
         assert path.read_bytes() == (ROOT / rel).read_bytes(), f"{rel} drifted: run `ground-sim tables generate`"
 
@@ -51,6 +52,15 @@ def test_provenance_sha256_covers_the_data(rel: str) -> None:
     sha = re.search(r"sha256=([0-9a-f]{64})\"", text)
     assert sha is not None
     assert cgen.digest(cgen.split_data(text)) == sha.group(1)
+    assert "generator=ground_sim.tables" in text and "inputs={" in text
+
+
+@pytest.mark.parametrize("rel", [CHOICES_PATH])
+def test_generated_header_provenance_covers_the_data(rel: str) -> None:
+    text = (ROOT / rel).read_text()
+    sha = re.search(r"sha256=([0-9a-f]{64})\"", text)
+    assert sha is not None
+    assert cgen.digest(cgen.split_header_data(text)) == sha.group(1)
     assert "generator=ground_sim.tables" in text and "inputs={" in text
 
 

@@ -60,7 +60,8 @@ typedef struct {
 typedef enum {
     GNC_ATT_REF_POINTING = 0,   ///< Camera axis on the line of sight (eqs 39-41).
     GNC_ATT_REF_PROFILE = 1,    ///< User profile: q_ref = q_d/l, LVLH-fixed.
-    GNC_ATT_REF_RELATIVE = 2    ///< User relative attitude: q_ref = q_d/t, with q_t/l and w_t/l.
+    GNC_ATT_REF_RELATIVE = 2,   ///< User relative attitude: q_ref = q_d/t, with q_t/l and w_t/l.
+    GNC_ATT_REF_COUNT = 3       ///< Number of references (GNC_STATUS.att_ref; checked in io/icd_checks.c).
 } gnc_attitude_ref_t;
 
 /// State carried between cycles. All-zero is not valid: use `gnc_attitude_reset`.

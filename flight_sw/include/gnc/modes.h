@@ -2,7 +2,8 @@
 /// GNC mode manager: the state machine of the rendezvous (docs/gnc.md draws it).
 ///
 /// Modes, reasons and ground commands carry the ICD's values (icd/gnc_icd.dbc: GNC_STATUS.mode,
-/// GNC_STATUS.reason, GND_CMD.command). The manager is pure logic: it sees this cycle's ground
+/// GNC_STATUS.reason, GND_CMD.command); io/icd_checks.c fails the build if a value or the number of
+/// values differs from the generated codec's. The manager is pure logic: it sees this cycle's ground
 /// command and the health and progress flags the other modules raised, and decides the mode. It
 /// never computes a command itself.
 ///
@@ -50,7 +51,8 @@ typedef enum {
     GNC_MODE_FINAL = 4,
     GNC_MODE_SAFE = 5,
     GNC_MODE_BERTHED = 6,
-    GNC_MODE_ATTITUDE = 7  ///< the node's attitude-only mode; never chosen by this manager
+    GNC_MODE_ATTITUDE = 7, ///< the node's attitude-only mode; never chosen by this manager
+    GNC_MODE_COUNT = 8     ///< number of modes (the ICD's choices; checked in io/icd_checks.c)
 } gnc_mode_t;
 
 /// GNC_STATUS.reason: why the last SAFE transition happened.
@@ -60,7 +62,8 @@ typedef enum {
     GNC_REASON_SENSOR_LOSS = 2,
     GNC_REASON_SOLVER = 3,
     GNC_REASON_GROUND_ABORT = 4,
-    GNC_REASON_BAD_INPUT = 5
+    GNC_REASON_BAD_INPUT = 5,
+    GNC_REASON_COUNT = 6      ///< number of reasons (the ICD's choices; checked in io/icd_checks.c)
 } gnc_reason_t;
 
 /// GND_CMD.command.
@@ -68,7 +71,8 @@ typedef enum {
     GNC_CMD_NONE = 0,
     GNC_CMD_GO = 1,
     GNC_CMD_HOLD = 2,
-    GNC_CMD_ABORT = 3
+    GNC_CMD_ABORT = 3,
+    GNC_CMD_COUNT = 4  ///< number of commands (the ICD's choices; checked in io/icd_checks.c)
 } gnc_cmd_t;
 
 /// What the guidance holds on in HOLD.
@@ -130,7 +134,7 @@ typedef struct {
 /// Counters since gnc_modes_reset().
 typedef struct {
     uint32_t transitions;
-    uint32_t safe_entries[6];     ///< by gnc_reason_t
+    uint32_t safe_entries[GNC_REASON_COUNT];  ///< by gnc_reason_t
     uint32_t commands_accepted;
     uint32_t commands_rejected;
     uint32_t commands_repeated;   ///< same sequence number again (ignored)

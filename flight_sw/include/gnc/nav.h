@@ -99,12 +99,13 @@ typedef enum {
     GNC_NAV_REJ_COUNT = 6
 } gnc_nav_reject_t;
 
-/// Filter status after a cycle.
+/// Filter status after a cycle; values are the ICD's (GNC_TLM_NAV_Z.nav_status).
 typedef enum {
     GNC_NAV_UNINIT = 0,   ///< no position accepted yet: no estimate
     GNC_NAV_UPDATED = 1,  ///< a position measurement was fused this cycle
     GNC_NAV_PREDICT = 2,  ///< prediction only this cycle (estimate still usable)
-    GNC_NAV_STALE = 3     ///< no position fused for more than stale_s: estimate not trusted
+    GNC_NAV_STALE = 3,    ///< no position fused for more than stale_s: estimate not trusted
+    GNC_NAV_STATUS_COUNT = 4  ///< number of states (GNC_TLM_NAV_Z.nav_status; checked in io/icd_checks.c)
 } gnc_nav_status_t;
 
 /// Measurements of one cycle (decoded and E2E-checked frames). SI, LVLH.

@@ -69,7 +69,8 @@ typedef enum {
     GNC_TGT_ATT_INVALID = 0,     ///< Never started or coasted too long: do not use.
     GNC_TGT_ATT_UPDATED = 1,     ///< Measurement accepted this cycle.
     GNC_TGT_ATT_PREDICT = 2,     ///< Coasting on the model (no measurement this cycle).
-    GNC_TGT_ATT_REJECTED = 3     ///< A measurement was rejected this cycle (coasting).
+    GNC_TGT_ATT_REJECTED = 3,    ///< A measurement was rejected this cycle (coasting).
+    GNC_TGT_ATT_COUNT = 4        ///< Number of states (GNC_STATUS.tgt_att; checked in io/icd_checks.c).
 } gnc_target_att_status_t;
 
 /// Outputs of one cycle.

@@ -1,10 +1,11 @@
 // The flight allocation table: a view of the generated look-up table (flight_sw/tables/thruster_lut.h).
 #include "gnc/alloc.h"
+#include "gnc/gnc_assert.h"
 #include "thruster_lut.h"
 
-// The generated table must have the shape this module allocates for (compile-time check).
-typedef char lut_thrusters_match[(GNC_THRUSTER_COUNT == GNC_ALLOC_THRUSTERS) ? 1 : -1];
-typedef char lut_axes_match[(GNC_ALLOC_AXES == GNC_ALLOC_DOF) ? 1 : -1];
+// The generated table must have the shape this module allocates for.
+GNC_STATIC_ASSERT(GNC_THRUSTER_COUNT == GNC_ALLOC_THRUSTERS, lut_thruster_count_differs_from_GNC_ALLOC_THRUSTERS);
+GNC_STATIC_ASSERT(GNC_ALLOC_AXES == GNC_ALLOC_DOF, lut_axes_differ_from_GNC_ALLOC_DOF);
 
 static const gnc_alloc_table_t flight_table = {gnc_thruster_lut_pos, gnc_thruster_lut_neg};
 

@@ -10,6 +10,10 @@ Every generated ``.c`` file has the same shape::
 ``sha256`` is the digest of the data definitions text (everything after the provenance line), so a reader
 can check a file on its own; the drift test regenerates the file and compares it byte for byte. Doubles are
 printed with ``%.17g`` (exact round trip), never NaN or infinite. Nothing time- or host-dependent is written.
+
+Constants that C needs at compile time (array sizes, static initialisers) are emitted as a generated header
+instead (:func:`emit_header`): the same comment, the provenance as a string macro, then the ``#define`` lines
+under the same data mark, inside an include guard.
 """
 
 from __future__ import annotations
@@ -108,3 +112,28 @@ def struct_fields(fields: Sequence[tuple[str, str]], indent: str = "    ") -> st
 
 def join_defs(defs: Iterable[str]) -> str:
     return "\n".join(defs) + "\n"
+
+
+def emit_header(*, title: str, guard: str, provenance_macro: str, generator: str, inputs: Mapping[str, Any],
+                data_text: str, regenerate_hint: str, doc: str = "") -> str:
+    """Assemble one generated C header of ``#define`` constants (``data_text``; it must end with a newline)."""
+    sha = digest(data_text)
+    prov = f"generator={generator} {GENERATOR_VERSION}; inputs={canonical_inputs(inputs)}; sha256={sha}"
+    doc_lines = "".join(f" * {ln}".rstrip() + "\n" for ln in doc.splitlines()) if doc else ""
+    head = (f"/* {title}\n"
+            f" * GENERATED FILE - do not edit. Regenerate with: {regenerate_hint}\n"
+            f"{doc_lines}"
+            f" * Generator: {generator} {GENERATOR_VERSION}; data sha256: {sha}\n"
+            f" */\n")
+    return (head + f"#ifndef {guard}\n#define {guard}\n\n"
+            + f"#define {provenance_macro} \\\n    {c_string(prov)}\n\n"
+            + PROVENANCE_MARK + data_text + f"\n#endif /* {guard} */\n")
+
+
+def split_header_data(text: str) -> str:
+    """The data part of a generated header (between the data mark and the closing include guard)."""
+    data = split_data(text)
+    end = data.rfind("\n#endif")
+    if end < 0:
+        raise ValueError("not a generated header (no closing include guard)")
+    return data[:end]

@@ -3,7 +3,8 @@
 ``generate_all()`` returns {repository-relative path: file text} for every generated table; the CLI writes
 them (``ground-sim tables generate``) or compares them with the committed files (``--check``), and the
 drift test does the same into a temporary directory. Formats are the hand-written headers in
-flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h).
+flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h); the ICD's choice counts
+(icd/c/gnc_icd_choices.h) are a generated header of their own.
 """
 
 from __future__ import annotations
@@ -121,7 +122,17 @@ def generate_mission(scenario: str | None = None) -> dict[str, str]:
     return mission.generate_c(scenario)
 
 
-GENERATORS: dict[str, Callable[[], dict[str, str]]] = {"lut": generate_lut, "mission": generate_mission}
+def generate_icd_choices(dbc: str | None = None) -> dict[str, str]:
+    """The ICD's choice counts (default: the repository's DBC, ``ground_sim.icd.default_dbc_path``)."""
+    from ground_sim.icd import default_dbc_path
+    from ground_sim.tables.icd_choices import CHOICES_PATH, choices_header
+
+    path = Path(dbc) if dbc else default_dbc_path()
+    return {CHOICES_PATH: choices_header(path, "icd/gnc_icd.dbc" if dbc is None else path.name)}
+
+
+GENERATORS: dict[str, Callable[[], dict[str, str]]] = {"lut": generate_lut, "mission": generate_mission,
+                                                      "icd": generate_icd_choices}
 
 
 def generate_all() -> dict[str, str]:

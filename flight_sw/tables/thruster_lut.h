@@ -17,8 +17,10 @@
 #ifndef GNC_THRUSTER_LUT_H
 #define GNC_THRUSTER_LUT_H
 
-/// Number of reaction-control thrusters ([B21] §5.2: 16 x 10 N).
-#define GNC_THRUSTER_COUNT 16
+#include "vehicle_params.h"
+
+/// Number of reaction-control thrusters ([B21] §5.2: 16 x 10 N), the vehicle file's (vehicle_params.h).
+#define GNC_THRUSTER_COUNT GNC_VEHICLE_THRUSTER_COUNT
 /// Number of allocated wrench axes: Fx, Fy, Fz (N), Nx, Ny, Nz (N*m), in this order.
 #define GNC_ALLOC_AXES 6
 

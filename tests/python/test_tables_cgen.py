@@ -13,6 +13,7 @@ import pytest
 from ground_sim.tables import cgen
 from ground_sim.tables.generate import GLS_PATH, LUT_PATH, XFER_PATH, generate_all, repo_root
 from ground_sim.tables.icd_choices import CHOICES_PATH
+from ground_sim.tables.vehicle_params import VEHICLE_PATH
 from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
 
 ROOT = repo_root(Path(__file__).parent)
@@ -41,7 +42,7 @@ def regenerated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_generated_files_have_not_drifted(regenerated: dict[str, Path]) -> None:
-    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH, CHOICES_PATH}
+    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH, CHOICES_PATH, VEHICLE_PATH}
     for rel, path in regenerated.items():
         assert path.read_bytes() == (ROOT / rel).read_bytes(), f"{rel} drifted: run `ground-sim tables generate`"
 
@@ -55,7 +56,7 @@ def test_provenance_sha256_covers_the_data(rel: str) -> None:
     assert "generator=ground_sim.tables" in text and "inputs={" in text
 
 
-@pytest.mark.parametrize("rel", [CHOICES_PATH])
+@pytest.mark.parametrize("rel", [CHOICES_PATH, VEHICLE_PATH])
 def test_generated_header_provenance_covers_the_data(rel: str) -> None:
     text = (ROOT / rel).read_text()
     sha = re.search(r"sha256=([0-9a-f]{64})\"", text)
@@ -69,7 +70,7 @@ HARNESS = r"""
 #include "thruster_lut.h"
 int main(void)
 {
-    int i, j;
+    unsigned i, j;
     printf("sizeof %lu\n", (unsigned long)(sizeof gnc_thruster_lut_pos + sizeof gnc_thruster_lut_neg
         + sizeof gnc_thruster_position_m + sizeof gnc_thruster_direction + sizeof gnc_thruster_force_n));
     printf("F %.17g\n", gnc_thruster_force_n);

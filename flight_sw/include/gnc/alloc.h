@@ -28,7 +28,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define GNC_ALLOC_THRUSTERS 16U  ///< Thrusters on the chaser.
+#include "vehicle_params.h"
+
+#define GNC_ALLOC_THRUSTERS GNC_VEHICLE_THRUSTER_COUNT  ///< Thrusters on the chaser (the vehicle file).
 #define GNC_ALLOC_DOF 6U         ///< Demand axes Fx, Fy, Fz [N], Nx, Ny, Nz [N.m].
 #define GNC_ALLOC_TICK_S 0.000125  ///< On-time resolution of the ICD [s].
 

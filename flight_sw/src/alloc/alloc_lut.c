@@ -15,7 +15,8 @@ const gnc_alloc_table_t *gnc_alloc_flight_table(void)
 }
 
 static const gnc_alloc_geometry_t flight_geometry = {gnc_thruster_position_m, gnc_thruster_direction,
-                                                     &gnc_thruster_force_n, 5.0, 50.0};
+                                                     &gnc_thruster_force_n, GNC_VEHICLE_THRUSTER_EFF_C1,
+                                                     GNC_VEHICLE_THRUSTER_EFF_C2};
 
 const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void)
 {

@@ -8,6 +8,7 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 static const double POLE_RAD_S = 0.3;
 static const double INTEGRAL_FRACTION = 0.3;
@@ -31,8 +32,8 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->min_range_m = 1.0;
     cfg->singular_eps = 1e-9;
     cfg->dt_s = dt_s;
-    cfg->far_range_m = 10000.0;
-    cfg->close_range_m = 1000.0;
+    cfg->far_range_m = GNC_VEHICLE_ISL_MIN_RANGE_M;    // the sensor bands ([B21] 5.1): ISL + NAC above,
+    cfg->close_range_m = GNC_VEHICLE_WAC_MAX_RANGE_M;  // WAC below
     cfg->ref_hysteresis_m = 100.0;
     cfg->deadband_rad = 0.25 * DEG;
     cfg->deadband_relative_rad = 1.0 * DEG;

@@ -7,6 +7,7 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 static const double PI = 3.14159265358979323846;
 
@@ -14,7 +15,7 @@ gnc_target_att_config_t gnc_target_att_config_default(double dt_s)
 {
     gnc_target_att_config_t c;
     c.dt_s = dt_s;
-    c.meas_sigma_rad = (5.0 / 3.0) * PI / 180.0;
+    c.meas_sigma_rad = (GNC_VEHICLE_WAC_ATTITUDE_MAX_DEG / 3.0) * PI / 180.0;  // the WAC's 5 deg bound as 3 sigma
     c.accel_psd = 1e-9;
     c.init_rate_sigma_radps = 0.002;
     c.gate_sigma = 4.0;

@@ -7,6 +7,7 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 #define LATE_START_S 60.0
 
@@ -42,7 +43,10 @@ gnc_guid_config_t gnc_guid_config_default(void)
     // arrival error of ~|Phi_rv| dv (~1e5 s on the 40 h leg), so 3 mm/s keeps HP0->HP1 inside its 5 %.
     c.depart_sigma_vel_mps = 0.003;
     c.gls_dv_deadband_mps = 1.0e-4;
-    gnc_v3_set(c.berth_rho_m, -2.9, 0.0, 0.0);
+    // Ports together with the chaser axes along the target's: rho = r_pt - r_pc (-2.9 m on x).
+    gnc_v3_set(c.berth_rho_m, GNC_VEHICLE_TARGET_PORT_X_M - GNC_VEHICLE_CHASER_PORT_X_M,
+               GNC_VEHICLE_TARGET_PORT_Y_M - GNC_VEHICLE_CHASER_PORT_Y_M,
+               GNC_VEHICLE_TARGET_PORT_Z_M - GNC_VEHICLE_CHASER_PORT_Z_M);
     // Half the [B21] capture criteria (0.10 m, 0.01 m/s): contact is declared on the estimate, so the
     // truth keeps a margin for the navigation error.
     c.berth_pos_tol_m = 0.05;

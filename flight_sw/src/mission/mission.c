@@ -8,6 +8,7 @@
 #include "gnc/mat.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 void gnc_mission_config_default(gnc_mission_config_t *cfg)
 {
@@ -22,7 +23,7 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->guid = gnc_guid_config_default();
     cfg->modes = gnc_modes_config_default();
     cfg->sdre = sdre_config_default();
-    cfg->mass_kg = 1000.0;
+    cfg->mass_kg = GNC_VEHICLE_MASS_KG;
     cfg->force_max_n = 30.0;
     cfg->torque_max_nm = 30.0;
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "gnc/gnc_assert.h"
+#include "vehicle_params.h"
 
 gnc_modes_config_t gnc_modes_config_default(void)
 {
@@ -13,7 +14,8 @@ gnc_modes_config_t gnc_modes_config_default(void)
     c.sensor_loss_s = 5.0;  // after the filter's own 10 s to STALE: SAFE 15 s after the last fused position
     c.bad_input_cycles = 6U;
     c.cone_cycles = 4U;
-    c.keepout_m = 5.0;  // target half-length 2.5 m + chaser radius 1.5 m + 1 m
+    // target half-length + chaser radius + 1 m (5 m)
+    c.keepout_m = (0.5 * GNC_VEHICLE_TARGET_LENGTH_M) + GNC_VEHICLE_CHASER_RADIUS_M + 1.0;
     c.retreat_margin_m = 1.0;
     c.retreat_max_range_m = 2500.0;
     c.auto_sequence = true;

@@ -6,6 +6,7 @@
 
 #include "gnc/gnc_assert.h"
 #include "gnc/mat.h"
+#include "vehicle_params.h"
 
 #define NX GNC_NAV_NX
 
@@ -23,7 +24,7 @@ static void suite_set(gnc_nav_suite_config_t *s, double rmin, double rmax, doubl
     s->pos_frac = frac;
     s->pos_quad_per_m = quad;
     s->vel_floor_mps = 1e-4;
-    s->vel_per_s = 0.01 * 1.7320508075688772;  // |position error| (3 axes) x 0.01/s, eq 23
+    s->vel_per_s = GNC_VEHICLE_VELOCITY_NOISE_SIGMA_PER_S * 1.7320508075688772;  // |position error| (3 axes), eq 23
 }
 
 gnc_nav_config_t gnc_nav_config_default(void)
@@ -31,12 +32,16 @@ gnc_nav_config_t gnc_nav_config_default(void)
     gnc_nav_config_t c;
     (void)memset(&c, 0, sizeof(c));
     suite_set(&c.suite[GNC_SUITE_NONE], 0.0, 0.0, 1.0, 0.0, 0.0);
-    // ISL: 3 % R along the line of sight, NAC lateral 100 % of the 5 m target.
-    suite_set(&c.suite[GNC_SUITE_ISL], 1000.0, 120000.0, 5.0, 0.03, 0.0);
-    // NAC: eq 20 range error 0.5 ang_px/(2 alpha1) R ~ 5e-6 R^2 (uniform: /sqrt 3), lateral +-5 m.
-    suite_set(&c.suite[GNC_SUITE_NAC], 50.0, 25000.0, 5.0, 0.0, 5.0e-6 / 1.7320508075688772);
-    // WAC: 2 % R range, 0.2 % R lateral.
-    suite_set(&c.suite[GNC_SUITE_WAC], 1.0, 3000.0, 0.005, 0.02, 0.0);
+    // NAC lateral error: a fraction of the target's size (100 % of 5 m).
+    const double nac_lateral_m = GNC_VEHICLE_FAR_LATERAL_FRAC_OF_SIZE * GNC_VEHICLE_TARGET_LENGTH_M;
+    // ISL: 3 % R along the line of sight, NAC lateral.
+    suite_set(&c.suite[GNC_SUITE_ISL], 1000.0, 120000.0, nac_lateral_m, GNC_VEHICLE_ISL_RANGE_SIGMA_FRAC, 0.0);
+    // NAC: eq 20 range error 0.5 ang_px/(2 alpha1) R with alpha1 = L/(2R): 0.5 ang_px/L R^2 = 5e-6 R^2
+    // (uniform: /sqrt 3), lateral as above.
+    suite_set(&c.suite[GNC_SUITE_NAC], 50.0, 25000.0, nac_lateral_m, 0.0,
+              (0.5 * GNC_VEHICLE_ANG_PX_RAD / GNC_VEHICLE_TARGET_LENGTH_M) / 1.7320508075688772);
+    // WAC: 2 % R range (its 0.2 % R lateral is inside that).
+    suite_set(&c.suite[GNC_SUITE_WAC], 1.0, 3000.0, 0.005, GNC_VEHICLE_WAC_RANGE_SIGMA_FRAC, 0.0);
     const double gm = NAV_N_RADPS * NAV_N_RADPS * NAV_A_M * NAV_A_M * NAV_A_M;
     c.gm_moon_m3s2 = NAV_MU * gm;
     c.gm_earth_m3s2 = (1.0 - NAV_MU) * gm;

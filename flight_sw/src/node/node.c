@@ -8,15 +8,16 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 #ifndef GNC_NODE_ARENA_BYTES
 #define GNC_NODE_ARENA_BYTES (128U * 1024U)  ///< Two live nodes (42.5 kB each, 54 kB peak at init) + fallback margin.
 #endif
 
 static const double PWM_PERIOD_S = 0.5;
-// The valves' minimum on-time (vehicle data: 10 ms). Shorter commands would be dropped by the
-// valve drive itself, so the allocation must never plan them (its carry defers them instead).
-static const double MIN_ON_TIME_S = 0.010;
+// The valves' minimum on-time (the vehicle file). Shorter commands would be dropped by the valve
+// drive itself, so the allocation must never plan them (its carry defers them instead).
+static const double MIN_ON_TIME_S = GNC_VEHICLE_THRUSTER_MIN_ON_S;
 static const uint32_t NODE_MAGIC = 0x4E4F4445U;  // "NODE"
 static const uint32_t SDRE_ITER_MAX = 15U;       // GNC_STATUS.sdre_iter is 4 bits (ICD: saturates)
 

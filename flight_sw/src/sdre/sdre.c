@@ -8,6 +8,7 @@
 #include "gnc/mat.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 #define NX SDRE_NX
 #define NU SDRE_NU
@@ -30,12 +31,12 @@ sdre_config_t sdre_config_default(void)
         c.r_diag[i] = 1.0 / (0.02 * 0.02);                // 0.02 m/s^2
         c.r_diag[3U + i] = 1.0;                           // 1 N m
     }
-    c.inertia_kgm2[0] = 1100.0;  // seed notes G8: 1e3 diag(1.1, 0.6, 0.6)
-    c.inertia_kgm2[1] = 600.0;
-    c.inertia_kgm2[2] = 600.0;
+    c.inertia_kgm2[0] = GNC_VEHICLE_INERTIA_X_KGM2;  // the vehicle file (seed notes G8)
+    c.inertia_kgm2[1] = GNC_VEHICLE_INERTIA_Y_KGM2;
+    c.inertia_kgm2[2] = GNC_VEHICLE_INERTIA_Z_KGM2;
     c.gm_moon_m3s2 = 4.9028e12;
     c.gm_earth_m3s2 = 3.986004418e14;
-    c.cone_half_angle_rad = 25.0 * deg;
+    c.cone_half_angle_rad = GNC_VEHICLE_CONE_HALF_ANGLE_DEG * deg;
     c.cone_w0 = 100.0;
     c.cone_d_ref_m = 10.0;
     c.cone_min_range_m = 0.5;

@@ -4,7 +4,8 @@
 them (``ground-sim tables generate``) or compares them with the committed files (``--check``), and the
 drift test does the same into a temporary directory. Formats are the hand-written headers in
 flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h); the ICD's choice counts
-(icd/c/gnc_icd_choices.h) are a generated header of their own.
+(icd/c/gnc_icd_choices.h) and the vehicle's physical constants (flight_sw/tables/vehicle_params.h)
+are generated headers of their own.
 """
 
 from __future__ import annotations
@@ -131,8 +132,16 @@ def generate_icd_choices(dbc: str | None = None) -> dict[str, str]:
     return {CHOICES_PATH: choices_header(path, "icd/gnc_icd.dbc" if dbc is None else path.name)}
 
 
+def generate_vehicle_params(vehicle: str | None = None) -> dict[str, str]:
+    """The flight's physical constants from the vehicle file (default: the packaged one)."""
+    from ground_sim.tables.vehicle_params import VEHICLE_PATH, vehicle_params_header
+
+    return {VEHICLE_PATH: vehicle_params_header(vehicle)}
+
+
 GENERATORS: dict[str, Callable[[], dict[str, str]]] = {"lut": generate_lut, "mission": generate_mission,
-                                                      "icd": generate_icd_choices}
+                                                      "icd": generate_icd_choices,
+                                                      "vehicle": generate_vehicle_params}
 
 
 def generate_all() -> dict[str, str]:

@@ -1,8 +1,7 @@
 // Unit tests: the node at another control (= PWM) period (gnc_node_default_config_period), as
 // gnc_flight --period and SIL use it for the 1 Hz runs of issue 7. The range is enforced, every
 // period-dependent field follows the period, 0.5 s reproduces the default configuration, a 1 s node
-// flies on-times up to the full second with every duty in [0, 1], and the SIL allocation
-// experiment's override of the applied on-times (gnc_node_set_applied_on_times) reaches the node.
+// flies on-times up to the full second with every duty in [0, 1].
 #include <math.h>
 #include <string.h>
 
@@ -167,47 +166,10 @@ static void test_one_second_node_flies_full_second_pulses(void)
     CHECK(c.cycles == 20U && c.missing_ticks == 0U && c.extra_ticks == 0U && c.rej_stale == 0U);
 }
 
-// The SIL experiment's override: before the first cycle and past the period it is refused; an
-// accepted one replaces the realised wrench by that of the given on-times and is counted.
-static void test_applied_on_times_override(void)
-{
-    gnc_node_t *node = period_node(0U);
-    static gnc_node_config_t cfg;
-    CHECK(gnc_node_default_config_period(&cfg, 1.0));
-    CHECK(gnc_node_init(node, &cfg));
-    uint16_t ticks[GNC_ALLOC_THRUSTERS];
-    memset(ticks, 0, sizeof ticks);
-    CHECK(!gnc_node_set_applied_on_times(node, ticks));  // no cycle yet
-    ground_tx_t g;
-    memset(&g, 0, sizeof g);
-    (void)fly(node, &g, 0U, 1.0, 3U);
-    ticks[0] = (uint16_t)(TICKS_PER_S + 1U);  // longer than the 1 s period
-    CHECK(!gnc_node_set_applied_on_times(node, ticks));
-    gnc_node_counters_t c;
-    gnc_node_get_counters(node, &c);
-    CHECK(c.applied_overrides == 0U);
-    ticks[0] = (uint16_t)TICKS_PER_S;  // thruster 0 through the whole period
-    ticks[5] = 400U;                   // thruster 5 for 50 ms
-    CHECK(gnc_node_set_applied_on_times(node, ticks));
-    double f[3];
-    double t[3];
-    gnc_alloc_realised(gnc_alloc_flight_geometry(), ticks, 1.0, f, t);
-    for (unsigned i = 0U; i < 3U; i++) {
-        CHECK(node->realised_force_n[i] == f[i] && node->realised_torque_nm[i] == t[i]);
-    }
-    CHECK(fabs(f[0]) + fabs(f[1]) + fabs(f[2]) > 9.0);  // a full second of one 10 N thruster
-    gnc_node_get_counters(node, &c);
-    CHECK(c.applied_overrides == 1U);
-    (void)fly(node, &g, 3U, 1.0, 2U);  // the node keeps running normally after an override
-    gnc_node_get_counters(node, &c);
-    CHECK(c.cycles == 5U && c.applied_overrides == 1U && c.rej_counter == 0U && c.rej_stale == 0U);
-}
-
 void suite_node_period(void)
 {
     (void)ground_cmd;  // ground_frames.h helper these tests do not need (no ground command here)
     RUN_TEST(test_period_range_is_enforced);
     RUN_TEST(test_every_period_field_follows);
     RUN_TEST(test_one_second_node_flies_full_second_pulses);
-    RUN_TEST(test_applied_on_times_override);
 }

@@ -91,7 +91,6 @@ typedef struct {
     uint32_t eph_repeats;       ///< Complete sets repeating the previous set id (not used again).
     uint32_t commands;          ///< GND_CMD frames accepted.
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
-    uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
 } gnc_node_counters_t;
 
 /// The node. Set up by gnc_node_init; touch only through the functions below.
@@ -168,16 +167,6 @@ void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t de
 
 /// The allocation config the node runs with (PWM period = control period, minimum on-time).
 const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);
-
-/// SIL allocation experiment only (ground_sim `--alloc optimal`): the ground replaced the on-times
-/// of the latest cycle by its own (e.g. a per-cycle LP). Call after gnc_node_cycle and before the
-/// next receive/cycle: the node recomputes the realised body force and torque from `on_ticks`
-/// (gnc_alloc_realised, in GNC_ALLOC_TICK_S), which the next cycle's navigation step is
-/// given as its applied force, so the filter propagates with what the truth really gets. The
-/// frames already sent (GNC_THR_*) and the LUT's sub-minimum carry are not changed. Returns false
-/// (nothing changed) before the first cycle, without a mission, or if an on-time exceeds the PWM
-/// period; counted in `applied_overrides` when accepted. Never called by the flight process.
-bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS]);
 
 /// Copies the counters.
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out);

@@ -243,25 +243,6 @@ const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node)
     return &node->cfg.alloc;
 }
 
-bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS])
-{
-    GNC_ASSERT((node != NULL) && (on_ticks != NULL));
-    if (!node->mission_ok || (node->counters.cycles == 0U)) {
-        return false;
-    }
-    const double period = node->cfg.alloc.pwm_period_s;
-    const double max_ticks = floor((period / GNC_ALLOC_TICK_S) + 1e-9);
-    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
-        if ((double)on_ticks[j] > max_ticks) {
-            return false;
-        }
-    }
-    gnc_alloc_realised(gnc_alloc_flight_geometry(), on_ticks, period, node->realised_force_n,
-                       node->realised_torque_nm);
-    node->counters.applied_overrides++;
-    return true;
-}
-
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
 {
     GNC_ASSERT((node != NULL) && (out != NULL));

@@ -28,10 +28,10 @@ def test_unfinished_run_has_no_summary_and_no_final_folder(tmp_path: Path) -> No
     assert not (tmp_path / "run.partial" / "summary.json").exists()
 
 
-def test_finish_moves_into_place_and_replaces_an_old_run(tmp_path: Path) -> None:
+def test_finish_moves_into_place_and_replaces_an_old_run_with_force(tmp_path: Path) -> None:
     out = tmp_path / "run"
     for outcome in ("failed", "completed"):
-        rd = RunDir(out)
+        rd = RunDir(out, force=True)
         rd.finish(_summary(outcome))
     assert (out / "summary.json").read_text().count('"completed"') == 1
     assert not (tmp_path / "run.partial").exists() and not (tmp_path / "run.old").exists()

@@ -14,6 +14,9 @@ name: t
 seed: 1
 duration_s: 10
 control_period_s: 0.5
+truth:
+  target: {mean_anomaly_deg: 180.0}
+  chaser: {rho_m: [-900.3, -1909.7, 477.7]}
 success: {kind: attitude, att_err_deg: 0.5}
 """
 

@@ -24,6 +24,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from ground_sim.counters import WrappedCounters
 from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
@@ -136,6 +137,7 @@ class Runner:
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
         self.result = LoopResult()
         self.actuation = actuation
+        self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
@@ -172,6 +174,7 @@ class Runner:
             self.result.last_status = st
         if out.flight_rejects is not None:
             self.result.flight_rejects = out.flight_rejects
+            self.flight_reject_totals.update(out.flight_rejects)
 
     def run(self) -> LoopResult:
         r = self.result

@@ -1,9 +1,10 @@
-"""Scenario files: run-level fields, validated, and the physics sections passed on.
+"""Scenario files: the whole file validated at load, then the run-level fields as a ``Scenario``.
 
-A scenario is a YAML mapping. This module validates the run-level fields
-(name, seed, duration, control period, success criteria); the ``truth``,
-``sensors`` and ``thrusters`` sections are validated by the physics loaders
-in ``ground_sim.vehicle`` with the same dotted-path error messages.
+A scenario is a YAML mapping. ``load`` reads it safely (size, nesting, duplicate keys), validates every
+section against the typed models of ``ground_sim.scenario_model`` (the vehicle file it names included),
+then builds the physics configuration once, so that an error anywhere is reported, all errors at once and
+each naming its dotted path, before a run directory or a process exists. The simulator reads the
+``truth`` section through ``section()`` and the vehicle file through ``vehicle_path()``, as before.
 Scenarios shipped with the package live in ``ground_sim/scenarios/``.
 """
 
@@ -16,18 +17,20 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import pydantic
 import yaml
 
-from ground_sim import icd
+from ground_sim import scenario_model as model
 from ground_sim import validate as v
 
-TOP_FIELDS = ("name", "description", "seed", "duration_s", "control_period_s", "ideal", "vehicle",
-              "truth", "sensors", "thrusters", "flight", "commands", "success")
-START_MODES = ("init", "final")
-#: Control (= PWM) periods the flight node accepts (GNC_NODE_PERIOD_MIN_S / _MAX_S, flight_sw/include/gnc/node.h).
-PERIOD_MIN_S, PERIOD_MAX_S = 0.05, 1.0
-#: Ground commands a scenario may schedule: the ICD's GND_CMD.command values except NONE.
-COMMANDS = tuple(name for name in icd.COMMANDS if name != "NONE")
+START_MODES = model.START_MODES
+PERIOD_MIN_S, PERIOD_MAX_S = model.PERIOD_MIN_S, model.PERIOD_MAX_S
+COMMANDS = model.COMMANDS
+SUCCESS_KINDS = model.SUCCESS_KINDS
+#: Limits on what a scenario or vehicle file may be before it is parsed.
+MAX_FILE_BYTES = 1 << 20
+MAX_DEPTH = 16
+MAX_NODES = 100_000
 
 
 @dataclass(frozen=True)
@@ -36,7 +39,6 @@ class Command:
 
     t_s: float
     command: str
-SUCCESS_KINDS = ("attitude", "berthing")
 
 
 @dataclass(frozen=True)
@@ -65,6 +67,7 @@ class Scenario:
     commands: tuple[Command, ...]
     source: Path
     raw: dict[str, Any] = field(repr=False)
+    spec: model.ScenarioFile | None = field(default=None, repr=False, compare=False)
 
     @property
     def cycles(self) -> int:
@@ -72,10 +75,7 @@ class Scenario:
 
     def vehicle_path(self) -> Path:
         """The vehicle file: a packaged name (``vehicles/<name>.yaml``) or a path."""
-        p = Path(self.vehicle)
-        if p.suffix in (".yaml", ".yml"):
-            return p if p.is_absolute() else (self.source.parent / p)
-        return Path(str(resources.files("ground_sim") / "vehicles" / f"{self.vehicle}.yaml"))
+        return vehicle_file(self.vehicle, self.source)
 
     def section(self, name: str) -> dict[str, Any]:
         node = self.raw.get(name, {})
@@ -92,9 +92,11 @@ def available() -> list[str]:
 
 def resolve(name_or_path: str) -> Path:
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
+    if p.suffix in (".yaml", ".yml") or p.exists() or "/" in name_or_path:
         if not p.exists():
             raise v.ConfigError("scenario", f"file not found: {p}")
+        if not p.is_file():
+            raise v.ConfigError("scenario", f"{p} is not a file")
         return p
     q = scenario_dir() / f"{name_or_path}.yaml"
     if not q.exists():
@@ -102,89 +104,147 @@ def resolve(name_or_path: str) -> Path:
     return q
 
 
-def _success(node: Any) -> Success:
-    path = "scenario.success"
-    m = v.mapping(node, path)
-    v.reject_unknown(m, ("kind", "att_err_deg", "pos_err_m", "speed_mps", "rate_dps", "cone_range_m"), path)
-    return Success(
-        kind=v.choice(m, "kind", path, SUCCESS_KINDS),
-        att_err_deg=v.number(m, "att_err_deg", path, 0.5, lo=0.0, lo_open=True),
-        pos_err_m=v.number(m, "pos_err_m", path, 0.10, lo=0.0, lo_open=True),
-        speed_mps=v.number(m, "speed_mps", path, 0.01, lo=0.0, lo_open=True),
-        rate_dps=v.number(m, "rate_dps", path, 0.05, lo=0.0, lo_open=True),
-        cone_range_m=v.number(m, "cone_range_m", path, 0.0, lo=0.0),
+def _check_tree(node: yaml.Node, path: str, depth: int, count: list[int]) -> None:
+    """Duplicate keys, nesting depth and size of a composed YAML document, naming the dotted path."""
+    count[0] += 1
+    if count[0] > MAX_NODES:
+        raise v.ConfigError(path, f"too many YAML nodes (more than {MAX_NODES})")
+    if depth > MAX_DEPTH:
+        raise v.ConfigError(path, f"nested too deeply (more than {MAX_DEPTH} levels)")
+    if isinstance(node, yaml.MappingNode):
+        seen: set[str] = set()
+        for key, value in node.value:
+            if not isinstance(key, yaml.ScalarNode):
+                raise v.ConfigError(path, f"line {key.start_mark.line + 1}: a key must be a plain name")
+            if key.value in seen:
+                raise v.ConfigError(v.dotted(path, [key.value]),
+                                    f"duplicate key (line {key.start_mark.line + 1})")
+            seen.add(key.value)
+            _check_tree(value, v.dotted(path, [key.value]), depth + 1, count)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            _check_tree(item, v.dotted(path, [i]), depth + 1, count)
+
+
+def read_yaml(path: Path, root: str) -> Any:
+    """Parse a YAML file safely; every problem is a ConfigError naming ``root`` (or the path inside it)."""
+    try:
+        if not path.is_file():
+            raise v.ConfigError(root, f"{path} is not a file")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise v.ConfigError(root, f"{path}: cannot read: {exc.strerror or exc}") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise v.ConfigError(root, f"{path}: larger than {MAX_FILE_BYTES // 1024} KiB")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise v.ConfigError(root, f"{path}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        loader = yaml.SafeLoader(text)
+        try:
+            node = loader.get_single_node()
+            if node is None:
+                raise v.ConfigError(root, f"{path}: empty file")
+            _check_tree(node, root, 0, [0])
+            return loader.construct_document(node)
+        finally:
+            loader.dispose()
+    except yaml.YAMLError as exc:
+        first = " ".join(str(exc).split())
+        raise v.ConfigError(root, f"{path}: not valid YAML: {first}") from None
+    except RecursionError:
+        raise v.ConfigError(root, f"{path}: nested too deeply") from None
+
+
+def _validate(raw: Any, source: Path) -> tuple[model.ScenarioFile, Path]:
+    """The whole scenario and its vehicle file, every error at once; returns the model and the vehicle file."""
+    errors: list[tuple[str, str]] = []
+    if not isinstance(raw, dict):
+        raise v.ConfigError("scenario", f"expected a mapping of sections, got {type(raw).__name__}")
+    for key, what in model.RESERVED_SECTIONS.items():
+        if key in raw:
+            errors.append((f"scenario.{key}", f"not supported yet ({what} is planned but not built)"))
+    body = {k: val for k, val in raw.items() if k not in model.RESERVED_SECTIONS}
+    unknown = sorted(str(k) for k in body if k not in model.ScenarioFile.model_fields)
+    allowed = ", ".join(model.ScenarioFile.model_fields)
+    for k in unknown:
+        errors.append((f"scenario.{k}", f"unknown section (allowed: {allowed})"))
+    body = {k: val for k, val in body.items() if k not in unknown}
+    spec: model.ScenarioFile | None = None
+    try:
+        spec = model.ScenarioFile.model_validate(body)
+    except pydantic.ValidationError as exc:
+        errors += v.from_pydantic(exc, "scenario", model.ScenarioFile).errors
+    vehicle = body.get("vehicle", "heracles_lae")
+    vpath = vehicle_file(vehicle, source) if isinstance(vehicle, str) and vehicle else None
+    if vpath is not None:
+        try:
+            vdoc = read_yaml(vpath, "vehicle")
+            model.VehicleFile.model_validate(vdoc)
+        except v.ConfigError as exc:
+            errors.append((exc.path, str(exc).removeprefix(exc.path + ": ")))
+        except pydantic.ValidationError as exc:
+            errors += v.from_pydantic(exc, "vehicle", model.VehicleFile).errors
+    if errors:
+        raise v.ConfigErrors(errors)
+    assert spec is not None and vpath is not None
+    _physics(raw, vpath, spec)
+    return spec, vpath
+
+
+def _physics(raw: dict[str, Any], vpath: Path, spec: model.ScenarioFile) -> None:
+    """Build the truth configuration the simulator will build: what needs the dynamics (inside the Moon, ...)."""
+    from ground_sim.vehicle.config import load_vehicle_doc
+    from ground_sim.vehicle.truth import truth_config_from_mapping
+
+    truth_doc = dict(raw["truth"])
+    if spec.ideal:
+        truth_doc["thrusters"] = {**dict(truth_doc.get("thrusters", {})), "ideal": True}
+    truth_config_from_mapping(load_vehicle_doc(vpath), truth_doc, path="scenario.truth")
+
+
+def vehicle_file(vehicle: str, source: Path) -> Path:
+    """The vehicle file: a packaged name (``vehicles/<name>.yaml``) or a path relative to the scenario."""
+    p = Path(vehicle)
+    if p.suffix in (".yaml", ".yml"):
+        return p if p.is_absolute() else (source.parent / p)
+    return Path(str(resources.files("ground_sim") / "vehicles" / f"{vehicle}.yaml"))
+
+
+def _build(raw: dict[str, Any], source: Path) -> Scenario:
+    spec, _ = _validate(raw, source)
+    ok = spec.success
+    return Scenario(
+        name=spec.name, description=spec.description, seed=spec.seed, duration_s=spec.duration_s,
+        control_period_s=spec.control_period_s, ideal=spec.ideal, vehicle=spec.vehicle,
+        success=Success(kind=ok.kind, att_err_deg=ok.att_err_deg, pos_err_m=ok.pos_err_m, speed_mps=ok.speed_mps,
+                        rate_dps=ok.rate_dps, cone_range_m=ok.cone_range_m),
+        start_mode=spec.flight.start_mode,
+        commands=tuple(Command(t_s=c.t_s, command=c.command) for c in spec.commands),
+        source=source, raw=dict(raw), spec=spec,
     )
-
-
-def _flight(node: Any) -> str:
-    path = "scenario.flight"
-    m = v.mapping(node, path)
-    v.reject_unknown(m, ("start_mode",), path)
-    return v.choice(m, "start_mode", path, START_MODES, "init")
-
-
-def _commands(node: Any) -> tuple[Command, ...]:
-    path = "scenario.commands"
-    if not isinstance(node, list):
-        raise v.ConfigError(path, f"expected a list of {{t_s, command}}, got {node!r}")
-    out = []
-    for i, item in enumerate(node):
-        p = f"{path}[{i}]"
-        m = v.mapping(item, p)
-        v.reject_unknown(m, ("t_s", "command"), p)
-        out.append(Command(t_s=v.number(m, "t_s", p, lo=0.0), command=v.choice(m, "command", p, COMMANDS)))
-    if any(b.t_s < a.t_s for a, b in zip(out, out[1:])):
-        raise v.ConfigError(path, "commands must be in time order")
-    return tuple(out)
 
 
 def load(name_or_path: str) -> Scenario:
-    """Load and validate a scenario by name (packaged) or path; raises ConfigError naming the field."""
+    """Load and validate a scenario by name (packaged) or path; raises ConfigError naming each bad field."""
     path = resolve(name_or_path)
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise v.ConfigError("scenario", f"{path}: not valid YAML: {exc}") from None
-    m = v.mapping(raw, "scenario")
-    v.reject_unknown(m, TOP_FIELDS, "scenario")
-    p = "scenario"
-    period = v.number(m, "control_period_s", p, lo=PERIOD_MIN_S, hi=PERIOD_MAX_S)
-    duration = v.number(m, "duration_s", p, lo=period)
-    name = v.get(m, "name", p)
-    if not isinstance(name, str) or not name:
-        raise v.ConfigError("scenario.name", f"expected a non-empty string, got {name!r}")
-    vehicle = v.get(m, "vehicle", p, "heracles_lae")
-    if not isinstance(vehicle, str):
-        raise v.ConfigError("scenario.vehicle", f"expected a vehicle name, got {vehicle!r}")
-    sc = Scenario(
-        name=name,
-        description=str(v.get(m, "description", p, "")),
-        seed=v.integer(m, "seed", p, lo=0, hi=2**63 - 1),
-        duration_s=duration,
-        control_period_s=period,
-        ideal=v.boolean(m, "ideal", p, False),
-        vehicle=vehicle,
-        success=_success(v.get(m, "success", p)),
-        start_mode=_flight(v.get(m, "flight", p, {})),
-        commands=_commands(v.get(m, "commands", p, [])),
-        source=path,
-        raw=dict(m),
-    )
-    if not sc.vehicle_path().exists():
-        raise v.ConfigError("scenario.vehicle", f"no vehicle file {sc.vehicle_path()}")
-    return sc
+    return _build(read_yaml(path, "scenario"), path)
 
 
 def with_duration(sc: Scenario, duration_s: float) -> Scenario:
     """The same scenario with another duration (``--duration``), validated like the file field."""
-    d = v.as_number(duration_s, "--duration", lo=sc.control_period_s)
+    d = v.as_number(duration_s, "--duration", lo=0.0, lo_open=True)
     raw = dict(sc.raw)
     raw["duration_s"] = d
-    return dataclasses.replace(sc, duration_s=d, raw=raw)
+    try:
+        return _build(raw, sc.source)
+    except v.ConfigError as exc:
+        raise v.ConfigError("--duration", str(exc).replace("scenario.duration_s: ", "")) from None
 
 
 def with_control_period(sc: Scenario, period_s: float) -> Scenario:
-    """The same scenario at another control (= PWM) period, e.g. 1.0 s for the 1 Hz runs of issue 7.
+    """The same scenario at another control (= PWM) period, e.g. 1.0 s for 1 Hz comparison runs.
 
     Validated like the file field; the duration stays (so the cycle count changes). The name is kept:
     the summary's ``control_period_s`` tells the variants apart.
@@ -194,4 +254,4 @@ def with_control_period(sc: Scenario, period_s: float) -> Scenario:
         raise v.ConfigError("control_period_s", f"{p!r} s is longer than the duration {sc.duration_s!r} s")
     raw = dict(sc.raw)
     raw["control_period_s"] = p
-    return dataclasses.replace(sc, control_period_s=p, raw=raw)
+    return _build(raw, sc.source)

@@ -8,6 +8,7 @@ where vcan0 exists, and reports ``hil-vm``. The flight process and
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -16,9 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ground_sim.canlog import LoggedSilLink
 from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
 from ground_sim.icd import repo_root
-from ground_sim.link import Link, SilLink, SocketCanLink
+from ground_sim.link import Link, SocketCanLink
+from ground_sim.provenance import record_inputs
 from ground_sim.rundir import RunDir
 from ground_sim.runner import Actuation, Runner, gnc_stats, write_summary
 from ground_sim.scenario import Scenario
@@ -38,6 +41,7 @@ class RunRequest:
     flight_bin: Path | None = None
     sil_lib: Path | None = None
     actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
+    force: bool = False       # replace `out` if it is a previous run directory of this tool
 
 
 def build_dir() -> Path:
@@ -67,7 +71,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     sc = req.scenario
     if req.actuation is not None and (req.mode != "sil" or req.realtime):
         raise ValueError("an actuation strategy runs in lockstep SIL only (mode sil, no realtime)")
-    rd = RunDir(req.out)
+    rd = RunDir(req.out, force=req.force)
+    record_inputs(rd, sc, (req.sil_lib or build_dir() / "lib" / "libgnc_sil.so") if req.mode == "sil"
+                  else (req.flight_bin or build_dir() / "bin" / "gnc_flight"))
     flight: FlightProcess | None = None
     candump: CanDump | None = None
     link: Link
@@ -77,7 +83,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     extra["control_period_s"] = sc.control_period_s
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        sil = SilLink(lib, sc.start_mode, sc.control_period_s)
+        sil = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"))
         link = sil
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
@@ -114,7 +120,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     if flight_summary.get("rejects"):
         frames["flight_rejected"] = flight_summary["rejects"]
     elif result.flight_rejects:
-        frames["flight_rejected"] = {k.removeprefix("rej_"): int(v) for k, v in result.flight_rejects.items()}
+        frames["flight_rejected"] = {k.removeprefix("rej_"): v for k, v in runner.flight_reject_totals.totals().items()}
+        if runner.flight_reject_totals.saturated():
+            frames["flight_rejected_at_least"] = [k.removeprefix("rej_") for k in runner.flight_reject_totals.saturated()]
     if flight_summary:
         extra["flight_process"] = flight_summary
         if "period_s" in flight_summary:
@@ -134,6 +142,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     result.deadline_misses = int(flight_summary.get("deadline_misses", result.deadline_misses))
     extra["ground_commands_sent"] = runner.world.commands_sent
     extra["status_timeouts"] = result.timeouts
+    extra["success"] = dataclasses.asdict(sc.success)
     extra["late_status"] = result.late_status
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)

@@ -22,6 +22,124 @@ class ConfigError(ValueError):
         self.path = path
 
 
+class ConfigErrors(ConfigError):
+    """Several configuration errors, reported at once: one line each, ``path: message``."""
+
+    def __init__(self, errors: Sequence[tuple[str, str]]) -> None:
+        if not errors:
+            raise ValueError("ConfigErrors needs at least one error")
+        self.errors = [(p, " ".join(str(m).split())) for p, m in errors]
+        ValueError.__init__(self, "\n".join(f"{p}: {m}" for p, m in self.errors))
+        self.path = self.errors[0][0]
+
+    def lines(self) -> list[str]:
+        return [f"{p}: {m}" for p, m in self.errors]
+
+
+def error_lines(exc: ConfigError) -> list[str]:
+    """The one-line messages of a ConfigError (several for ConfigErrors)."""
+    return exc.lines() if isinstance(exc, ConfigErrors) else [" ".join(str(exc).split())]
+
+
+def dotted(root: str, loc: Sequence[str | int]) -> str:
+    """``("truth", "chaser", "rho_m", 1)`` under ``scenario`` -> ``scenario.truth.chaser.rho_m[1]``."""
+    out = root
+    for part in loc:
+        out = _join(out, part)
+    return out
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _plain(err: Mapping[str, Any]) -> str:
+    """A pydantic error in the words of this project's other messages."""
+    kind, ctx, got = err["type"], err.get("ctx") or {}, err.get("input")
+    bound = {"greater_than": ">", "greater_than_equal": ">=", "less_than": "<", "less_than_equal": "<="}
+    if kind in bound:
+        limit = next(iter(ctx.values()))
+        return f"expected a number {bound[kind]} {limit:g}, got {_short(got)}"
+    words = {
+        "float_type": "expected a number", "int_type": "expected an integer", "bool_type": "expected true or false",
+        "string_type": "expected a string", "finite_number": "expected a finite number",
+        "model_type": "expected a mapping", "dict_type": "expected a mapping",
+        "list_type": "expected a list", "tuple_type": "expected a list",
+        "int_from_float": "expected an integer", "missing": "required field is missing",
+        "string_too_short": "expected a non-empty string",
+    }
+    if kind == "extra_forbidden":
+        return "unknown field"
+    if kind == "literal_error":
+        return f"expected one of {ctx.get('expected', '?')}, got {_short(got)}"
+    if kind in ("too_short", "too_long"):
+        n = ctx.get("min_length") if kind == "too_short" else ctx.get("max_length")
+        return f"expected a list of {n} entries, got {ctx.get('actual_length', '?')}"
+    if kind == "float_type" and isinstance(got, str):
+        try:
+            float(got)
+        except ValueError:
+            pass
+        else:  # YAML 1.1 reads 1e12 (no dot, no sign on the exponent) as text
+            return f"expected a number, got the text {got!r} (write it as {float(got):.1e})"
+    if kind in words:
+        return words[kind] if kind == "missing" else f"{words[kind]}, got {_short(got)}"
+    return str(err.get("msg", kind))
+
+
+def _fields_at(model: Any, loc: Sequence[str | int]) -> list[str]:
+    """The field names of the (pydantic) model reached by ``loc`` from ``model``; [] if not a model."""
+    import typing
+
+    tp: Any = model
+    for part in loc:
+        while True:  # unwrap Optional[X], list[X], tuple[X, ...]
+            args = [a for a in typing.get_args(tp) if a is not type(None)]
+            if hasattr(tp, "model_fields") or not args:
+                break
+            tp = args[0]
+        if isinstance(part, int):
+            continue
+        fields = getattr(tp, "model_fields", None)
+        if fields is None or part not in fields:
+            return []
+        tp = fields[part].annotation
+    while not hasattr(tp, "model_fields") and typing.get_args(tp):
+        tp = [a for a in typing.get_args(tp) if a is not type(None)][0]
+    return list(getattr(tp, "model_fields", {}))
+
+
+def from_pydantic(exc: Any, root: str, model: Any = None) -> ConfigErrors:
+    """Every error of a pydantic ValidationError, each naming its dotted path."""
+    out: list[tuple[str, str]] = []
+    for err in exc.errors(include_url=False):
+        loc = list(err["loc"])
+        msg = _plain(err)
+        if err["type"] == "extra_forbidden" and model is not None:
+            allowed = _fields_at(model, loc[:-1])
+            if allowed:
+                msg = f"unknown field (allowed: {', '.join(allowed)})"
+        if err["type"] == "value_error":
+            # Cross-field checks raise "field: message" relative to the model they check.
+            text = str(err.get("ctx", {}).get("error", err["msg"]))
+            head, sep, tail = text.partition(": ")
+            if sep and head.replace("_", "").replace("[", "").replace("]", "").isalnum():
+                sub = head.split("[")
+                loc.append(sub[0])
+                loc += [int(i.rstrip("]")) for i in sub[1:]]
+                msg = tail
+            else:
+                msg = text
+        elif err["type"] == "missing" and loc and isinstance(loc[-1], int):
+            # A tuple too short: say so at the list, once.
+            loc, msg = loc[:-1], f"too few entries (entry {loc[-1]} is missing)"
+        line = (dotted(root, loc), msg)
+        if line not in out:
+            out.append(line)
+    return ConfigErrors(out)
+
+
 _MISSING: Any = object()
 
 

@@ -19,7 +19,6 @@ truth:
     # q_c/l = q_d/l (x) q_err, scalar first
     q_cl: [0.68381552, -0.05425958, 0.25733393, 0.68061111]
     w_cl_rps: [0.0, 0.0, 0.0]
-sensors: {}
 success:
   kind: attitude
   att_err_deg: 0.5

@@ -1,0 +1,77 @@
+"""``can.log`` in ``candump -L`` format, written from the frame bytes the ground exchanges.
+
+In SIL there is no bus, but the ground and the in-process flight core exchange exactly the frames HIL puts
+on the bus; :class:`LoggedSilLink` writes them as ``candump -L`` would (``(time) channel ID#DATA``), so
+``cantools decode icd/gnc_icd.dbc < can.log`` reads a SIL run like a HIL one. Lines are buffered and written
+in batches; the file is complete once the link is closed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from ground_sim.link import Frame, SilLink
+
+SIL_CHANNEL = "sil"
+
+
+class CanLog:
+    """Appends frames to a candump -L file; flush every ``batch`` lines."""
+
+    def __init__(self, path: Path, channel: str, batch: int = 2048) -> None:
+        self._file: TextIO = open(path, "w", encoding="ascii", newline="\n")
+        self._channel = channel
+        self._lines: list[str] = []
+        self._batch = batch
+        self.frames = 0
+
+    def add(self, stamp: float, frames: Sequence[Frame]) -> None:
+        head = f"({stamp:.6f}) {self._channel} "
+        for fid, data in frames:
+            self._lines.append(f"{head}{fid:03X}#{data.hex().upper()}\n")
+        self.frames += len(frames)
+        if len(self._lines) >= self._batch:
+            self.flush()
+
+    def flush(self) -> None:
+        if self._lines and not self._file.closed:
+            self._file.write("".join(self._lines))
+            self._file.flush()
+        self._lines.clear()
+
+    def close(self) -> None:
+        self.flush()
+        self._file.close()
+
+    def __enter__(self) -> CanLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class LoggedSilLink(SilLink):
+    """The in-process flight core, with every frame sent and received written to a :class:`CanLog`."""
+
+    def __init__(self, library: Path, start_mode: str, period_s: float, log_path: Path) -> None:
+        super().__init__(library, start_mode, period_s)
+        self.canlog = CanLog(log_path, SIL_CHANNEL)
+        self._stamp = time.time()
+
+    def send(self, frames: Sequence[Frame]) -> None:
+        self._stamp = time.time()
+        self.canlog.add(self._stamp, frames)
+        super().send(frames)
+
+    def recv(self, timeout_s: float) -> Frame | None:
+        frame = super().recv(timeout_s)
+        if frame is not None:
+            self.canlog.add(self._stamp, (frame,))
+        return frame
+
+    def close(self) -> None:
+        super().close()
+        self.canlog.close()

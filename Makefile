@@ -1,10 +1,13 @@
-# Top-level entry points (see README.md). Every target does its own set-up.
-#   make                      build the host flight binaries into build/host/
-#   make test                 the whole suite: C unit tests (host and every target), pytest, HIL smoke
-#   make demo                 a short HIL scenario end to end; prints the report path
-#   make hil SCENARIO=name [RUN_DIR=dir] [REALTIME=1]
-#   make sil SCENARIO=name [RUN_DIR=dir]
-#   make TARGET=<triple> test  build and run the C unit tests for one target
+# Top-level entry points (see README.md and `make help`). Every target does its own set-up.
+# Lines starting with "##" are the help text.
+##   make                       build the host flight binaries into build/host/
+##   make test                  the whole suite: C unit tests (host and every target), pytest, HIL in the VM
+##   make demo                  a short HIL scenario end to end; prints the outcome and the report path
+##   make sil SCENARIO=name [RUN_DIR=dir]             one run with the flight code in-process
+##   make hil SCENARIO=name [RUN_DIR=dir] [REALTIME=1] one run over SocketCAN (the micro-VM if no vcan)
+##   make TARGET=<triple> test  the C unit tests for one target (aarch64-linux-gnu, riscv64-linux-gnu, cortex-m7)
+##   make clean                 remove build/ (run directories in runs/ are kept)
+##   make help                  this list; `.venv/bin/ground-sim scenarios` lists the scenarios
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
 TARGET ?= host
@@ -15,7 +18,7 @@ SCENARIO ?= attitude_slew
 RUN_DIR ?= runs/$(SCENARIO)-$(shell date -u +%Y%m%dT%H%M%S)
 CROSS_TARGETS := aarch64-linux-gnu riscv64-linux-gnu cortex-m7
 
-.PHONY: all setup test demo hil sil clean test-c test-py test-cross test-hil
+.PHONY: all setup test demo hil sil clean help test-c test-py test-cross test-hil
 
 setup:
 	@./scripts/setup.sh
@@ -48,7 +51,11 @@ sil: setup flight
 	$(VENV)/bin/ground-sim run --scenario $(SCENARIO) --mode sil --out $(RUN_DIR)
 
 demo: setup flight
-	$(VENV)/bin/ground-sim run --scenario attitude_slew --mode hil --out runs/demo
+	$(VENV)/bin/ground-sim run --scenario attitude_slew --mode hil --out runs/demo --force
 
+# Run directories are the user's results: clean never touches runs/.
 clean:
-	rm -rf build runs
+	rm -rf build
+
+help:
+	@sed -n 's/^##//p' $(firstword $(MAKEFILE_LIST))

@@ -12,11 +12,14 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from ground_sim import __version__
+
 # Subcommand modules; each registers its own parser and options.
 SUBCOMMANDS: tuple[str, ...] = (
     "propagate",
     "tables",
     "run",
+    "scenarios",
     "report",
     "icd",
 )
@@ -27,10 +30,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ground-sim",
         description="HERACLES/Gateway rendezvous ground simulator, HIL/SIL driver and table generators.",
     )
+    parser.add_argument("--version", action="version", version=f"ground-sim {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in SUBCOMMANDS:
         try:
-            module = importlib.import_module(f"ground_sim.commands.{name}")
+            module = importlib.import_module(f"ground_sim.commands.{name}")  # registers one or more
         except ModuleNotFoundError as exc:
             if exc.name != f"ground_sim.commands.{name}":
                 raise

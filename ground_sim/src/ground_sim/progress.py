@@ -1,38 +1,46 @@
-"""A one-line progress bar on stderr: simulated time, cycles per second, ETA."""
+"""Progress of a run on stderr: simulated time, cycles per second, ETA (tqdm).
+
+Shown only when stderr is a terminal, so logs and pipes never get ``\\r`` frames; ``close`` leaves the bar
+at the cycle the run really ended on (a run that ends early does not freeze at its last update).
+"""
 
 from __future__ import annotations
 
 import sys
-import time
+from typing import IO
+
+from tqdm import tqdm
 
 
 class Progress:
-    def __init__(self, total_cycles: int, period_s: float, enabled: bool = True, every_s: float = 0.5) -> None:
-        self.total = max(total_cycles, 1)
+    def __init__(self, total_cycles: int, period_s: float, enabled: bool = True, every_s: float = 0.5,
+                 stream: IO[str] | None = None) -> None:
+        self.stream = stream if stream is not None else sys.stderr
+        self.enabled = enabled and self.stream.isatty()
         self.period = period_s
-        self.enabled = enabled
-        self.every = every_s
-        self.start = time.monotonic()
-        self._last = 0.0
+        self._bar: tqdm | None = None  # type: ignore[type-arg]
+        if self.enabled:
+            self._bar = tqdm(total=max(total_cycles, 1), unit="cycle", mininterval=every_s, file=self.stream,
+                             dynamic_ncols=True, leave=True, desc="sim 0.0 s",
+                             bar_format="{desc} {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} cycles "
+                                        "[{elapsed}<{remaining}, {rate_fmt}]")
+        self._n = 0
 
     def update(self, cycle: int, force: bool = False) -> None:
-        if not self.enabled:
+        if self._bar is None:
             return
-        now = time.monotonic()
-        if not force and now - self._last < self.every:
-            return
-        self._last = now
-        elapsed = max(now - self.start, 1e-9)
-        rate = cycle / elapsed
-        frac = min(cycle / self.total, 1.0)
-        eta = (self.total - cycle) / rate if rate > 0 else float("inf")
-        bar = "#" * int(30 * frac)
-        sys.stderr.write(f"\r[{bar:<30}] {100 * frac:5.1f}%  sim {cycle * self.period:9.1f} s  "
-                         f"{rate:7.1f} cyc/s  ETA {eta:6.0f} s ")
-        sys.stderr.flush()
+        step, self._n = cycle - self._n, cycle
+        self._bar.set_description_str(f"sim {cycle * self.period:.1f} s", refresh=False)
+        self._bar.update(step)
+        if force:
+            self._bar.refresh()
 
     def close(self, cycle: int) -> None:
-        if self.enabled:
-            self.update(cycle, force=True)
-            sys.stderr.write("\n")
-            sys.stderr.flush()
+        if self._bar is None:
+            return
+        self.update(cycle)
+        if cycle < self._bar.total:  # ended early: say so at the cycle it ended on
+            self._bar.set_description_str(f"ended at sim {cycle * self.period:.1f} s", refresh=False)
+        self._bar.refresh()
+        self._bar.close()
+        self._bar = None

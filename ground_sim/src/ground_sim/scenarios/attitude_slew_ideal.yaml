@@ -3,7 +3,7 @@
 # 30 deg off the line of sight; the flight code's quaternion PID points it at the target.
 # Passes when the final pointing error is below 0.5 deg (issue 2 acceptance).
 name: attitude_slew_ideal
-description: 30 deg initial pointing error at the HP2 hold (2.2 km, NAC band) converges by target-pointing PID
+description: camera axis 30 deg off the target at the 2.2 km hold; the attitude controller points it at the target, perfect sensors and ideal thrusters
 seed: 2
 duration_s: 150.0          # 300 control cycles
 control_period_s: 0.5      # PWM period (2 Hz), [B21] §5.2

@@ -1,7 +1,7 @@
 # HP3 -> HP4 of [B21] §7: hold 100 m behind the Gateway on V-bar, then the fuel-optimal glideslope plan from
 # the precomputed LP table (ELERM transition matrices), then the SDRE to berthing; 6 h planned.
 name: final_approach
-description: HP3 hold, glideslope LP table, SDRE final approach and berthing
+description: from the 100 m hold (HP3) along the glideslope, then the final approach to berthing, non-ideal sensors and thrusters
 seed: 5
 duration_s: 25200.0
 control_period_s: 0.5

@@ -5,7 +5,7 @@
 # (5 h at HP0, 1 h at HP1, 2 h at HP2, 1 h at HP3: ground_sim/tables/mission.py) and until its
 # navigation is converged enough for an open-loop leg; no ground command is needed.
 name: heracles_full
-description: "[B21] §7 hold-point sequence HP0 -> HP4, non-ideal"
+description: "the whole approach, hold points HP0 (50.9 km) to berthing ([B21] §7), non-ideal sensors and thrusters"
 seed: 1
 duration_s: 280800.0       # 78 h: 66 h of transfers, 9 h of holds, 3 h margin
 control_period_s: 0.5

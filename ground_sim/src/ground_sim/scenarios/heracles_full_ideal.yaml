@@ -2,7 +2,7 @@
 # 8 and 6 h, target on the 9:2 southern L2 NRHO with HP0 at mean anomaly 113 deg, non-ideal sensors and
 # thrusters. Two-impulse transfers from the ELERM transfer table, glideslope LP table, SDRE at the end.
 name: heracles_full_ideal
-description: "[B21] §7 hold-point sequence HP0 -> HP4, non-ideal"
+description: "the whole approach, hold points HP0 (50.9 km) to berthing ([B21] §7), perfect sensors and ideal thrusters"
 seed: 1
 duration_s: 280800.0       # 78 h: 66 h of transfers, 9 h of holds, 3 h margin
 control_period_s: 0.5

@@ -3,7 +3,7 @@
 # converge. q_c/l and q_t/l of Table 6 are normalised (seed notes 2.1); the target attitude follows the
 # vehicle file's limit cycle (amplitude 1 deg here; Table 6 allows up to 5 deg).
 name: sdre_cone_ideal
-description: "[B21] Table 6 initial conditions, SDRE with the 25 deg cone from 10.8 km"
+description: "final approach from 10.8 km inside the 25 deg approach cone ([B21] Table 6 start), perfect sensors and ideal thrusters"
 seed: 6
 duration_s: 21600.0
 control_period_s: 0.5

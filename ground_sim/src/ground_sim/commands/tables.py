@@ -274,7 +274,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
 
 
 def _add_others(sub: Any) -> None:
-    p = sub.add_parser("lut", help="thruster look-up table ([B21] eq 33 per signed unit demand)")
+    p = sub.add_parser("lut", help="thruster look-up table: on-times per signed unit force or torque demand ([B21] eq 33)")
     p.add_argument("--vehicle", help="vehicle YAML (default: the packaged HERACLES LAE)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_lut)

@@ -1,9 +1,10 @@
 // care: solve one continuous algebraic Riccati equation with exactly the flight solver.
 //
-//   care --json FILE [--repeat N] [--backend klu|dense] [--no-reuse]
+//   care --json FILE [--repeat N] [--backend klu|dense] [--no-reuse] [--full-pattern]
 //   care --sdre-problem          print the 12-state SDRE problem of a representative
 //                                final-approach state as JSON (input for the above)
 //
+// --full-pattern declares A and B dense (default: the structural pattern of the given values).
 // FILE holds {"A": [[...]], "B": [[...]], "Q": [[...]], "R": [[...]]} (row-major nested
 // lists), optionally "X0" (warm start). Output, one JSON object on stdout:
 //   {"status": "converged", "X": [[...]], "K": [[...]], "iterations": k, "residual": r, ...}
@@ -438,7 +439,7 @@ static char *read_file(const char *path, size_t *len)
 
 static int usage(void)
 {
-    fprintf(stderr, "usage: care --json FILE [--repeat N] [--backend klu|dense] [--no-reuse]\n"
+    fprintf(stderr, "usage: care --json FILE [--repeat N] [--backend klu|dense] [--no-reuse] [--full-pattern]\n"
                     "       care --sdre-problem\n");
     return 2;
 }
@@ -542,6 +543,7 @@ int main(int argc, char **argv)
     long repeat = 0;
     riccati_backend_t backend = RICCATI_BACKEND_KLU;
     int reuse = 1;
+    int full_pattern = 0;
     for (int i = 1; i < argc; i++) {
         if ((strcmp(argv[i], "--json") == 0) && ((i + 1) < argc)) {
             path = argv[++i];
@@ -564,6 +566,8 @@ int main(int argc, char **argv)
             }
         } else if (strcmp(argv[i], "--no-reuse") == 0) {
             reuse = 0;
+        } else if (strcmp(argv[i], "--full-pattern") == 0) {
+            full_pattern = 1;
         } else if (strcmp(argv[i], "--sdre-problem") == 0) {
             return print_sdre_problem();
         } else {
@@ -612,7 +616,8 @@ int main(int argc, char **argv)
     for (size_t i = 0U; i < n * m; i++) {
         pat_b[i] = (b[i] != 0.0) ? 1U : 0U;
     }
-    const riccati_init_result_t ir = riccati_init(&solver, &cfg, pat_a, pat_b);
+    const riccati_init_result_t ir =
+        riccati_init(&solver, &cfg, full_pattern ? NULL : pat_a, full_pattern ? NULL : pat_b);
     if (ir != RICCATI_INIT_OK) {
         fprintf(stderr, "care: solver init failed (%d)\n", (int)ir);
         return 1;
@@ -636,6 +641,15 @@ int main(int argc, char **argv)
     printf(", \"backend\": \"%s\", \"factor_reuse\": %s, \"refactors\": %u, \"full_factors\": %u, \"warm\": %s",
            (backend == RICCATI_BACKEND_KLU) ? "klu" : "dense", reuse ? "true" : "false", res.refactors,
            res.full_factors, res.warm ? "true" : "false");
+    static const char *const start_names[4] = {"none", "warm", "sign", "bass"};
+    printf(", \"start\": \"%s\", \"sign_steps\": %u, \"stagnated\": %s, \"marginal\": %s",
+           start_names[(unsigned)res.start & 3U], res.sign_steps, res.stagnated ? "true" : "false",
+           res.marginal ? "true" : "false");
+    if (isfinite(res.cl_abscissa_bound)) {
+        printf(", \"cl_abscissa_bound\": %.6e", res.cl_abscissa_bound);
+    } else {
+        printf(", \"cl_abscissa_bound\": null");
+    }
     if ((repeat > 0) && (st == RICCATI_CONVERGED)) {
         if (!run_repeat(repeat, a, b, q, r, n, x)) {
             fprintf(stderr, "care: out of memory\n");

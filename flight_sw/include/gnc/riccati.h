@@ -15,13 +15,28 @@
 /// arena_install() (see gnc/arena.h); install it before riccati_init().
 /// A dense-LU backend (same API, RICCATI_BACKEND_DENSE) is kept for comparison.
 ///
-/// Start: the caller's X0 (warm start, e.g. the previous GNC cycle). Without
-/// one, a stabilising gain from Bass's construction: with beta above the spread
-/// of A's spectrum, solve (A + beta I) Z + Z (A + beta I)' = 2 B B'; Z > 0 iff
-/// (A, B) is controllable, and K0 = B' Z^-1 places every closed-loop
-/// eigenvalue at real part -beta. If Z is not positive definite and A itself
-/// is Hurwitz, K0 = 0; otherwise the status is NO_STABILISING_START. X0 = 0 is
-/// never used for an unstable A.
+/// Scaling: every solve first balances the Hamiltonian [A -G; -Q -A'] by a
+/// symplectic diagonal similarity diag(D, D^-1), D = diag(2^e_i) (Parlett-Reinsch
+/// sweeps on the row/column 1-norms, powers of two, so exact): the iteration runs
+/// on D^-1 A D, D^-1 B, D Q D and X = D^-1 Xs D^-1 is exact. R enters only
+/// through G = B R^-1 B' and K.
+///
+/// Start: the caller's X0 (warm start, e.g. the previous GNC cycle). Without one
+/// (or when it fails and `cold_fallback` is set), in this order:
+///  1. Matrix sign function of the balanced Hamiltonian (Newton, Frobenius-norm
+///     scaling, dense 2n x 2n LU, at most RICCATI_SIGN_ITER_MAX steps); X from
+///     the least-squares system [W12; W22 + I] X = -[W11 + I; W21] (Householder
+///     QR). It exists whenever the stabilising solution does (stabilisable pair,
+///     no imaginary-axis Hamiltonian eigenvalue) and is already accurate for
+///     well-conditioned problems: Newton-Kleinman then takes 0 to 2 steps.
+///  2. Bass's gain on the controllable part, if the sign iteration fails: with
+///     beta above the spread of A's spectrum, (A + beta I) Z + Z (A + beta I)' = 2G;
+///     Z = V diag(lambda) V' (Jacobi). Range(Z) is the controllable subspace; the
+///     closed loop A - G Z^+ is Hurwitz on it (poles at real part -beta) and equal
+///     to A on the rest, whose dynamics U2' A U2 (U2: eigenvectors of the
+///     eigenvalues below 1e-10 lambda_max) are tested by a Lyapunov equation.
+///     Not Hurwitz proves an unstable mode that B cannot reach: NOT_STABILISABLE.
+/// X0 = 0 is never used for an unstable A.
 ///
 /// Step length: t = 1 unless the residual would grow, then the exact line
 /// search of Benner & Byers (1998): Res(X + tN) = (1 - t) Res(X) - t^2 N G N,
@@ -33,11 +48,21 @@
 /// cuts the residual by `reuse_ratio`, else it is discarded and a fresh
 /// refactor + Newton step is taken. The fixed point, Res(X) = 0, is the same.
 ///
-/// Result check: relative residual ||Res||_F / (||Q||_F + 2||A'X||_F +
-/// ||XGX||_F) <= tol, X finite, and X stabilising (X > 0 and Q + XGX > 0,
-/// which by Lyapunov makes Acl Hurwitz; when that is inconclusive, the
-/// Lyapunov test Acl'P + P Acl = -I with P > 0). Only then is the status
-/// CONVERGED and X, K written. A failed warm start retries cold once (config).
+/// Stopping rule: relative residual ||Res||_F / (||Q||_F + 2||A'X||_F +
+/// ||XGX||_F) <= tol, where the iteration stops, or stagnation: two Newton steps
+/// in a row that do not halve the best residual so far (rounding level reached,
+/// or no progress). The best iterate is kept; the status is CONVERGED only if
+/// its residual, recomputed on the caller's (unbalanced) A, B, Q, R, is <= tol.
+/// Otherwise NOT_CONVERGED with that residual and the step count.
+///
+/// Closed-loop check: X finite and Acl = A - G X Hurwitz, certified by Lyapunov:
+/// X > 0 and M = Q + XGX > 0 give Re lambda(Acl) <= -1/(2 ||X||_F ||M^-1||_F);
+/// else (or if that margin is small) Acl'P + P Acl = -I with P > 0 gives
+/// Re lambda(Acl) <= -1/(2 ||P||_F). The better bound is reported
+/// (`cl_abscissa_bound`); a certified margin below RICCATI_MARGINAL_REL
+/// max(1, ||A_bal||_F) sets `marginal` (a slow but stable pole, e.g. -1e-7): still
+/// CONVERGED. Only a failed certificate is NOT_CONVERGED. A failed warm start
+/// retries cold once (config).
 ///
 /// Memory: everything is inside riccati_solver_t, sized by RICCATI_N_MAX at
 /// compile time; the caller owns it (make it static: it is large). Not
@@ -64,16 +89,32 @@
 #define RICCATI_NNZ_MAX (RICCATI_NH_MAX * 2 * RICCATI_N_MAX)
 /// Hard bound on Newton steps per solve (config max_iter is clipped to it).
 #define RICCATI_ITER_MAX 100U
+/// Bound on matrix-sign-function steps of the cold start.
+#define RICCATI_SIGN_ITER_MAX 60U
+/// Certified closed-loop margin, relative to max(1, ||A_bal||_F), below which a result is `marginal`.
+#define RICCATI_MARGINAL_REL 1e-6
 
 /// Solver status. The values are the ICD's (icd/gnc_icd.dbc, GNC_STATUS.solver).
 typedef enum {
     RICCATI_NOT_RUN = 0,              ///< no solve yet
     RICCATI_CONVERGED = 1,            ///< X solves the CARE to tolerance and is stabilising
     RICCATI_NOT_CONVERGED = 2,        ///< iteration bound reached, or converged to a non-stabilising X
-    RICCATI_NO_STABILISING_START = 3, ///< no warm start and (A, B) not controllable with A unstable
+    RICCATI_NO_STABILISING_START = 3, ///< (A, B) not stabilisable (name kept for the ICD; see below)
     RICCATI_SINGULAR = 4,             ///< the Lyapunov operator was singular even after a full factor
     RICCATI_INVALID_INPUT = 5         ///< NaN/inf, wrong sizes, R not positive definite, off-pattern entry
 } riccati_status_t;
+
+/// Status 3 under its meaning: an unstable mode of A is not reachable from B
+/// (proven by the Bass construction, see the file comment). Name "not_stabilisable".
+#define GNC_RICCATI_NOT_STABILISABLE RICCATI_NO_STABILISING_START
+
+/// Which start produced the accepted X (riccati_result_t.start).
+typedef enum {
+    GNC_RICCATI_START_NONE = 0,  ///< no X accepted
+    GNC_RICCATI_START_WARM = 1,  ///< the caller's X0
+    GNC_RICCATI_START_SIGN = 2,  ///< matrix sign function of the Hamiltonian
+    GNC_RICCATI_START_BASS = 3   ///< Bass's gain on the controllable part
+} gnc_riccati_start_t;
 
 /// Linear-algebra backend for the Lyapunov steps.
 typedef enum {
@@ -104,6 +145,11 @@ typedef struct {
     double residual;        ///< final relative residual (see file comment); NaN if never formed
     bool warm;              ///< the accepted X came from the caller's X0
     bool cold_retry;        ///< a warm start failed and the cold start was used
+    bool stagnated;         ///< the last attempt stopped on stagnation, not on tol
+    bool marginal;          ///< CONVERGED, but the certified closed-loop margin is small
+    double cl_abscissa_bound;  ///< every closed-loop eigenvalue has Re <= this (< 0); NaN if not certified
+    uint32_t sign_steps;    ///< matrix-sign-function steps (cold start)
+    gnc_riccati_start_t start;  ///< start of the accepted X
 } riccati_result_t;
 
 /// Error counters, cumulative over the solver's life.
@@ -116,6 +162,8 @@ typedef struct {
     uint32_t full_factors;      ///< KLU full-factor fallbacks (after init)
     uint32_t klu_errors;        ///< KLU calls that failed (status < 0)
     uint32_t warm_failures;     ///< warm starts that did not converge
+    uint32_t sign_failures;     ///< cold starts where the sign iteration failed (Bass used)
+    uint32_t marginal;          ///< CONVERGED results flagged marginal
 } riccati_counters_t;
 
 /// Solver instance; fields are private. Zero-initialise before the first
@@ -145,10 +193,10 @@ typedef struct {
     size_t dpiv[RICCATI_NH_MAX];
     bool factor_valid;  ///< the backend holds a usable factor (reusable)
     // Work matrices.
-    double g[RICCATI_N_MAX * RICCATI_N_MAX];
-    double qs[RICCATI_N_MAX * RICCATI_N_MAX];  ///< symmetrised Q of the current solve
-    double q_norm;                             ///< ||Q||_F of the current solve
-    double y[RICCATI_M_MAX * RICCATI_N_MAX];   ///< W'X, W = B L^-T
+    double g[RICCATI_N_MAX * RICCATI_N_MAX];   ///< G, balanced
+    double qs[RICCATI_N_MAX * RICCATI_N_MAX];  ///< symmetrised Q of the current solve, balanced
+    double q_norm;                             ///< ||Q||_F, balanced
+    double y[RICCATI_M_MAX * RICCATI_N_MAX];   ///< W'X, W = B L^-T (balanced)
     double rchol[RICCATI_M_MAX * RICCATI_M_MAX];
     double x[2][RICCATI_N_MAX * RICCATI_N_MAX];
     double gx[2][RICCATI_N_MAX * RICCATI_N_MAX];
@@ -159,6 +207,22 @@ typedef struct {
     double t2[RICCATI_N_MAX * RICCATI_N_MAX];
     double bw[RICCATI_N_MAX * RICCATI_M_MAX];
     double rhs[RICCATI_NH_MAX];
+    // Balancing (exponents of D) and the unbalanced data for the final check.
+    int bal_exp[RICCATI_N_MAX];
+    bool bal_valid;  ///< bal_exp is of an earlier solve (kept by warm starts)
+    double as[RICCATI_N_MAX * RICCATI_N_MAX];   ///< D^-1 A D
+    double bw0[RICCATI_N_MAX * RICCATI_M_MAX];  ///< W = B L^-T, unbalanced
+    double q0[RICCATI_N_MAX * RICCATI_N_MAX];   ///< symmetrised Q, unbalanced
+    double q0_norm;
+    double xbest[RICCATI_N_MAX * RICCATI_N_MAX];
+    double gxbest[RICCATI_N_MAX * RICCATI_N_MAX];
+    // Cold start: sign function (2n x 2n) and the Bass eigenvectors.
+    double hw[4 * RICCATI_N_MAX * RICCATI_N_MAX];
+    double hi[4 * RICCATI_N_MAX * RICCATI_N_MAX];
+    double hlu[4 * RICCATI_N_MAX * RICCATI_N_MAX];
+    size_t hpiv[2 * RICCATI_N_MAX];
+    double ev[RICCATI_N_MAX * RICCATI_N_MAX];
+    double eval[RICCATI_N_MAX];
     riccati_counters_t counters;
 } riccati_solver_t;
 

@@ -9,6 +9,12 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/mat.h"
 
+#ifdef RICCATI_DEBUG
+#include <stdio.h>
+#define DBG(...) fprintf(stderr, __VA_ARGS__)
+#else
+#define DBG(...) ((void)0)
+#endif
 #define RICCATI_MAGIC 0x52494343UL  // "RICC": marks an initialised solver
 #define LINE_SEARCH_BISECTIONS 100U
 #define LINE_SEARCH_T_MIN 0.1
@@ -37,7 +43,7 @@ const char *riccati_status_name(riccati_status_t status)
     case RICCATI_NOT_RUN: return "not_run";
     case RICCATI_CONVERGED: return "converged";
     case RICCATI_NOT_CONVERGED: return "not_converged";
-    case RICCATI_NO_STABILISING_START: return "no_stabilising_start";
+    case RICCATI_NO_STABILISING_START: return "not_stabilisable";
     case RICCATI_SINGULAR: return "singular";
     case RICCATI_INVALID_INPUT: return "invalid_input";
     default: return "unknown";
@@ -192,23 +198,25 @@ static factor_result_t factor_klu(riccati_solver_t *s, const double *mop, riccat
     return fr;
 }
 
-// Dense operator with every coefficient (no pattern), for the dense backend and the start.
-static bool factor_dense(riccati_solver_t *s, const double *mop)
+// Dense k x k operator (k <= n) with every coefficient (no pattern), for the dense backend
+// and the start constructions.
+static bool factor_dense_k(riccati_solver_t *s, const double *mop, size_t k)
 {
-    const size_t n = s->cfg.n;
-    const size_t nh = s->nh;
-    mat_zero(s->dense, nh, nh);
-    for (size_t i = 0U; i < n; i++) {
-        for (size_t j = i; j < n; j++) {
-            double *row = &s->dense[hidx(i, j, n) * nh];
-            for (size_t k = 0U; k < n; k++) {
-                row[hidx(k, j, n)] += mop[k * n + i];
-                row[hidx(i, k, n)] += mop[k * n + j];
+    const size_t kh = (k * (k + 1U)) / 2U;
+    mat_zero(s->dense, kh, kh);
+    for (size_t i = 0U; i < k; i++) {
+        for (size_t j = i; j < k; j++) {
+            double *row = &s->dense[hidx(i, j, k) * kh];
+            for (size_t l = 0U; l < k; l++) {
+                row[hidx(l, j, k)] += mop[l * k + i];
+                row[hidx(i, l, k)] += mop[l * k + j];
             }
         }
     }
-    return mat_lu_factor(s->dense, s->dpiv, nh);
+    return mat_lu_factor(s->dense, s->dpiv, kh);
 }
+
+static bool factor_dense(riccati_solver_t *s, const double *mop) { return factor_dense_k(s, mop, s->cfg.n); }
 
 // Factor with the configured backend; the factor becomes reusable on success.
 static factor_result_t backend_factor(riccati_solver_t *s, const double *mop, riccati_result_t *r)
@@ -224,17 +232,18 @@ static factor_result_t backend_factor(riccati_solver_t *s, const double *mop, ri
     return fr;
 }
 
-// out = L^-1(c) for symmetric c, with the backend's current factor (or the dense one).
-static bool operator_solve(riccati_solver_t *s, bool use_dense, const double *c, double *out)
+// out = L^-1(c) for symmetric k x k c, with the backend's current factor or the dense one
+// (k < n only with the dense factor of factor_dense_k).
+static bool operator_solve_k(riccati_solver_t *s, bool use_dense, const double *c, double *out, size_t k)
 {
-    const size_t n = s->cfg.n;
-    for (size_t i = 0U; i < n; i++) {
-        for (size_t j = i; j < n; j++) {
-            s->rhs[hidx(i, j, n)] = c[i * n + j];
+    const size_t kh = (k * (k + 1U)) / 2U;
+    for (size_t i = 0U; i < k; i++) {
+        for (size_t j = i; j < k; j++) {
+            s->rhs[hidx(i, j, k)] = c[i * k + j];
         }
     }
     if (use_dense) {
-        mat_lu_solve(s->dense, s->dpiv, s->rhs, s->nh);
+        mat_lu_solve(s->dense, s->dpiv, s->rhs, kh);
     } else {
         const int ok = klu_solve(s->symbolic, s->numeric, (int)s->nh, 1, s->rhs, &s->common);
         if (ok == 0) {
@@ -242,14 +251,19 @@ static bool operator_solve(riccati_solver_t *s, bool use_dense, const double *c,
             return false;
         }
     }
-    for (size_t i = 0U; i < n; i++) {
-        for (size_t j = i; j < n; j++) {
-            const double v = s->rhs[hidx(i, j, n)];
-            out[i * n + j] = v;
-            out[j * n + i] = v;
+    for (size_t i = 0U; i < k; i++) {
+        for (size_t j = i; j < k; j++) {
+            const double v = s->rhs[hidx(i, j, k)];
+            out[i * k + j] = v;
+            out[j * k + i] = v;
         }
     }
-    return mat_all_finite(out, n * n);
+    return mat_all_finite(out, k * k);
+}
+
+static bool operator_solve(riccati_solver_t *s, bool use_dense, const double *c, double *out)
+{
+    return operator_solve_k(s, use_dense, c, out, s->cfg.n);
 }
 
 static bool backend_solve(riccati_solver_t *s, const double *c, double *out)
@@ -257,13 +271,13 @@ static bool backend_solve(riccati_solver_t *s, const double *c, double *out)
     return operator_solve(s, s->cfg.backend == RICCATI_BACKEND_DENSE, c, out);
 }
 
-// Dense Lyapunov solve mop' P + P mop = c (start construction only). Invalidates a dense factor.
-static bool dense_lyapunov(riccati_solver_t *s, const double *mop, const double *c, double *out)
+// Dense k x k Lyapunov solve mop' P + P mop = c (start constructions). Invalidates a dense factor.
+static bool dense_lyapunov_k(riccati_solver_t *s, const double *mop, const double *c, double *out, size_t k)
 {
     if (s->cfg.backend == RICCATI_BACKEND_DENSE) {
         s->factor_valid = false;
     }
-    return factor_dense(s, mop) && operator_solve(s, true, c, out);
+    return factor_dense_k(s, mop, k) && operator_solve_k(s, true, c, out, k);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -353,7 +367,7 @@ riccati_counters_t riccati_counters(const riccati_solver_t *s)
 }
 
 // ---------------------------------------------------------------------------------------------
-// Input checks and G = B R^-1 B'
+// Input checks, G = B R^-1 B' and balancing
 
 static bool within_pattern(const double *v, const uint8_t *pat, size_t count)
 {
@@ -385,7 +399,7 @@ static bool inputs_ok(const riccati_solver_t *s, const double *a, const double *
     return ok;
 }
 
-// G = (B L^-T)(B L^-T)' with R = L L'; computed as a Gram matrix, so exactly symmetric.
+// G = (B L^-T)(B L^-T)' with R = L L'; computed as a Gram matrix, so exactly symmetric. Unbalanced.
 static bool form_g(riccati_solver_t *s, const double *b, const double *r)
 {
     const size_t n = s->cfg.n;
@@ -395,11 +409,93 @@ static bool form_g(riccati_solver_t *s, const double *b, const double *r)
         return false;
     }
     for (size_t i = 0U; i < n; i++) {
-        mat_copy(&s->bw[i * m], &b[i * m], 1U, m);
-        mat_chol_forward(s->rchol, &s->bw[i * m], m);
+        mat_copy(&s->bw0[i * m], &b[i * m], 1U, m);
+        mat_chol_forward(s->rchol, &s->bw0[i * m], m);
     }
-    mat_mul_a_bt(s->g, s->bw, s->bw, n, m, n);
+    mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);
     return mat_all_finite(s->g, n * n);
+}
+
+#define BAL_SWEEPS 10U
+#define BAL_EXP_MAX 60  // |e_i| bound: D and D^-1 stay far from overflow
+
+// Symplectic Parlett-Reinsch balancing of H = [A -G; -Q -A'] by diag(D, D^-1), D = diag(2^e_i):
+// raising e_i by k scales column i of A and row/column i of Q by 2^k, row i of A and of G by
+// 2^-k; k ~ log2(r/c)/2 equalises the two 1-norms. Integer exponents (frexp) and products of
+// powers of two only: exact and identical on every target. Then A, W, G, Q are balanced.
+// recompute = false keeps the previous D (warm starts: the reused factor stays of the same
+// scaled operator from cycle to cycle; any D is exact, balancing only helps conditioning).
+static void balance(riccati_solver_t *s, const double *a, bool recompute)
+{
+    const size_t n = s->cfg.n;
+    const size_t m = s->cfg.m;
+    double pw[RICCATI_N_MAX];
+    double ipw[RICCATI_N_MAX];
+    mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);  // unbalanced G
+    for (size_t i = 0U; i < n; i++) {
+        s->bal_exp[i] = recompute ? 0 : s->bal_exp[i];
+        pw[i] = ldexp(1.0, s->bal_exp[i]);
+        ipw[i] = ldexp(1.0, -s->bal_exp[i]);
+    }
+    for (uint32_t sweep = 0U; recompute && (sweep < BAL_SWEEPS); sweep++) {
+        bool changed = false;
+        for (size_t i = 0U; i < n; i++) {
+            double c = 0.0;
+            double r = 0.0;
+            for (size_t p = 0U; p < n; p++) {
+                if (p != i) {
+                    c += fabs(a[p * n + i]) * pw[i] * ipw[p];
+                    r += fabs(a[i * n + p]) * pw[p] * ipw[i];
+                }
+                c += fabs(s->q0[p * n + i]) * pw[i] * pw[p];
+                r += fabs(s->g[i * n + p]) * ipw[i] * ipw[p];
+            }
+            if (!(c > 0.0) || !(r > 0.0)) {
+                continue;
+            }
+            int ec = 0;
+            int er = 0;
+            (void)frexp(c, &ec);
+            (void)frexp(r, &er);
+            const int k = (er - ec) / 2;
+            const int e_new = s->bal_exp[i] + k;
+            if ((k == 0) || (e_new > BAL_EXP_MAX) || (e_new < -BAL_EXP_MAX)) {
+                continue;
+            }
+            const double f = ldexp(1.0, k);
+            if (((c * f) + (r / f)) < (0.95 * (c + r))) {
+                s->bal_exp[i] = e_new;
+                pw[i] = ldexp(1.0, e_new);
+                ipw[i] = ldexp(1.0, -e_new);
+                changed = true;
+            }
+        }
+        if (!changed) {
+            break;
+        }
+    }
+    for (size_t i = 0U; i < n; i++) {
+        for (size_t j = 0U; j < n; j++) {
+            s->as[i * n + j] = a[i * n + j] * ipw[i] * pw[j];
+            s->g[i * n + j] = s->g[i * n + j] * ipw[i] * ipw[j];
+            s->qs[i * n + j] = s->q0[i * n + j] * pw[i] * pw[j];
+        }
+        for (size_t j = 0U; j < m; j++) {
+            s->bw[i * m + j] = s->bw0[i * m + j] * ipw[i];
+        }
+    }
+    s->q_norm = mat_norm_fro(s->qs, n, n);
+}
+
+// out = D^dir in D^dir (dir = +1: to balanced coordinates, -1: back), exact.
+static void scale_sym(const riccati_solver_t *s, const double *in, double *out, int dir)
+{
+    const size_t n = s->cfg.n;
+    for (size_t i = 0U; i < n; i++) {
+        for (size_t j = 0U; j < n; j++) {
+            out[i * n + j] = ldexp(in[i * n + j], dir * (s->bal_exp[i] + s->bal_exp[j]));
+        }
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -414,24 +510,31 @@ static double relative(resid_t r) { return r.norm / ((r.scale > 0.0) ? r.scale :
 
 // res = A'X + XA - XGX + Q, gx = GX. With G = W W' (W = B L^-T, n x m, as sparse as B):
 // Y = W'X, GX = W Y, XGX = Y'Y: O(n^2 m) instead of O(n^3), and XGX exactly symmetric.
-static resid_t residual(riccati_solver_t *s, const double *a, const double *x, double *gx, double *res)
+static resid_t residual_with(riccati_solver_t *s, const double *a, const double *w, const double *qm, double qnorm,
+                             const double *x, double *gx, double *res)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    mat_mul_at_b(s->y, s->bw, x, n, m, n);
-    mat_mul(gx, s->bw, s->y, n, m, n);
+    mat_mul_at_b(s->y, w, x, n, m, n);
+    mat_mul(gx, w, s->y, n, m, n);
     mat_mul_at_b(s->t1, a, x, n, n, n);
     mat_mul_at_b(s->t2, s->y, s->y, m, n, n);
     for (size_t i = 0U; i < n; i++) {
         for (size_t j = 0U; j < n; j++) {
-            res[i * n + j] = s->t1[i * n + j] + s->t1[j * n + i] + s->qs[i * n + j] - s->t2[i * n + j];
+            res[i * n + j] = s->t1[i * n + j] + s->t1[j * n + i] + qm[i * n + j] - s->t2[i * n + j];
         }
     }
     mat_symmetrize(res, n);
     resid_t out;
     out.norm = mat_norm_fro(res, n, n);
-    out.scale = s->q_norm + (2.0 * mat_norm_fro(s->t1, n, n)) + mat_norm_fro(s->t2, n, n);
+    out.scale = qnorm + (2.0 * mat_norm_fro(s->t1, n, n)) + mat_norm_fro(s->t2, n, n);
     return out;
+}
+
+// On the balanced problem.
+static resid_t residual(riccati_solver_t *s, const double *x, double *gx, double *res)
+{
+    return residual_with(s, s->as, s->bw, s->qs, s->q_norm, x, gx, res);
 }
 
 // f(t) = ||(1-t) R - t^2 V||^2 = al (1-t)^2 - 2 be (1-t) t^2 + ga t^4.
@@ -506,24 +609,31 @@ static double line_search(double al, double be, double ga)
 }
 
 // ---------------------------------------------------------------------------------------------
-// Newton iteration from s->x[*cur]
+// Newton iteration from s->x[*cur], on the balanced problem
+
+#define STAGNATION_STEPS 2U  // steps in a row without halving the best residual
 
 // Reuse of the last factor is tried only from a warm start and stops for the rest of the solve
-// at the first reused step that does not cut the residual enough.
-static riccati_status_t newton(riccati_solver_t *s, const double *a, bool warm, size_t *cur, riccati_result_t *r)
+// at the first reused step that does not cut the residual enough. The best iterate is returned
+// in s->x[*cur] (with its GX), its relative residual in r->residual.
+static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, riccati_result_t *r)
 {
     const size_t n = s->cfg.n;
+    const double *a = s->as;
     size_t c = *cur;
-    resid_t rc = residual(s, a, s->x[c], s->gx[c], s->res[c]);
+    resid_t rc = residual(s, s->x[c], s->gx[c], s->res[c]);
+    double best = relative(rc);
+    bool best_is_current = true;
+    uint32_t no_progress = 0U;
     bool force_fresh = !warm || !s->cfg.factor_reuse;
     riccati_status_t st = RICCATI_NOT_CONVERGED;
+    r->stagnated = false;
     for (uint32_t it = 0U; it < s->cfg.max_iter; it++) {
-        r->residual = relative(rc);
-        if (!isfinite(r->residual)) {
+        const double rel = relative(rc);
+        if (!isfinite(rel)) {
             break;  // diverged
         }
-        if (r->residual <= s->cfg.tol) {
-            st = RICCATI_CONVERGED;
+        if (rel <= s->cfg.tol) {
             break;
         }
         const bool fresh = force_fresh || !s->factor_valid;
@@ -559,34 +669,45 @@ static riccati_status_t newton(riccati_solver_t *s, const double *a, bool warm, 
         mat_copy(s->x[o], s->x[c], n, n);
         mat_axpy(s->x[o], t, s->step, n * n);
         mat_symmetrize(s->x[o], n);
-        const resid_t ro = residual(s, a, s->x[o], s->gx[o], s->res[o]);
+        const resid_t ro = residual(s, s->x[o], s->gx[o], s->res[o]);
         if (!fresh && !(ro.norm <= (s->cfg.reuse_ratio * rc.norm))) {
             force_fresh = true;  // the old factor no longer fits: discard, take a true Newton step
             continue;
         }
         r->reused_steps += fresh ? 0U : 1U;
-        const bool tiny_step =
-            fresh && ((t * mat_norm_fro(s->step, n, n)) <= (10.0 * (double)n * DBL_EPSILON * mat_norm_fro(s->x[o], n, n)));
+        if (best_is_current) {
+            mat_copy(s->xbest, s->x[c], n, n);  // about to leave the best iterate: keep it
+            mat_copy(s->gxbest, s->gx[c], n, n);
+        }
         c = o;
         rc = ro;
-        r->residual = relative(rc);
-        if (tiny_step && (r->residual <= sqrt(DBL_EPSILON))) {
-            st = RICCATI_CONVERGED;  // at working precision: further steps cannot improve X
+        const double rel_new = relative(rc);
+        const bool progress = rel_new <= (0.5 * best);
+        best_is_current = rel_new < best;
+        best = best_is_current ? rel_new : best;
+        no_progress = progress ? 0U : (no_progress + 1U);
+        if ((rel_new > s->cfg.tol) && (no_progress >= STAGNATION_STEPS)) {
+            r->stagnated = true;  // rounding level reached, or no progress: stop, keep the best
             break;
         }
-        if (r->residual <= s->cfg.tol) {
-            st = RICCATI_CONVERGED;
-            break;
-        }
+    }
+    if (!best_is_current) {
+        mat_copy(s->x[c], s->xbest, n, n);
+        mat_copy(s->gx[c], s->gxbest, n, n);
+    }
+    r->residual = best;
+    if (best <= s->cfg.tol) {
+        st = RICCATI_CONVERGED;
     }
     *cur = c;
     return st;
 }
 
-// Acl = A - G X Hurwitz? X > 0 and Q + XGX > 0 suffice (Lyapunov); else solve Acl'P + P Acl = -I.
-static bool stabilising(riccati_solver_t *s, const double *a, size_t c, riccati_result_t *r)
+// Acl = A - G X Hurwitz, certified by Lyapunov (see gnc/riccati.h); writes the bound.
+static bool stabilising(riccati_solver_t *s, size_t c, riccati_result_t *r)
 {
     const size_t n = s->cfg.n;
+    double margin = 0.0;  // certified: every Re lambda(Acl) <= -margin
     mat_copy(s->t1, s->x[c], n, n);
     const bool x_pd = mat_chol_factor(s->t1, n);
     mat_mul_at_b(s->y, s->bw, s->x[c], n, s->cfg.m, n);
@@ -594,29 +715,239 @@ static bool stabilising(riccati_solver_t *s, const double *a, size_t c, riccati_
     mat_add(s->t2, s->t2, s->qs, n, n);
     mat_symmetrize(s->t2, n);
     if (x_pd && mat_chol_factor(s->t2, n)) {
-        return true;
+        double inv2 = 0.0;  // ||M^-1||_F^2, column by column
+        for (size_t j = 0U; j < n; j++) {
+            mat_zero(s->rhs, n, 1U);
+            s->rhs[j] = 1.0;
+            mat_chol_solve(s->t2, s->rhs, n);
+            inv2 += mat_dot(s->rhs, s->rhs, n);
+        }
+        margin = 1.0 / (2.0 * mat_norm_fro(s->x[c], n, n) * sqrt(inv2));
     }
-    mat_sub(s->acl, a, s->gx[c], n, n);
-    if (backend_factor(s, s->acl, r) != FACTOR_OK) {
+    const double an = mat_norm_fro(s->as, n, n);
+    const double thresh = RICCATI_MARGINAL_REL * ((an > 1.0) ? an : 1.0);
+    if (!(margin >= thresh)) {
+        mat_sub(s->acl, s->as, s->gx[c], n, n);
+        if (backend_factor(s, s->acl, r) == FACTOR_OK) {
+            mat_identity(s->t1, n);
+            mat_scale(s->t1, -1.0, n, n);
+            if (backend_solve(s, s->t1, s->t2)) {
+                const double pn = mat_norm_fro(s->t2, n, n);
+                if (mat_chol_factor(s->t2, n)) {
+                    const double m2 = 1.0 / (2.0 * pn);
+                    margin = (m2 > margin) ? m2 : margin;
+                }
+            }
+        }
+    }
+    if (!(margin > 0.0) || !isfinite(margin)) {
         return false;
     }
-    mat_identity(s->t1, n);
-    mat_scale(s->t1, -1.0, n, n);
-    if (!backend_solve(s, s->t1, s->t2)) {
-        return false;
-    }
-    return mat_chol_factor(s->t2, n);
+    r->cl_abscissa_bound = -margin;
+    r->marginal = margin < thresh;
+    return true;
 }
 
 // ---------------------------------------------------------------------------------------------
-// Stabilising start (Bass), then the first Kleinman iterate X1 into s->x[0].
+// Cold start 1: matrix sign function of the balanced Hamiltonian.
+
+#define SIGN_SCALING_OFF 1e-2  // relative change below which the norm scaling stops (quadratic phase)
+#define SIGN_TOL 1e-13         // relative change (entrywise 1-norm) accepted as converged
+#define SIGN_STALL 1e-6        // below this, a change that does not halve means rounding level
+
+// In-place inverse by Gauss-Jordan elimination with partial pivoting (2 k^3 flops, a quarter
+// less than LU and k solves); false on a zero pivot.
+static bool gauss_jordan_inverse(double *a, size_t *piv, size_t k)
+{
+    for (size_t c = 0U; c < k; c++) {
+        size_t p = c;
+        double best = fabs(a[c * k + c]);
+        for (size_t i = c + 1U; i < k; i++) {
+            const double v = fabs(a[i * k + c]);
+            if (v > best) {
+                best = v;
+                p = i;
+            }
+        }
+        piv[c] = p;
+        if (!(best > 0.0) || !isfinite(best)) {
+            return false;
+        }
+        if (p != c) {
+            for (size_t j = 0U; j < k; j++) {
+                const double t = a[c * k + j];
+                a[c * k + j] = a[p * k + j];
+                a[p * k + j] = t;
+            }
+        }
+        double *rc = &a[c * k];
+        const double inv = 1.0 / rc[c];
+        rc[c] = 1.0;
+        for (size_t j = 0U; j < k; j++) {
+            rc[j] *= inv;
+        }
+        for (size_t i = 0U; i < k; i++) {
+            double *ri = &a[i * k];
+            const double f = ri[c];
+            if ((i == c) || (f == 0.0)) {
+                continue;
+            }
+            ri[c] = 0.0;
+            for (size_t j = 0U; j < k; j++) {
+                ri[j] -= f * rc[j];
+            }
+        }
+    }
+    for (size_t cc = k; cc > 0U; cc--) {  // undo the row interchanges on the columns
+        const size_t c = cc - 1U;
+        if (piv[c] != c) {
+            for (size_t i = 0U; i < k; i++) {
+                const double t = a[i * k + c];
+                a[i * k + c] = a[i * k + piv[c]];
+                a[i * k + piv[c]] = t;
+            }
+        }
+    }
+    return true;
+}
+
+static bool sign_iterate(riccati_solver_t *s, riccati_result_t *r)
+{
+    const size_t n2 = 2U * s->cfg.n;
+    double *w = s->hw;
+    double *wi = s->hi;
+    bool scaling = true;
+    double prev = INFINITY;
+    for (uint32_t it = 0U; it < RICCATI_SIGN_ITER_MAX; it++) {
+        mat_copy(wi, w, n2, n2);
+        if (!gauss_jordan_inverse(wi, s->hpiv, n2)) {
+            return false;  // eigenvalue at 0: on the imaginary axis
+        }
+        if (!mat_all_finite(wi, n2 * n2)) {
+            return false;
+        }
+        // Frobenius-norm scaling (Higham): only sqrt, so identical on every target.
+        const double gam = scaling ? sqrt(mat_norm_fro(wi, n2, n2) / mat_norm_fro(w, n2, n2)) : 1.0;
+        double diff = 0.0;
+        double size = 0.0;
+        for (size_t e = 0U; e < n2 * n2; e++) {
+            const double v = 0.5 * ((gam * w[e]) + (wi[e] / gam));
+            diff += fabs(v - w[e]);
+            size += fabs(v);
+            w[e] = v;
+        }
+        r->sign_steps++;
+        const double rel = diff / size;
+        if (!isfinite(rel)) {
+            return false;
+        }
+        scaling = scaling && (rel > SIGN_SCALING_OFF);
+        if ((rel <= SIGN_TOL) || ((rel <= SIGN_STALL) && (rel > (0.5 * prev)))) {
+            return true;
+        }
+        prev = rel;
+    }
+    return false;  // imaginary-axis eigenvalues (no stabilising solution) or too slow
+}
+
+// X from [W12; W22 + I] X = -[W11 + I; W21] by Householder QR (2n x n, full column rank iff the
+// stable invariant subspace is a graph [I; X]).
+static bool sign_solve_x(riccati_solver_t *s)
+{
+    const size_t n = s->cfg.n;
+    const size_t n2 = 2U * n;
+    const double *w = s->hw;
+    double *mm = s->hlu;  // 2n x n
+    double *rr = s->hi;   // 2n x n
+    double v[2U * RICCATI_N_MAX];
+    for (size_t i = 0U; i < n2; i++) {
+        for (size_t j = 0U; j < n; j++) {
+            const double id = ((i >= n) && ((i - n) == j)) ? 1.0 : 0.0;
+            mm[i * n + j] = w[i * n2 + n + j] + id;
+            rr[i * n + j] = -(w[i * n2 + j] + ((i == j) ? 1.0 : 0.0));
+        }
+    }
+    double r00 = 0.0;
+    for (size_t k = 0U; k < n; k++) {
+        double nrm = 0.0;
+        for (size_t i = k; i < n2; i++) {
+            nrm += mm[i * n + k] * mm[i * n + k];
+        }
+        nrm = sqrt(nrm);
+        if (!(nrm > 0.0)) {
+            return false;
+        }
+        const double alpha = (mm[k * n + k] > 0.0) ? -nrm : nrm;
+        double vv = 0.0;
+        for (size_t i = k; i < n2; i++) {
+            v[i] = mm[i * n + k] - ((i == k) ? alpha : 0.0);
+            vv += v[i] * v[i];
+        }
+        for (size_t j = k; j < n; j++) {
+            double d = 0.0;
+            for (size_t i = k; i < n2; i++) {
+                d += v[i] * mm[i * n + j];
+            }
+            const double f = (2.0 * d) / vv;
+            for (size_t i = k; i < n2; i++) {
+                mm[i * n + j] -= f * v[i];
+            }
+        }
+        for (size_t j = 0U; j < n; j++) {
+            double d = 0.0;
+            for (size_t i = k; i < n2; i++) {
+                d += v[i] * rr[i * n + j];
+            }
+            const double f = (2.0 * d) / vv;
+            for (size_t i = k; i < n2; i++) {
+                rr[i * n + j] -= f * v[i];
+            }
+        }
+        r00 = (k == 0U) ? fabs(mm[0]) : r00;
+        if (!(fabs(mm[k * n + k]) > (DBL_EPSILON * r00))) {
+            return false;  // rank deficient: no graph subspace
+        }
+    }
+    double *x = s->x[0];
+    for (size_t j = 0U; j < n; j++) {
+        for (size_t kk = n; kk > 0U; kk--) {
+            const size_t k = kk - 1U;
+            double acc = rr[k * n + j];
+            for (size_t i = k + 1U; i < n; i++) {
+                acc -= mm[k * n + i] * x[i * n + j];
+            }
+            x[k * n + j] = acc / mm[k * n + k];
+        }
+    }
+    mat_symmetrize(x, n);
+    return mat_all_finite(x, n * n);
+}
+
+static bool sign_start(riccati_solver_t *s, riccati_result_t *r)
+{
+    const size_t n = s->cfg.n;
+    const size_t n2 = 2U * n;
+    double *w = s->hw;
+    for (size_t i = 0U; i < n; i++) {
+        for (size_t j = 0U; j < n; j++) {
+            w[i * n2 + j] = s->as[i * n + j];
+            w[i * n2 + n + j] = -s->g[i * n + j];
+            w[(n + i) * n2 + j] = -s->qs[i * n + j];
+            w[(n + i) * n2 + n + j] = -s->as[j * n + i];
+        }
+    }
+    return sign_iterate(s, r) && sign_solve_x(s);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cold start 2: Bass's gain on the controllable part.
 
 // beta must exceed -min Re(lambda(A)) so that A + beta I is anti-stable; the closed-loop poles of
-// Bass's gain then sit at real part -beta. Z (hence K0 and the first iterate) grows very fast
-// with beta (about 10x per unit for a random 14-state case), so beta is kept as small as the
-// bound Re(lambda(A)) >= lambda_min((A + A')/2) allows: sigma = -lambda_min is found by
-// bisection on the positive definiteness of (A + A')/2 + sigma I (Cholesky), then a margin of
-// 0.1 sqrt(||G|| ||Q||) (the LQR bandwidth scale) keeps the operator away from singular.
+// Bass's gain then sit at real part -beta. Z (hence the first iterate) grows very fast with
+// beta, so beta is kept as small as the bound Re(lambda(A)) >= lambda_min((A + A')/2) allows:
+// sigma = -lambda_min is found by bisection on the positive definiteness of (A + A')/2 + sigma I
+// (Cholesky), then a margin of 0.1 sqrt(||G|| ||Q||) (the LQR bandwidth scale) keeps the operator
+// away from singular.
 #define SHIFT_BISECTIONS 60U
 static double bass_shift(riccati_solver_t *s, const double *a)
 {
@@ -649,50 +980,150 @@ static double bass_shift(riccati_solver_t *s, const double *a)
     return (1.01 * hi) + margin;
 }
 
-static riccati_status_t cold_start(riccati_solver_t *s, const double *a, const double *b, const double *r,
-                                   riccati_result_t *res)
+#define JACOBI_SWEEPS 40U
+#define BASS_RANK_TOL 1e-10  // eigenvalues of Z below this times the largest: uncontrollable
+
+// Cyclic Jacobi: z (n x n symmetric, destroyed) = V diag(ev) V'; V columns in s->ev, values in s->eval.
+static void jacobi(riccati_solver_t *s, double *z)
+{
+    const size_t n = s->cfg.n;
+    double *v = s->ev;
+    mat_identity(v, n);
+    const double total = mat_norm_fro(z, n, n);
+    for (uint32_t sweep = 0U; sweep < JACOBI_SWEEPS; sweep++) {
+        double off = 0.0;
+        for (size_t p = 0U; p < n; p++) {
+            for (size_t q = p + 1U; q < n; q++) {
+                off += z[p * n + q] * z[p * n + q];
+            }
+        }
+        if (!(sqrt(off) > (DBL_EPSILON * total))) {
+            break;
+        }
+        for (size_t p = 0U; p < n; p++) {
+            for (size_t q = p + 1U; q < n; q++) {
+                const double apq = z[p * n + q];
+                if (apq == 0.0) {
+                    continue;
+                }
+                const double theta = (z[q * n + q] - z[p * n + p]) / (2.0 * apq);
+                const double at = fabs(theta);
+                double t = (at > 1e150) ? (0.5 / at) : (1.0 / (at + sqrt((at * at) + 1.0)));
+                t = (theta < 0.0) ? -t : t;
+                const double cs = 1.0 / sqrt((t * t) + 1.0);
+                const double sn = t * cs;
+                for (size_t k = 0U; k < n; k++) {  // columns p, q
+                    const double zkp = z[k * n + p];
+                    const double zkq = z[k * n + q];
+                    z[k * n + p] = (cs * zkp) - (sn * zkq);
+                    z[k * n + q] = (sn * zkp) + (cs * zkq);
+                }
+                for (size_t k = 0U; k < n; k++) {  // rows p, q
+                    const double zpk = z[p * n + k];
+                    const double zqk = z[q * n + k];
+                    z[p * n + k] = (cs * zpk) - (sn * zqk);
+                    z[q * n + k] = (sn * zpk) + (cs * zqk);
+                }
+                for (size_t k = 0U; k < n; k++) {
+                    const double vkp = v[k * n + p];
+                    const double vkq = v[k * n + q];
+                    v[k * n + p] = (cs * vkp) - (sn * vkq);
+                    v[k * n + q] = (sn * vkp) + (cs * vkq);
+                }
+            }
+        }
+    }
+    for (size_t i = 0U; i < n; i++) {
+        s->eval[i] = z[i * n + i];
+    }
+}
+
+// Is U2' A U2 Hurwitz (U2: the columns of V not kept)? A'P + PA = -I with P > 0.
+static bool uncontrollable_part_stable(riccati_solver_t *s, const bool *keep, size_t k2)
+{
+    const size_t n = s->cfg.n;
+    const double *a = s->as;
+    const double *v = s->ev;
+    double *a22 = s->res[0];
+    size_t r = 0U;
+    for (size_t i = 0U; i < n; i++) {
+        if (keep[i]) {
+            continue;
+        }
+        size_t cc = 0U;
+        for (size_t j = 0U; j < n; j++) {
+            if (keep[j]) {
+                continue;
+            }
+            double acc = 0.0;  // v_i' A v_j
+            for (size_t p = 0U; p < n; p++) {
+                double av = 0.0;
+                for (size_t q = 0U; q < n; q++) {
+                    av += a[p * n + q] * v[q * n + j];
+                }
+                acc += v[p * n + i] * av;
+            }
+            a22[r * k2 + cc] = acc;
+            cc++;
+        }
+        r++;
+    }
+    mat_identity(s->gx[0], k2);
+    mat_scale(s->gx[0], -1.0, k2, k2);
+    return dense_lyapunov_k(s, a22, s->gx[0], s->gx[1], k2) && mat_chol_factor(s->gx[1], k2);
+}
+
+static riccati_status_t bass_start(riccati_solver_t *s, riccati_result_t *res)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
+    const double *a = s->as;
     double *z = s->x[1];
-    double *kk = s->res[1];  // K0, m x n
     const double beta = bass_shift(s, a);
     mat_transpose(s->acl, a, n, n);
     for (size_t i = 0U; i < n; i++) {
-        s->acl[i * n + i] += beta;  // mop = (A + beta I)': mop' Z + Z mop = (A+bI) Z + Z (A+bI)'
+        s->acl[i * n + i] += beta;  // mop = (A + bI)': mop' Z + Z mop = (A+bI) Z + Z (A+bI)'
     }
-    mat_mul_a_bt(s->t1, b, b, n, m, n);
+    mat_copy(s->t1, s->g, n, n);
     mat_scale(s->t1, 2.0, n, n);
-    bool have_k = false;
-    if (dense_lyapunov(s, s->acl, s->t1, z)) {
-        mat_copy(s->t2, z, n, n);
-        if (mat_chol_factor(s->t2, n)) {
-            // K0 = B' Z^-1: column j of Z^-1 B is row j of K0.
-            for (size_t j = 0U; j < m; j++) {
-                for (size_t i = 0U; i < n; i++) {
-                    s->rhs[i] = b[i * m + j];
-                }
-                mat_chol_solve(s->t2, s->rhs, n);
-                mat_copy(&kk[j * n], s->rhs, 1U, n);
+    if (!dense_lyapunov_k(s, s->acl, s->t1, z, n)) {
+        return RICCATI_SINGULAR;
+    }
+    mat_copy(s->res[1], z, n, n);
+    jacobi(s, s->res[1]);
+    double lmax = 0.0;
+    for (size_t i = 0U; i < n; i++) {
+        lmax = (s->eval[i] > lmax) ? s->eval[i] : lmax;
+    }
+    bool keep[RICCATI_N_MAX];
+    size_t k2 = 0U;
+    for (size_t i = 0U; i < n; i++) {
+        keep[i] = s->eval[i] > (BASS_RANK_TOL * lmax);
+        k2 += keep[i] ? 0U : 1U;
+    }
+    if ((k2 > 0U) && !uncontrollable_part_stable(s, keep, k2)) {
+        return GNC_RICCATI_NOT_STABILISABLE;
+    }
+    // Z^+ = sum over kept eigenpairs of v v' / lambda.
+    double *zp = s->step;
+    mat_zero(zp, n, n);
+    for (size_t k = 0U; k < n; k++) {
+        if (!keep[k]) {
+            continue;
+        }
+        const double il = 1.0 / s->eval[k];
+        for (size_t i = 0U; i < n; i++) {
+            for (size_t j = 0U; j < n; j++) {
+                zp[i * n + j] += s->ev[i * n + k] * il * s->ev[j * n + k];
             }
-            have_k = mat_all_finite(kk, m * n);
         }
     }
-    if (!have_k) {
-        // Not controllable: K0 = 0 only if A is Hurwitz (A'P + PA = -I with P > 0).
-        mat_identity(s->t1, n);
-        mat_scale(s->t1, -1.0, n, n);
-        const bool hurwitz = dense_lyapunov(s, a, s->t1, s->t2) && mat_chol_factor(s->t2, n);
-        if (!hurwitz) {
-            return RICCATI_NO_STABILISING_START;
-        }
-        mat_zero(kk, m, n);
-    }
-    // X1: (A - B K0)' X + X (A - B K0) = -(Q + K0' R K0).
-    mat_mul(s->t1, b, kk, n, m, n);
-    mat_sub(s->acl, a, s->t1, n, n);
-    mat_mul(s->t2, r, kk, m, m, n);           // R K0 (m x n)
-    mat_mul_at_b(s->t1, kk, s->t2, m, n, n);  // K0' R K0
+    mat_symmetrize(zp, n);
+    // Acl0 = A - G Z^+; X1 from Acl0' X + X Acl0 = -(Q + Z^+ G Z^+), Z^+ G Z^+ = (Z^+ W)(Z^+ W)'.
+    mat_mul(s->t2, s->g, zp, n, n, n);
+    mat_sub(s->acl, a, s->t2, n, n);
+    mat_mul(s->hw, zp, s->bw, n, n, m);
+    mat_mul_a_bt(s->t1, s->hw, s->hw, n, m, n);
     mat_add(s->t1, s->t1, s->qs, n, n);
     mat_symmetrize(s->t1, n);
     mat_scale(s->t1, -1.0, n, n);
@@ -709,33 +1140,42 @@ static riccati_status_t cold_start(riccati_solver_t *s, const double *a, const d
 // ---------------------------------------------------------------------------------------------
 // Solve
 
-static void count_outcome(riccati_solver_t *s, riccati_status_t st)
+static void count_outcome(riccati_solver_t *s, riccati_status_t st, const riccati_result_t *r)
 {
     s->counters.solves++;
     s->counters.invalid_inputs += (st == RICCATI_INVALID_INPUT) ? 1U : 0U;
     s->counters.no_start += (st == RICCATI_NO_STABILISING_START) ? 1U : 0U;
     s->counters.not_converged += (st == RICCATI_NOT_CONVERGED) ? 1U : 0U;
     s->counters.singular += (st == RICCATI_SINGULAR) ? 1U : 0U;
+    s->counters.marginal += ((st == RICCATI_CONVERGED) && r->marginal) ? 1U : 0U;
 }
 
-// Converged and usable: finite, stabilising; a converged but non-stabilising X is NOT_CONVERGED.
-static riccati_status_t check_result(riccati_solver_t *s, const double *a, riccati_status_t st, size_t c,
-                                     riccati_result_t *r)
+// An attempt's outcome: converged on the balanced problem, X finite and stabilising, and the
+// residual recomputed on the caller's data within tol. The unbalanced X is left in s->xbest.
+static riccati_status_t accept(riccati_solver_t *s, const double *a, riccati_status_t st, size_t c,
+                               riccati_result_t *r)
 {
     if (st != RICCATI_CONVERGED) {
         return st;
     }
     const size_t n = s->cfg.n;
-    const bool ok = mat_all_finite(s->x[c], n * n) && stabilising(s, a, c, r);
-    return ok ? RICCATI_CONVERGED : RICCATI_NOT_CONVERGED;
+    if (!mat_all_finite(s->x[c], n * n) || !stabilising(s, c, r)) {
+        r->cl_abscissa_bound = NAN;
+        r->marginal = false;
+        return RICCATI_NOT_CONVERGED;
+    }
+    scale_sym(s, s->x[c], s->xbest, -1);
+    const resid_t ro = residual_with(s, a, s->bw0, s->q0, s->q0_norm, s->xbest, s->gxbest, s->step);
+    r->residual = relative(ro);
+    return (r->residual <= s->cfg.tol) ? RICCATI_CONVERGED : RICCATI_NOT_CONVERGED;
 }
 
-// K = R^-1 B' X (m x n); false if not finite.
-static bool form_gain(riccati_solver_t *s, const double *b, size_t c, double *k)
+// K = R^-1 B' X (m x n) for the unbalanced X; false if not finite.
+static bool form_gain(riccati_solver_t *s, const double *b, const double *xo, double *k)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    mat_mul_at_b(s->t1, b, s->x[c], n, m, n);
+    mat_mul_at_b(s->t1, b, xo, n, m, n);
     for (size_t j = 0U; j < n; j++) {
         for (size_t i = 0U; i < m; i++) {
             s->rhs[i] = s->t1[i * n + j];
@@ -763,6 +1203,8 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
     (void)memset(res, 0, sizeof(*res));
     res->status = RICCATI_NOT_RUN;
     res->residual = NAN;
+    res->cl_abscissa_bound = NAN;
+    res->start = GNC_RICCATI_START_NONE;
     if ((s == NULL) || (s->magic != RICCATI_MAGIC) || (x == NULL)) {
         res->status = RICCATI_INVALID_INPUT;
         return res->status;
@@ -770,18 +1212,25 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
     const size_t n = s->cfg.n;
     if (!inputs_ok(s, a, b, q, r, x0) || !form_g(s, b, r)) {
         res->status = RICCATI_INVALID_INPUT;
-        count_outcome(s, res->status);
+        count_outcome(s, res->status, res);
         return res->status;
     }
-    mat_copy(s->qs, q, n, n);
-    mat_symmetrize(s->qs, n);
-    s->q_norm = mat_norm_fro(s->qs, n, n);
+    mat_copy(s->q0, q, n, n);
+    mat_symmetrize(s->q0, n);
+    s->q0_norm = mat_norm_fro(s->q0, n, n);
+    balance(s, a, (x0 == NULL) || !s->bal_valid);
+    s->bal_valid = true;
     size_t c = 0U;
     riccati_status_t st = RICCATI_NOT_RUN;
     if (x0 != NULL) {
-        mat_copy(s->x[0], x0, n, n);
-        mat_symmetrize(s->x[0], n);
-        st = check_result(s, a, newton(s, a, true, &c, res), c, res);
+        mat_copy(s->t1, x0, n, n);
+        mat_symmetrize(s->t1, n);
+        scale_sym(s, s->t1, s->x[0], 1);
+        riccati_status_t st0 = newton(s, true, &c, res);
+        DBG("warm newton st=%d it=%u res=%g stag=%d\n", (int)st0, res->iterations, res->residual, (int)res->stagnated);
+        st = accept(s, a, st0, c, res);
+        DBG("warm accept st=%d res=%g bound=%g\n", (int)st, res->residual, res->cl_abscissa_bound);
+        res->start = GNC_RICCATI_START_WARM;
         res->warm = (st == RICCATI_CONVERGED);
         if (st != RICCATI_CONVERGED) {
             s->counters.warm_failures++;
@@ -789,19 +1238,46 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
     }
     if ((st != RICCATI_CONVERGED) && ((x0 == NULL) || s->cfg.cold_fallback)) {
         res->cold_retry = (x0 != NULL);
+        if (x0 != NULL) {
+            balance(s, a, true);
+        }
         c = 0U;
-        st = cold_start(s, a, b, r, res);
-        if (st == RICCATI_CONVERGED) {
-            st = check_result(s, a, newton(s, a, false, &c, res), c, res);
+        st = RICCATI_NOT_RUN;
+        const uint32_t refactors_before = res->refactors;
+        if (sign_start(s, res)) {
+            riccati_status_t st1 = newton(s, false, &c, res);
+            DBG("sign steps %u newton st=%d it=%u res=%g stag=%d\n", res->sign_steps, (int)st1, res->iterations, res->residual, (int)res->stagnated);
+            st = accept(s, a, st1, c, res);
+            DBG("sign accept st=%d res=%g bound=%g\n", (int)st, res->residual, res->cl_abscissa_bound);
+            res->start = GNC_RICCATI_START_SIGN;
+        } else {
+            s->counters.sign_failures++;
+        }
+        if (st != RICCATI_CONVERGED) {
+            c = 0U;
+            st = bass_start(s, res);
+            res->start = GNC_RICCATI_START_BASS;
+            if (st == RICCATI_CONVERGED) {
+                st = accept(s, a, newton(s, false, &c, res), c, res);
+            }
+        }
+        if ((st == RICCATI_CONVERGED) && (res->refactors == refactors_before)) {
+            // The start was exact: factor Acl(X) now (at reset, not in the first warm cycle).
+            mat_sub(s->acl, s->as, s->gx[c], n, n);
+            (void)backend_factor(s, s->acl, res);
         }
     }
-    if ((st == RICCATI_CONVERGED) && !form_gain(s, b, c, k)) {
+    if ((st == RICCATI_CONVERGED) && !form_gain(s, b, s->xbest, k)) {
         st = RICCATI_NOT_CONVERGED;
     }
     if (st == RICCATI_CONVERGED) {
-        mat_copy(x, s->x[c], n, n);
+        mat_copy(x, s->xbest, n, n);
+    } else {
+        res->start = GNC_RICCATI_START_NONE;
+        res->marginal = false;
+        res->cl_abscissa_bound = NAN;
     }
     res->status = st;
-    count_outcome(s, st);
+    count_outcome(s, st, res);
     return st;
 }

@@ -109,8 +109,15 @@ static void solve_all(riccati_backend_t backend, bool print)
             CHECK(resid <= ((error_bound(e) > 1e-8) ? error_bound(e) : 1e-12));
             CHECK(res.cl_abscissa_bound < 0.0);
         } else {
-            CHECK(st == RICCATI_NOT_CONVERGED);  // no stabilising X exists: never claimed
-            CHECK(res.iterations > 0U);
+            // No stabilising X exists (closed-loop poles +-i). Either no X is claimed, or the X of a
+            // problem within the residual tolerance is, and then it must be flagged marginal.
+            CHECK((st == RICCATI_NOT_CONVERGED) || ((st == RICCATI_CONVERGED) && res.marginal));
+        }
+        if (strncmp(e->name, "2.4 ", 4U) == 0) {
+            // Closed-loop pole at -sqrt(2) 1e-7: accepted and reported, the bound no weaker than it.
+            CHECK(st == RICCATI_CONVERGED);
+            CHECK(res.marginal);
+            CHECK((res.cl_abscissa_bound < 0.0) && (res.cl_abscissa_bound >= -1.4142136e-7));
         }
     }
 }

@@ -73,7 +73,7 @@ static void test_scalar_closed_form(void)
             CHECK_NEAR(x, want, 1e-12 * fabs(want));
             CHECK_NEAR(k, b * want / r, 1e-12 * fabs(b * want / r));
             CHECK(a - b * k < 0.0);  // closed loop stable
-            CHECK(res.iterations >= 1U);
+            CHECK((res.start == GNC_RICCATI_START_SIGN) && (res.sign_steps >= 1U));
         }
     }
 }
@@ -167,7 +167,8 @@ static void test_unstabilisable_reports_no_start(void)
     const double r[1] = {1};
     double x[4] = {0};
     CHECK(setup(&solver, 2U, 1U, RICCATI_BACKEND_KLU));
-    CHECK(riccati_solve(&solver, a, b, q, r, NULL, x, NULL, NULL) == RICCATI_NO_STABILISING_START);
+    CHECK(riccati_solve(&solver, a, b, q, r, NULL, x, NULL, NULL) == GNC_RICCATI_NOT_STABILISABLE);
+    CHECK(strcmp(riccati_status_name(GNC_RICCATI_NOT_STABILISABLE), "not_stabilisable") == 0);
     // With a warm start the solver still cannot certify a stabilising X.
     const double x0[4] = {1, 0, 0, 1};
     const riccati_status_t st = riccati_solve(&solver, a, b, q, r, x0, x, NULL, NULL);
@@ -177,6 +178,49 @@ static void test_unstabilisable_reports_no_start(void)
     CHECK(riccati_solve(&solver, as, b, q, r, NULL, x, NULL, NULL) == RICCATI_CONVERGED);
     CHECK_NEAR(x[0], 0.5, 1e-12);  // decoupled: -2x + 1 = 0
     CHECK(care_residual(as, b, q, r, x, 2U, 1U) < 1e-13);
+}
+
+// A 4-state pair with one mode B cannot reach, hidden by a rotation: T [A11 a12; 0 a22] T',
+// B = T [B1; 0]. a22 = +0.5 is not stabilisable (proven: status 3), a22 = -0.5 is, and solves.
+static void rotated_pair(double a22, double *a, double *b)
+{
+    static const double a0[16] = {0.2, 1.0, 0.0, 0.3, -1.0, 0.1, 0.5, -0.2, 0.4, 0.0, -0.3, 0.7, 0.0, 0.0, 0.0, 0.0};
+    static const double b0[8] = {1.0, 0.0, 0.0, 1.0, 0.5, -0.5, 0.0, 0.0};
+    double a1[16];
+    double t[16];
+    double tmp[16];
+    mat_copy(a1, a0, 4U, 4U);
+    a1[15] = a22;
+    // T = rotation by 0.6 rad in planes (0,3) then (1,3): mixes the hidden mode into every state.
+    const double c = cos(0.6), s = sin(0.6);
+    const double r1[16] = {c, 0, 0, -s, 0, 1, 0, 0, 0, 0, 1, 0, s, 0, 0, c};
+    const double r2[16] = {1, 0, 0, 0, 0, c, 0, -s, 0, 0, 1, 0, 0, s, 0, c};
+    mat_mul(t, r2, r1, 4U, 4U, 4U);
+    mat_mul(tmp, t, a1, 4U, 4U, 4U);
+    mat_mul_a_bt(a, tmp, t, 4U, 4U, 4U);
+    mat_mul(b, t, b0, 4U, 4U, 2U);
+}
+
+static void test_not_stabilisable_is_proven(void)
+{
+    double a[16];
+    double b[8];
+    double q[16];
+    double r[4] = {1, 0, 0, 1};
+    double x[16];
+    mat_identity(q, 4U);
+    for (int be = 0; be < 2; be++) {
+        CHECK(setup(&solver, 4U, 2U, (be == 0) ? RICCATI_BACKEND_KLU : RICCATI_BACKEND_DENSE));
+        riccati_result_t res;
+        rotated_pair(0.5, a, b);
+        mat_zero(x, 4U, 4U);
+        CHECK(riccati_solve(&solver, a, b, q, r, NULL, x, NULL, &res) == GNC_RICCATI_NOT_STABILISABLE);
+        CHECK(x[0] == 0.0);  // nothing written
+        rotated_pair(-0.5, a, b);
+        CHECK(riccati_solve(&solver, a, b, q, r, NULL, x, NULL, &res) == RICCATI_CONVERGED);
+        CHECK(care_residual(a, b, q, r, x, 4U, 2U) < 1e-12);
+        CHECK(res.cl_abscissa_bound < 0.0);
+    }
 }
 
 static void test_singular_operator(void)
@@ -257,7 +301,7 @@ static void test_warm_start_is_cheap_and_allocation_free(void)
     CHECK(setup(&solver, n, m, RICCATI_BACKEND_KLU));
     riccati_result_t res;
     CHECK(riccati_solve(&solver, big_a, big_b, big_q, big_r, NULL, big_x, NULL, &res) == RICCATI_CONVERGED);
-    const uint32_t cold_iters = res.iterations;
+    CHECK(res.start == GNC_RICCATI_START_SIGN);
     // Perturb A slightly, re-solve from the previous X: few steps, no arena request.
     const arena_stats_t before = arena_stats(test_shared_arena());
     uint32_t full = 0U;
@@ -267,8 +311,8 @@ static void test_warm_start_is_cheap_and_allocation_free(void)
         }
         mat_copy(big_x2, big_x, n, n);
         CHECK(riccati_solve(&solver, big_a, big_b, big_q, big_r, big_x2, big_x, NULL, &res) == RICCATI_CONVERGED);
-        CHECK(res.warm);
-        CHECK(res.iterations < cold_iters);
+        CHECK(res.warm && (res.start == GNC_RICCATI_START_WARM));
+        CHECK((res.iterations <= 4U) && (res.sign_steps == 0U));
         full += res.full_factors;
     }
     CHECK(care_residual(big_a, big_b, big_q, big_r, big_x, n, m) < 1e-12);
@@ -300,6 +344,25 @@ static void test_policies_agree(void)
     CHECK(care_residual(big_a, big_b, big_q, big_r, big_x, n, m) < 1e-12);
 }
 
+static void test_unreachable_tolerance_stagnates_honestly(void)
+{
+    // tol below rounding: the iteration stops on stagnation well before max_iter, keeps the best
+    // iterate, and reports NOT_CONVERGED with its residual instead of claiming convergence.
+    const size_t n = 8U;
+    const size_t m = 3U;
+    random_problem(n, m);
+    riccati_config_t cfg = riccati_config_default(n, m);
+    cfg.tol = 1e-30;
+    CHECK(riccati_init(&solver, &cfg, NULL, NULL) == RICCATI_INIT_OK);
+    riccati_result_t res;
+    mat_zero(big_x, n, n);
+    CHECK(riccati_solve(&solver, big_a, big_b, big_q, big_r, NULL, big_x, NULL, &res) == RICCATI_NOT_CONVERGED);
+    CHECK(res.stagnated);
+    CHECK(res.iterations < 2U * cfg.max_iter);
+    CHECK(isfinite(res.residual) && (res.residual < 1e-13));
+    CHECK(big_x[0] == 0.0);
+}
+
 void suite_riccati(void)
 {
     RUN_TEST(test_scalar_closed_form);
@@ -308,7 +371,9 @@ void suite_riccati(void)
     RUN_TEST(test_bad_input_statuses);
     RUN_TEST(test_unstabilisable_reports_no_start);
     RUN_TEST(test_singular_operator);
+    RUN_TEST(test_not_stabilisable_is_proven);
     RUN_TEST(test_max_size_klu_matches_dense);
     RUN_TEST(test_warm_start_is_cheap_and_allocation_free);
     RUN_TEST(test_policies_agree);
+    RUN_TEST(test_unreachable_tolerance_stagnates_honestly);
 }

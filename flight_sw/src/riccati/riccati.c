@@ -9,12 +9,6 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/mat.h"
 
-#ifdef RICCATI_DEBUG
-#include <stdio.h>
-#define DBG(...) fprintf(stderr, __VA_ARGS__)
-#else
-#define DBG(...) ((void)0)
-#endif
 #define RICCATI_MAGIC 0x52494343UL  // "RICC": marks an initialised solver
 #define LINE_SEARCH_BISECTIONS 100U
 #define LINE_SEARCH_T_MIN 0.1
@@ -1226,10 +1220,8 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
         mat_copy(s->t1, x0, n, n);
         mat_symmetrize(s->t1, n);
         scale_sym(s, s->t1, s->x[0], 1);
-        riccati_status_t st0 = newton(s, true, &c, res);
-        DBG("warm newton st=%d it=%u res=%g stag=%d\n", (int)st0, res->iterations, res->residual, (int)res->stagnated);
-        st = accept(s, a, st0, c, res);
-        DBG("warm accept st=%d res=%g bound=%g\n", (int)st, res->residual, res->cl_abscissa_bound);
+        st = newton(s, true, &c, res);  // sequenced: accept() reads the updated c
+        st = accept(s, a, st, c, res);
         res->start = GNC_RICCATI_START_WARM;
         res->warm = (st == RICCATI_CONVERGED);
         if (st != RICCATI_CONVERGED) {
@@ -1245,21 +1237,24 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
         st = RICCATI_NOT_RUN;
         const uint32_t refactors_before = res->refactors;
         if (sign_start(s, res)) {
-            riccati_status_t st1 = newton(s, false, &c, res);
-            DBG("sign steps %u newton st=%d it=%u res=%g stag=%d\n", res->sign_steps, (int)st1, res->iterations, res->residual, (int)res->stagnated);
-            st = accept(s, a, st1, c, res);
-            DBG("sign accept st=%d res=%g bound=%g\n", (int)st, res->residual, res->cl_abscissa_bound);
+            st = newton(s, false, &c, res);
+            st = accept(s, a, st, c, res);
             res->start = GNC_RICCATI_START_SIGN;
         } else {
             s->counters.sign_failures++;
         }
+        const double r_sign = res->residual;
         if (st != RICCATI_CONVERGED) {
             c = 0U;
             st = bass_start(s, res);
             res->start = GNC_RICCATI_START_BASS;
             if (st == RICCATI_CONVERGED) {
-                st = accept(s, a, newton(s, false, &c, res), c, res);
+                st = newton(s, false, &c, res);
+            st = accept(s, a, st, c, res);
             }
+        }
+        if ((st == RICCATI_NOT_CONVERGED) && (r_sign < res->residual)) {
+            res->residual = r_sign;  // report the closest any attempt came
         }
         if ((st == RICCATI_CONVERGED) && (res->refactors == refactors_before)) {
             // The start was exact: factor Acl(X) now (at reset, not in the first warm cycle).

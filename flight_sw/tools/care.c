@@ -8,7 +8,8 @@
 // FILE holds {"A": [[...]], "B": [[...]], "Q": [[...]], "R": [[...]]} (row-major nested
 // lists), optionally "X0" (warm start). Output, one JSON object on stdout:
 //   {"status": "converged", "X": [[...]], "K": [[...]], "iterations": k, "residual": r, ...}
-// With --repeat N also solve_us_cold (mean time of a solve without warm start) and
+// With --repeat N also solve_us_cold_cpu(_median) (thread CPU time of the cold solves, immune to
+// preemption on a loaded machine) and solve_us_cold (mean wall time of a solve without warm start) and
 // solve_us_warm (mean time of a re-solve warm-started from the previous solution of a
 // slightly perturbed problem, as in the GNC loop), with medians and mean iterations.
 // Exit status: 0 converged, 1 solver reported another status, 2 bad input or usage.
@@ -217,7 +218,7 @@ static int skip_value(json_t *j, int depth)
     return parse_number(j, &dummy);
 }
 
-static int parse_matrix(json_t *j, const char *name, matrix_t *m)
+static int parse_matrix(json_t *j, matrix_t *m)
 {
     m->rows = 0U;
     m->cols = 0U;
@@ -239,12 +240,9 @@ static int parse_matrix(json_t *j, const char *name, matrix_t *m)
             if (!parse_number(j, &v)) {
                 return 0;
             }
-            if ((m->rows >= RICCATI_N_MAX) || (cols >= RICCATI_N_MAX)) {
-                (void)snprintf(j->err, sizeof(j->err), "%s: larger than %d x %d (compile-time bound)", name,
-                               RICCATI_N_MAX, RICCATI_N_MAX);
-                return 0;
+            if ((m->rows < RICCATI_N_MAX) && (cols < RICCATI_N_MAX)) {
+                m->v[m->rows * RICCATI_N_MAX + cols] = v;  // larger matrices: counted, reported below
             }
-            m->v[m->rows * RICCATI_N_MAX + cols] = v;
             cols++;
             skip_ws(j);
             if ((j->p < j->end) && (*j->p == ',')) {
@@ -257,8 +255,7 @@ static int parse_matrix(json_t *j, const char *name, matrix_t *m)
             break;
         }
         if ((m->rows > 0U) && (cols != m->cols)) {
-            (void)snprintf(j->err, sizeof(j->err), "%s: row %zu has %zu entries, row 0 has %zu", name, m->rows, cols,
-                           m->cols);
+            (void)snprintf(j->err, sizeof(j->err), "row %zu has %zu entries, row 0 has %zu", m->rows, cols, m->cols);
             return 0;
         }
         m->cols = cols;
@@ -314,7 +311,7 @@ static int parse_problem(const char *text, size_t len, problem_t *pr, char *err,
             } else if (strcmp(key, "X0") == 0) {
                 target = &pr->x0;
             }
-            ok = (target != NULL) ? parse_matrix(&j, key, target) : skip_value(&j, 0);
+            ok = (target != NULL) ? parse_matrix(&j, target) : skip_value(&j, 0);
             skip_ws(&j);
             if (ok && (j.p < j.end) && (*j.p == ',')) {
                 j.p++;
@@ -334,6 +331,21 @@ static int parse_problem(const char *text, size_t len, problem_t *pr, char *err,
     }
     const size_t n = pr->a.rows;
     const size_t m = pr->b.cols;
+    // Sizes above the compile-time bound: a limit of this build, not a malformed file.
+    const matrix_t *all[5] = {&pr->a, &pr->b, &pr->q, &pr->r, &pr->x0};
+    size_t big = 0U;
+    for (int i = 0; i < 5; i++) {
+        big = (all[i]->rows > big) ? all[i]->rows : big;
+        big = (all[i]->cols > big) ? all[i]->cols : big;
+    }
+    if (big > RICCATI_N_MAX) {
+        if (n > RICCATI_N_MAX) {
+            (void)snprintf(err, errcap, "n = %zu exceeds the compiled bound %d", n, RICCATI_N_MAX);
+        } else {
+            (void)snprintf(err, errcap, "m = %zu exceeds the compiled bound %d", (m > n) ? m : big, RICCATI_N_MAX);
+        }
+        return 0;
+    }
     const struct {
         const matrix_t *mat;
         const char *name;
@@ -379,6 +391,13 @@ static double now_us(void)
 {
     struct timespec ts;
     (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ((double)ts.tv_sec * 1e6) + ((double)ts.tv_nsec * 1e-3);
+}
+
+static double cpu_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return ((double)ts.tv_sec * 1e6) + ((double)ts.tv_nsec * 1e-3);
 }
 
@@ -453,6 +472,7 @@ static double lcg(unsigned *state)
 
 typedef struct {
     double *t_us;
+    double *cpu_us;
     double iterations;
     long failures;
 } timing_t;
@@ -462,9 +482,11 @@ __attribute__((noinline)) static void time_cold(long repeat, const double *a, co
     static double x[RICCATI_N_MAX * RICCATI_N_MAX];
     riccati_result_t res;
     for (long i = 0; i < repeat; i++) {
+        const double c0 = cpu_us();
         const double t0 = now_us();
         const riccati_status_t st = riccati_solve(&solver, a, b, q, r, NULL, x, NULL, &res);
         tm->t_us[i] = now_us() - t0;
+        tm->cpu_us[i] = cpu_us() - c0;
         tm->iterations += (double)res.iterations;
         tm->failures += (st == RICCATI_CONVERGED) ? 0 : 1;
     }
@@ -499,9 +521,9 @@ __attribute__((noinline)) static void time_warm(long repeat, const double *a, co
 static int run_repeat(long repeat, const double *a, const double *b, const double *q, const double *r, size_t n,
                       const double *x_ref)
 {
-    timing_t cold = {malloc(sizeof(double) * (size_t)repeat), 0.0, 0};
-    timing_t warm = {malloc(sizeof(double) * (size_t)repeat), 0.0, 0};
-    if ((cold.t_us == NULL) || (warm.t_us == NULL)) {
+    timing_t cold = {malloc(sizeof(double) * (size_t)repeat), malloc(sizeof(double) * (size_t)repeat), 0.0, 0};
+    timing_t warm = {malloc(sizeof(double) * (size_t)repeat), NULL, 0.0, 0};
+    if ((cold.t_us == NULL) || (cold.cpu_us == NULL) || (warm.t_us == NULL)) {
         return 0;
     }
     time_cold(repeat, a, b, q, r, &cold);
@@ -511,9 +533,12 @@ static int run_repeat(long repeat, const double *a, const double *b, const doubl
            mean(warm.t_us, nr));
     printf(", \"solve_us_cold_median\": %.3f, \"solve_us_warm_median\": %.3f", median(cold.t_us, nr),
            median(warm.t_us, nr));
+    printf(", \"solve_us_cold_cpu\": %.3f, \"solve_us_cold_cpu_median\": %.3f", mean(cold.cpu_us, nr),
+           median(cold.cpu_us, nr));
     printf(", \"iterations_cold_mean\": %.3f, \"iterations_warm_mean\": %.3f, \"repeat_failures\": %ld",
            cold.iterations / (double)repeat, warm.iterations / (double)repeat, cold.failures + warm.failures);
     free(cold.t_us);
+    free(cold.cpu_us);
     free(warm.t_us);
     return 1;
 }

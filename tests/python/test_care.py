@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,8 @@ import scipy.linalg as sl
 
 ROOT = Path(__file__).resolve().parents[2]
 CARE = ROOT / "build" / "host" / "bin" / "care"
+sys.path.insert(0, str(ROOT / "tests" / "c" / "data"))
+import gen_carex  # noqa: E402
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -108,7 +111,8 @@ def test_repeat_reports_cold_and_warm_times(tmp_path: Path) -> None:
     assert out is not None
     assert out["repeat_failures"] == 0
     assert 0.0 < out["solve_us_warm"] and 0.0 < out["solve_us_cold"]
-    assert out["iterations_warm_mean"] < out["iterations_cold_mean"]
+    # Cold: the sign-function start is already exact here (0 Newton steps); warm is still cheaper.
+    assert out["solve_us_warm_median"] < out["solve_us_cold_median"]
 
 
 def test_unstabilisable_pair_is_reported(tmp_path: Path) -> None:
@@ -117,7 +121,7 @@ def test_unstabilisable_pair_is_reported(tmp_path: Path) -> None:
     b = np.array([[0.0], [1.0]])
     rc, out, _ = run_care(as_problem(a, b, np.eye(2), np.eye(1)), tmp_path)
     assert rc == 1
-    assert out is not None and out["status"] == "no_stabilising_start" and out["X"] is None
+    assert out is not None and out["status"] == "not_stabilisable" and out["X"] is None
     # Same with a warm start: never claims convergence.
     rc, out, _ = run_care(dict(as_problem(a, b, np.eye(2), np.eye(1)), X0=[[1.0, 0.0], [0.0, 1.0]]), tmp_path)
     assert rc == 1 and out is not None and out["status"] != "converged"
@@ -138,3 +142,41 @@ def test_bad_input_exits_2(text: str, needle: str, tmp_path: Path) -> None:
     rc, _, err = run_care(text, tmp_path)
     assert rc == 2
     assert needle in err
+
+
+def test_size_above_compiled_bound_is_reported_as_such(tmp_path: Path) -> None:
+    n = 30
+    problem = as_problem(np.eye(n), np.ones((n, 1)), np.eye(n), np.eye(1))
+    rc, out, err = run_care(problem, tmp_path)
+    assert rc == 2 and out is None
+    assert "n = 30 exceeds the compiled bound 16" in err
+    assert "malformed" not in err
+
+
+def test_carex_header_matches_its_generator() -> None:
+    # The committed C header is exactly what gen_carex.py writes from the published definitions.
+    assert (ROOT / "tests" / "c" / "data" / "carex_examples.h").read_text() == gen_carex.header()
+
+
+@pytest.mark.parametrize("example", [e for e in gen_carex.examples() if e.solvable], ids=lambda e: e.name)
+def test_carex_through_the_tool(example: gen_carex.Example, tmp_path: Path) -> None:
+    rc, out, err = run_care(as_problem(example.a, example.b, example.q, example.r), tmp_path)
+    assert rc == 0, err
+    assert out is not None and out["status"] == "converged"
+    x = np.array(out["X"])
+    xr, _ = gen_carex.reference(example)
+    bound = max(1e-8, gen_carex.kappa(example, xr) * np.finfo(float).eps)
+    assert np.linalg.norm(x - xr) / np.linalg.norm(xr) <= bound
+    assert out["residual"] <= 1e-12
+    # The certified bound holds: every closed-loop eigenvalue at or left of it.
+    acl = example.a - gen_carex.g_of(example) @ x
+    assert out["cl_abscissa_bound"] < 0.0
+    assert np.linalg.eigvals(acl).real.max() <= out["cl_abscissa_bound"] * (1.0 - 1e-6)
+
+
+def test_marginal_pole_is_accepted_and_reported(tmp_path: Path) -> None:
+    e = gen_carex.ex_2_4()  # closed-loop pole at -sqrt(2) 1e-7
+    rc, out, _ = run_care(as_problem(e.a, e.b, e.q, e.r), tmp_path)
+    assert rc == 0 and out is not None and out["status"] == "converged"
+    assert out["marginal"] is True
+    assert -1.41422e-7 <= out["cl_abscissa_bound"] < 0.0  # printed to 7 digits

@@ -99,8 +99,9 @@ def _run_case(sc: scn.Scenario, alloc: str, out: Path, report: bool) -> dict[str
     from gnc_studies.alloc_optimal import LpActuation
 
     actuation = LpActuation(layout_from_vehicle(str(sc.vehicle_path()))) if alloc == "optimal" else None
+    # force: a rerun of the matrix replaces its own earlier case directories (never anything else).
     _, final = execute(RunRequest(scenario=sc, mode="sil", out=out, progress=False, report=report,
-                                  actuation=actuation))
+                                  actuation=actuation, force=True))
     return dict(json.loads((final / "summary.json").read_text()))
 
 

@@ -117,6 +117,7 @@ class SilLink:
         if not lib.gnc_node_default_config_period(cfg, float(period_s)):
             raise RuntimeError(f"{library}: no node configuration for a control period of {period_s!r} s "
                                "(gnc_node_default_config_period: 0.05 s .. 1 s)")
+        self._cfg, self._start_mode = cfg, START_MODES[start_mode]   # kept for restart()
         if not lib.gnc_node_init(self._node, cfg):
             raise RuntimeError(f"{library}: gnc_node_init rejected its configuration (period {period_s!r} s)")
         alloc = lib.gnc_node_alloc_config(self._node).contents
@@ -129,6 +130,13 @@ class SilLink:
             raise RuntimeError(f"{library}: start mode {start_mode!r} refused")
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
+
+    def restart(self) -> None:
+        """Re-initialise the node as at start (a flight restart: fault injection); pending output is lost."""
+        if not (self._lib.gnc_node_init(self._node, self._cfg)
+                and self._lib.gnc_node_set_start_mode(self._node, self._start_mode)):
+            raise RuntimeError("gnc_node_init refused to re-initialise the node")
+        self._queue.clear()
 
     def send(self, frames: Sequence[Frame]) -> None:
         for fid, data in frames:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim.counters import WrappedCounters
+from ground_sim.faults import FaultInjector
 from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
@@ -133,7 +134,9 @@ class Runner:
         self.world = World(scenario)
         self.progress = Progress(scenario.cycles, scenario.control_period_s, enabled=progress)
         self.measure_sil_time = measure_sil_time
-        self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"), TELEMETRY_COLUMNS)
+        self.faults = link if isinstance(link, FaultInjector) else None   # a scenario with faults: the wrapped link
+        self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"),
+                                         TELEMETRY_COLUMNS + (("fault_mask",) if self.faults else ()))
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
         self.result = LoopResult()
         self.actuation = actuation
@@ -141,7 +144,7 @@ class Runner:
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
-        out = CycleOutput()
+        out = self._partial = CycleOutput()   # kept: what came before a status lost to a fault
         end = time.monotonic() + self.timeout
         while (left := end - time.monotonic()) > 0:
             frame = self.link.recv(left)
@@ -164,6 +167,8 @@ class Runner:
     def _record(self, k: int, out: CycleOutput) -> None:
         st = out.status or {}
         row = self.world.telemetry_row(k, st, out.torque, out.force, out.on_times, out.nav)
+        if self.faults is not None:
+            row.append(self.faults.mask)
         self.telemetry.write(row)
         if out.timing is not None:
             cyc_us = float(out.timing["cycle_time"]) * 1e6
@@ -184,12 +189,18 @@ class Runner:
         t0_wall = time.monotonic()
         try:
             for k in range(self.sc.cycles):
+                if self.faults is not None:
+                    self.faults.begin_cycle(k, self.world.t, self.world.truth.thrusters)
                 frames = self.world.uplink_frames(self.icd, k)
                 frames.append(self.icd.encode("GND_TICK", {"cycle": k % (1 << 24), "sim_time": self.world.t}))
                 if self.lockstep:
                     t_call = time.perf_counter()
                     self.link.send(frames)
-                    out = self._collect_lockstep(k)
+                    # No tick reached the flight (an injected fault): no cycle, nothing to wait for.
+                    withheld = self.faults is not None and self.faults.tick_withheld
+                    out = CycleOutput() if withheld else self._collect_lockstep(k)
+                    if out is None and self.faults is not None and self.faults.status_lost:
+                        out = self._partial  # the flight ran; only its status was lost (injected)
                     if self.measure_sil_time:
                         r.cycle_us.append((time.perf_counter() - t_call) * 1e6)
                     if out is None:
@@ -222,7 +233,8 @@ class Runner:
                 if out.status is not None and int(out.status["mode"]) == MODE_BERTHED:
                     r.reason = "flight reports BERTHED (contact)"
                     break  # contact: the flight has berthed; judge the state at this instant
-                event = self.world.step(out.on_times, period)
+                on_times = out.on_times if self.faults is None else self.faults.actuate(out.on_times, period)
+                event = self.world.step(on_times, period)
                 self.progress.update(k + 1)
                 if event:
                     r.outcome, r.reason = "failed", event
@@ -267,6 +279,8 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
                   extra: dict[str, Any]) -> Path:
     outcome = result.outcome
     final = world.final_errors()
+    judged = world.truth_judge.summary()
+    judged["min_range_m"] = min(judged["min_range_m"], world.min_range_m)
     if outcome == "completed":
         flight_mode = int(result.last_status.get("mode", -1)) if result.last_status else -1
         if flight_mode == MODE_SAFE:
@@ -288,11 +302,14 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
         "delta_v_mps": world.delta_v_mps,
         "min_range_m": world.min_range_m,
         "cone_violations": world.cone_violations,
+        **judged,
         "hold_point_arrivals": world.hold_point_arrivals,
         "frames": frames,
         "deadline_misses": result.deadline_misses,
         "gnc": gnc,
         "telemetry_sha256": telemetry_sha,
     }
+    if world.truth_judge.collision:
+        summary["outcome"] = "collision"  # wins over every other outcome
     summary.update(extra)
     return rd.finish(summary)

@@ -6,8 +6,9 @@ command times, the tick's simulated time) within the signal range of the ICD's D
 clamped on the wire without a word. Unknown and duplicate keys are errors. The JSON Schema of
 :class:`ScenarioFile` (``ground-sim scenario-schema``) lets editors complete scenario files.
 
-Sections that later work adds (fault injection, dispersions) get their own model here and a field of
-:class:`ScenarioFile`; until then ``faults:`` and ``dispersions:`` are rejected as not supported yet.
+Sections that later work adds (dispersions) get their own model here and a field of :class:`ScenarioFile`;
+until then ``dispersions:`` is rejected as not supported yet. The ``faults:`` entries are the models of
+``ground_sim.faults``.
 """
 
 from __future__ import annotations
@@ -17,13 +18,14 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
 
+from ground_sim import faults as fault_models
 from ground_sim import icd
 from ground_sim.dynamics.constants import MOON_ECC_DEFAULT
 
 #: Control (= PWM) periods the flight node accepts (GNC_NODE_PERIOD_MIN_S / _MAX_S, flight_sw/include/gnc/node.h).
 PERIOD_MIN_S, PERIOD_MAX_S = 0.05, 1.0
 #: Top-level sections reserved for work in progress: named in the error instead of "unknown field".
-RESERVED_SECTIONS = {"faults": "fault injection", "dispersions": "Monte Carlo dispersions"}
+RESERVED_SECTIONS = {"dispersions": "Monte Carlo dispersions"}
 START_MODES = ("init", "final")
 #: Ground commands a scenario may schedule: the ICD's GND_CMD.command values except NONE.
 COMMANDS = tuple(name for name in icd.COMMANDS if name != "NONE")
@@ -264,6 +266,8 @@ class SuccessCriteria(Model):
     speed_mps: float = F(0.01, gt=0.0, le=VEL_HI)
     rate_dps: float = F(0.05, gt=0.0, le=180.0)
     cone_range_m: float = F(0.0, ge=0.0, le=POS_HI, description="0: no cone check")
+    keepout_radius_m: float = F(200.0, ge=0.0, le=POS_HI,
+                                description="keep-out sphere about the target centre [m] (ISS/ATV practice: 200)")
 
 
 Seed = Annotated[int, Strict(), Field(ge=0, le=2**63 - 1)]
@@ -287,7 +291,9 @@ class ScenarioFile(Model):
     flight: Flight = Flight()
     commands: list[CommandEntry] = []
     success: SuccessCriteria
-    # Fault injection and dispersions go here as typed sections (see RESERVED_SECTIONS).
+    faults: list[fault_models.FaultSpec] = Field(default=[], max_length=fault_models.MAX_FAULTS,
+                                                 description="faults injected by the ground (ground_sim.faults)")
+    # Dispersions go here as a typed section (see RESERVED_SECTIONS).
 
     @model_validator(mode="after")
     def _times(self) -> ScenarioFile:
@@ -300,4 +306,5 @@ class ScenarioFile(Model):
         for i, c in enumerate(self.commands):
             if c.t_s > self.duration_s:
                 raise ValueError(f"commands[{i}].t_s: after the end of the run ({c.t_s:g} > {self.duration_s:g} s)")
+        fault_models.check_windows(self.faults, self.duration_s)
         return self

@@ -13,11 +13,13 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ground_sim.canlog import LoggedSilLink
+from ground_sim.faults import FaultInjector
 from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
 from ground_sim.icd import repo_root
 from ground_sim.link import Link, SocketCanLink
@@ -88,6 +90,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
         extra["flight_period_s"] = sil.period_s
+        restart: Callable[[], None] = sil.restart
         if req.actuation is not None:
             req.actuation.start(rd, sil.period_s, sil.min_on_s)
     else:
@@ -102,6 +105,17 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             raise
         link = SocketCanLink(req.channel, mode)
         extra["transport"] = f"SocketCAN {req.channel}"
+
+        def restart_hil() -> None:  # flight_restart fault: gnc_flight stopped and started again
+            nonlocal flight
+            assert flight is not None
+            flight.stop()
+            flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
+                                   log_path=rd.file("flight-restarted.log"), start_mode=sc.start_mode)
+        restart = restart_hil
+    faults = sc.spec.faults if sc.spec is not None else []
+    if faults:  # on the ground's side of the link: the same in SIL and HIL
+        link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
     runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
                     progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
     result = runner.run()
@@ -144,6 +158,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     extra["status_timeouts"] = result.timeouts
     extra["success"] = dataclasses.asdict(sc.success)
     extra["late_status"] = result.late_status
+    extra["faults"] = link.summary() if isinstance(link, FaultInjector) else []
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)
     print(f"run directory: {final}")

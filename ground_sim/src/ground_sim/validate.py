@@ -88,6 +88,51 @@ def _plain(err: Mapping[str, Any]) -> str:
     return str(err.get("msg", kind))
 
 
+def _tagged(tp: Any, tag: str | int) -> Any:
+    """The member of a union of models whose ``type`` literal is ``tag`` (a discriminated union), or None."""
+    import typing
+
+    for member in typing.get_args(tp):
+        field = getattr(member, "model_fields", {}).get("type")
+        if field is not None and tag in typing.get_args(field.annotation):
+            return member
+    return None
+
+
+def _model_union(tp: Any) -> bool:
+    import typing
+
+    return typing.get_origin(tp) is typing.Union and all(hasattr(a, "model_fields") for a in typing.get_args(tp))
+
+
+def _without_tags(model: Any, loc: Sequence[str | int]) -> list[str | int]:
+    """``loc`` without the tags pydantic puts after a discriminated union of models
+    (``faults[0].frame_loss.probability`` is ``faults[0].probability``)."""
+    import typing
+
+    tp: Any = model
+    out: list[str | int] = []
+    for i, part in enumerate(loc):
+        while True:  # unwrap Optional[X], list[X], tuple[X, ...], Annotated[X, ...] down to a model or a union
+            if _model_union(tp):
+                break
+            args = [a for a in typing.get_args(tp) if a is not type(None)]
+            if hasattr(tp, "model_fields") or not args:
+                break
+            tp = args[0]
+        if typing.get_origin(tp) is typing.Union and (member := _tagged(tp, part)) is not None:
+            tp = member
+            continue
+        out.append(part)
+        if isinstance(part, int):
+            continue
+        fields = getattr(tp, "model_fields", None)
+        if fields is None or part not in fields:
+            return out + list(loc[i + 1:])
+        tp = fields[part].annotation
+    return out
+
+
 def _fields_at(model: Any, loc: Sequence[str | int]) -> list[str]:
     """The field names of the (pydantic) model reached by ``loc`` from ``model``; [] if not a model."""
     import typing
@@ -95,10 +140,15 @@ def _fields_at(model: Any, loc: Sequence[str | int]) -> list[str]:
     tp: Any = model
     for part in loc:
         while True:  # unwrap Optional[X], list[X], tuple[X, ...]
+            if _model_union(tp):
+                break
             args = [a for a in typing.get_args(tp) if a is not type(None)]
             if hasattr(tp, "model_fields") or not args:
                 break
             tp = args[0]
+        if typing.get_origin(tp) is typing.Union and (member := _tagged(tp, part)) is not None:
+            tp = member
+            continue
         if isinstance(part, int):
             continue
         fields = getattr(tp, "model_fields", None)
@@ -114,20 +164,27 @@ def from_pydantic(exc: Any, root: str, model: Any = None) -> ConfigErrors:
     """Every error of a pydantic ValidationError, each naming its dotted path."""
     out: list[tuple[str, str]] = []
     for err in exc.errors(include_url=False):
-        loc = list(err["loc"])
+        raw = list(err["loc"])
+        loc = _without_tags(model, raw) if model is not None else raw
         msg = _plain(err)
         if err["type"] == "extra_forbidden" and model is not None:
-            allowed = _fields_at(model, loc[:-1])
+            allowed = _fields_at(model, raw[:-1])
             if allowed:
                 msg = f"unknown field (allowed: {', '.join(allowed)})"
+        if err["type"] in ("union_tag_invalid", "union_tag_not_found"):  # a discriminated union's tag
+            ctx = err.get("ctx", {})
+            loc.append(str(ctx.get("discriminator", "type")).strip("'"))
+            msg = (f"unknown type {_short(ctx.get('tag'))} (known: {ctx.get('expected_tags')})"
+                   if err["type"] == "union_tag_invalid" else "required field is missing")
         if err["type"] == "value_error":
-            # Cross-field checks raise "field: message" relative to the model they check.
+            # Cross-field checks raise "field: message" relative to the model they check (dotted paths too).
             text = str(err.get("ctx", {}).get("error", err["msg"]))
             head, sep, tail = text.partition(": ")
-            if sep and head.replace("_", "").replace("[", "").replace("]", "").isalnum():
-                sub = head.split("[")
-                loc.append(sub[0])
-                loc += [int(i.rstrip("]")) for i in sub[1:]]
+            if sep and head.replace("_", "").replace("[", "").replace("]", "").replace(".", "").isalnum():
+                for part in head.split("."):
+                    sub = part.split("[")
+                    loc.append(sub[0])
+                    loc += [int(i.rstrip("]")) for i in sub[1:]]
                 msg = tail
             else:
                 msg = text

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.icd import COMMANDS, MODES, Icd
+from ground_sim.judge import judge_for
 from ground_sim.scenario import Scenario
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
@@ -74,6 +75,7 @@ class World:
         snap = self.truth.snapshot()
         self.min_range_m = float(snap.range_m)
         self._snap = snap
+        self.truth_judge = judge_for(sc, vehicle_doc, self.cone_half_angle, snap)  # contact, keep-out
 
     @property
     def t(self) -> float:
@@ -159,9 +161,10 @@ class World:
         self.delta_v_mps += float(res.delta_v_mps)
         self._snap = self.truth.snapshot()
         self.min_range_m = min(self.min_range_m, float(self._snap.range_m))
-        if self._outside_cone(self._snap):
-            self.cone_violations += 1
-        return res.events[0] if res.events else None
+        outside = self._outside_cone(self._snap)
+        self.cone_violations += int(outside)
+        contact = self.truth_judge.update(self._snap, outside)
+        return res.events[0] if res.events else contact
 
     def _outside_cone(self, snap: TruthSnapshot) -> bool:
         """Outside the approach cone (axis p = -x_T) within the scenario's cone-check range."""

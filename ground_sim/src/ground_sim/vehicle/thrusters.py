@@ -129,6 +129,7 @@ class ThrusterSet:
         self.delay_s = 0.0 if ideal else cfg.delay_s
         self.pulses: list[Pulse] = []
         self.dropped_min_on = 0       # commands below the minimum on-time (counted, not fired)
+        self.thrust_factor = np.ones(N_THRUSTERS)  # < 1: a degraded thruster (fault injection)
 
     def b_matrix(self) -> Arr:
         """Nominal 6x16 allocation matrix, columns [d_j; p_j × d_j] ([B21] (32))."""
@@ -163,11 +164,11 @@ class ThrusterSet:
             if t_on <= 0.0:
                 continue
             if self.ideal:
-                mag, d = self.cfg.force_n, self.cfg.directions[j]
+                mag, d = self.cfg.force_n * float(self.thrust_factor[j]), self.cfg.directions[j]
             else:
                 eta = efficiency(t_on, period_s - t_on, self.cfg.c1, self.cfg.c2)
                 deta = float(self._rng.normal(0.0, efficiency_sigma(t_on, self.cfg)))
-                mag = self.cfg.force_n * eta * max(1.0 + deta, 0.0)
+                mag = self.cfg.force_n * eta * max(1.0 + deta, 0.0) * float(self.thrust_factor[j])
                 a = self._rng.normal(0.0, self.cfg.internal_sigma_rad, size=2)
                 d = tilt(self.mounted[j], float(a[0]), float(a[1]))
             ts = t0_s + self.delay_s

@@ -1,0 +1,208 @@
+"""The truth judge: contact, collision, keep-out sphere and cone, from the true states of each cycle.
+
+Hulls (from the vehicle file): the chaser is a solid cylinder of ``chaser.radius_m`` about its body x axis
+and ``chaser.length_m`` long, centred on its centre of mass (its docking port is on the front face, on
+the axis); the target is a sphere of diameter ``target.length_m`` about its centre of mass (its port on
+the surface). They touch when the distance from the target centre to the cylinder is at most the target
+radius. Between two cycles the relative state is interpolated (position and velocity linearly, attitude
+by normalised linear interpolation) wherever the chaser's bounding sphere could reach the target, at
+steps of at most ``CONTACT_STEP_M`` of relative motion, so a fast pass cannot jump over the target.
+
+* First contact inside the berthing criteria of the scenario (port-to-port position and speed, relative
+  attitude and rate, as the final judgement) is a **berthing contact**; any other contact, and any
+  contact in a scenario that does not berth, is a **collision** (the truth has no contact dynamics, so
+  the run ends there: summary outcome ``collision``, which wins over every other outcome).
+* **Keep-out violation**: a cycle with the chaser's centre inside the keep-out sphere
+  (``success.keepout_radius_m`` about the target centre, default 200 m as for ISS visiting vehicles)
+  and outside the approach corridor, the cone of the vehicle's ``approach_cone_half_angle_deg`` about the
+  target's docking axis (-x of the target body) with its apex at the target centre.
+* **Cone violation**: the world's existing count (outside the cone within ``success.cone_range_m``);
+  the judge adds the time of the first one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim import quaternion as quat
+from ground_sim.vehicle.truth import TruthSnapshot
+
+Arr = NDArray[np.float64]
+CONTACT_STEP_M = 0.02        # largest relative motion between two interpolated contact checks
+MAX_SUBSTEPS = 10_000
+KEEPOUT_DEFAULT_M = 200.0
+
+
+@dataclass(frozen=True)
+class Hulls:
+    chaser_radius_m: float
+    chaser_half_length_m: float
+    target_radius_m: float
+
+    @property
+    def chaser_bounding_m(self) -> float:
+        return math.hypot(self.chaser_radius_m, self.chaser_half_length_m)
+
+
+@dataclass(frozen=True)
+class Berthing:
+    """The port criteria a contact must meet to be a berthing (the scenario's success criteria)."""
+
+    pos_err_m: float
+    speed_mps: float
+    att_err_deg: float
+    rate_dps: float
+
+
+@dataclass(frozen=True)
+class State:
+    """What the judge needs of one instant (a truth snapshot or an interpolation of two)."""
+
+    t_s: float
+    rho_m: Arr
+    rho_dot_mps: Arr
+    q_cl: Arr
+    q_tl: Arr
+    rho_pp_m: Arr
+    rho_pp_dot_mps: Arr
+    w_ct_body_rps: Arr
+
+    @staticmethod
+    def of(s: TruthSnapshot) -> State:
+        w_ct = s.w_cl_body_rps - quat.dcm(s.q_ct) @ s.w_tl_body_rps
+        return State(s.t_s, s.rho_m, s.rho_dot_mps, s.q_cl, s.q_tl, s.rho_pp_m, s.rho_pp_dot_mps, w_ct)
+
+
+def _nlerp(a: Arr, b: Arr, u: float) -> Arr:
+    b = b if float(a @ b) >= 0.0 else -b
+    q = (1.0 - u) * a + u * b
+    return q / float(np.linalg.norm(q))
+
+
+def interpolate(a: State, b: State, u: float) -> State:
+    def lin(x: Arr, y: Arr) -> Arr:
+        return (1.0 - u) * x + u * y
+    return State(a.t_s + u * (b.t_s - a.t_s), lin(a.rho_m, b.rho_m), lin(a.rho_dot_mps, b.rho_dot_mps),
+                 _nlerp(a.q_cl, b.q_cl, u), _nlerp(a.q_tl, b.q_tl, u), lin(a.rho_pp_m, b.rho_pp_m),
+                 lin(a.rho_pp_dot_mps, b.rho_pp_dot_mps), lin(a.w_ct_body_rps, b.w_ct_body_rps))
+
+
+def hull_gap_m(s: State, hulls: Hulls) -> float:
+    """Distance between the hulls (<= 0: touching): target sphere against the chaser cylinder."""
+    p = quat.dcm(s.q_cl) @ (-s.rho_m)      # target centre in chaser body axes (R_cl maps LVLH -> body)
+    d_axial = max(0.0, abs(float(p[0])) - hulls.chaser_half_length_m)
+    d_radial = max(0.0, math.hypot(float(p[1]), float(p[2])) - hulls.chaser_radius_m)
+    return math.hypot(d_axial, d_radial) - hulls.target_radius_m
+
+
+def segment_min_range(a: Arr, b: Arr) -> float:
+    """Closest approach to the origin of the straight segment a -> b."""
+    d = b - a
+    dd = float(d @ d)
+    u = 0.0 if dd == 0.0 else min(1.0, max(0.0, -float(a @ d) / dd))
+    return float(np.linalg.norm(a + u * d))
+
+
+def outside_corridor(s: State, half_angle_rad: float) -> bool:
+    """Outside the approach cone about the target's docking axis (-x of the target body), apex at its centre."""
+    rho_t = quat.dcm(s.q_tl) @ s.rho_m
+    cos_angle = -float(rho_t[0]) / max(float(np.linalg.norm(rho_t)), 1e-12)
+    return cos_angle < math.cos(half_angle_rad)
+
+
+class Judge:
+    """Fed every cycle by the world (``update``); ``summary()`` is what summary.json gains."""
+
+    def __init__(self, hulls: Hulls, berthing: Berthing | None, keepout_radius_m: float, cone_half_angle_rad: float,
+                 first: TruthSnapshot) -> None:
+        self.hulls = hulls
+        self.berthing = berthing
+        self.keepout_radius_m = keepout_radius_m
+        self.cone_half_angle_rad = cone_half_angle_rad
+        self.collision = False
+        self.first_contact_s: float | None = None
+        self.contact: dict[str, Any] | None = None   # the first contact
+        self.collision_s: float | None = None
+        self.keepout_violations = 0
+        self.keepout_first_s: float | None = None
+        self.cone_first_s: float | None = None
+        self._prev = State.of(first)
+        self.min_range_m = float(np.linalg.norm(first.rho_m))
+        self._check_contact(self._prev)
+
+    def _berthing_errors(self, s: State) -> dict[str, float]:
+        w = s.w_ct_body_rps
+        return {"pos_err_m": float(np.linalg.norm(s.rho_pp_m)), "speed_mps": float(np.linalg.norm(s.rho_pp_dot_mps)),
+                "att_err_deg": math.degrees(quat.angle(quat.mul(quat.conj(s.q_tl), s.q_cl))),
+                "rate_dps": math.degrees(float(np.linalg.norm(w)))}
+
+    def _check_contact(self, s: State) -> bool:
+        """Judge one instant; True once it is a collision. Touching outside the criteria is a collision,
+        also after a berthing contact (pressing on through the target)."""
+        if self.collision or hull_gap_m(s, self.hulls) > 0.0:
+            return self.collision
+        err = self._berthing_errors(s)
+        ok = self.berthing
+        berth = ok is not None and (err["pos_err_m"] <= ok.pos_err_m and err["speed_mps"] <= ok.speed_mps
+                                    and err["att_err_deg"] <= ok.att_err_deg and err["rate_dps"] <= ok.rate_dps)
+        if self.contact is None:
+            self.first_contact_s = round(s.t_s, 6)
+            self.contact = {"kind": "berthing" if berth else "collision", "t_s": round(s.t_s, 6),
+                            "relative_speed_mps": float(np.linalg.norm(s.rho_dot_mps)), "port_errors": err}
+        if not berth:
+            self.collision = True
+            self.collision_s = round(s.t_s, 6)
+        return self.collision
+
+    def update(self, snap: TruthSnapshot, cone_violation: bool = False) -> str | None:
+        """The state at the end of a cycle; returns an event ending the run (a collision) or None."""
+        prev, cur = self._prev, State.of(snap)
+        self._prev = cur
+        self.min_range_m = min(self.min_range_m, segment_min_range(prev.rho_m, cur.rho_m))
+        if cone_violation and self.cone_first_s is None:
+            self.cone_first_s = round(cur.t_s, 6)
+        if float(np.linalg.norm(cur.rho_m)) < self.keepout_radius_m and outside_corridor(cur, self.cone_half_angle_rad):
+            self.keepout_violations += 1
+            if self.keepout_first_s is None:
+                self.keepout_first_s = round(cur.t_s, 6)
+        if not self.collision:
+            reach = self.hulls.target_radius_m + self.hulls.chaser_bounding_m
+            if segment_min_range(prev.rho_m, cur.rho_m) <= reach:
+                moved = float(np.linalg.norm(cur.rho_m - prev.rho_m))
+                n = min(MAX_SUBSTEPS, max(1, math.ceil(moved / CONTACT_STEP_M)))
+                for i in range(1, n + 1):
+                    if self._check_contact(interpolate(prev, cur, i / n)):
+                        break
+        if self.collision and self.collision_s is not None and self.collision_s > prev.t_s - 1e-9:
+            return f"collision with the target at t = {self.collision_s:.3f} s"
+        return None
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "collision": self.collision,
+            "first_contact_s": self.first_contact_s,
+            "contact": self.contact,
+            "collision_s": self.collision_s,
+            "keepout_violations": self.keepout_violations,
+            "keepout_first_s": self.keepout_first_s,
+            "keepout_radius_m": self.keepout_radius_m,
+            "cone_violation_first_s": self.cone_first_s,
+            "min_range_m": self.min_range_m,
+        }
+
+
+def judge_for(sc: Any, vehicle_doc: Any, cone_half_angle_rad: float, first: TruthSnapshot) -> Judge:
+    """The judge of a scenario: hulls from the vehicle file, criteria and keep-out radius from the scenario."""
+    chaser, target = vehicle_doc["chaser"], vehicle_doc["target"]
+    hulls = Hulls(float(chaser["radius_m"]), 0.5 * float(chaser["length_m"]), 0.5 * float(target["length_m"]))
+    ok = sc.success
+    berthing = (Berthing(ok.pos_err_m, ok.speed_mps, ok.att_err_deg, ok.rate_dps)
+                if ok.kind == "berthing" else None)
+    spec = getattr(sc, "spec", None)
+    keepout = float(spec.success.keepout_radius_m) if spec is not None else KEEPOUT_DEFAULT_M
+    return Judge(hulls, berthing, keepout, cone_half_angle_rad, first)

@@ -119,7 +119,7 @@ class Judge:
     """Fed every cycle by the world (``update``); ``summary()`` is what summary.json gains."""
 
     def __init__(self, hulls: Hulls, berthing: Berthing | None, keepout_radius_m: float, cone_half_angle_rad: float,
-                 first: TruthSnapshot) -> None:
+                 first: TruthSnapshot | State) -> None:
         self.hulls = hulls
         self.berthing = berthing
         self.keepout_radius_m = keepout_radius_m
@@ -131,7 +131,7 @@ class Judge:
         self.keepout_violations = 0
         self.keepout_first_s: float | None = None
         self.cone_first_s: float | None = None
-        self._prev = State.of(first)
+        self._prev = first if isinstance(first, State) else State.of(first)
         self.min_range_m = float(np.linalg.norm(first.rho_m))
         self._check_contact(self._prev)
 
@@ -159,9 +159,9 @@ class Judge:
             self.collision_s = round(s.t_s, 6)
         return self.collision
 
-    def update(self, snap: TruthSnapshot, cone_violation: bool = False) -> str | None:
+    def update(self, snap: TruthSnapshot | State, cone_violation: bool = False) -> str | None:
         """The state at the end of a cycle; returns an event ending the run (a collision) or None."""
-        prev, cur = self._prev, State.of(snap)
+        prev, cur = self._prev, snap if isinstance(snap, State) else State.of(snap)
         self._prev = cur
         self.min_range_m = min(self.min_range_m, segment_min_range(prev.rho_m, cur.rho_m))
         if cone_violation and self.cone_first_s is None:
@@ -196,7 +196,7 @@ class Judge:
         }
 
 
-def judge_for(sc: Any, vehicle_doc: Any, cone_half_angle_rad: float, first: TruthSnapshot) -> Judge:
+def judge_for(sc: Any, vehicle_doc: Any, cone_half_angle_rad: float, first: TruthSnapshot | State) -> Judge:
     """The judge of a scenario: hulls from the vehicle file, criteria and keep-out radius from the scenario."""
     chaser, target = vehicle_doc["chaser"], vehicle_doc["target"]
     hulls = Hulls(float(chaser["radius_m"]), 0.5 * float(chaser["length_m"]), 0.5 * float(target["length_m"]))

@@ -476,12 +476,15 @@ class FaultInjector:
                 return None
 
     # -- the record --------------------------------------------------------------------------------
-    def summary(self) -> list[dict[str, Any]]:
-        """``summary.json`` ``faults``: each entry as given (defaults filled) and what it did."""
+    def summary(self, impulse_ns: Arr | None = None) -> list[dict[str, Any]]:
+        """``summary.json`` ``faults``: each entry as given (defaults filled) and what it did; a thruster
+        fault also reports its thruster's total impulse of the run (the truth's, N s)."""
         out = []
         for i, f in enumerate(self.faults):
             entry = f.model_dump(mode="json", exclude_none=True)
             entry["applied"] = dict(self.counts[i])
+            if impulse_ns is not None and isinstance(f, (ThrusterStuckOn, ThrusterStuckOff, ThrusterDegraded)):
+                entry["applied"]["impulse_ns"] = float(impulse_ns[f.thruster])
             if isinstance(f, FrameDelay):
                 entry["applied"]["frames_never_sent"] = sum(1 for h in self._held if h[1] == i)
             out.append(entry)

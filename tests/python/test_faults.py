@@ -91,7 +91,7 @@ def test_frame_corrupt_both_directions_is_rejected_by_crc(tmp_path: Path) -> Non
     down, up = (f["applied"].get("frames_corrupted", 0) for f in s["faults"])
     assert down > 0 and up > 0
     assert s["frames"]["rejected"]["crc"] == down   # the ground's receiver saw every corrupted frame
-    assert s["status_timeouts"] == 0
+    assert 0 < s["frames"]["flight_rejected"]["crc"] <= up   # as of its last GNC_TLM_RX received
 
 
 def test_frame_delay_holds_frames(tmp_path: Path) -> None:

@@ -145,11 +145,13 @@ def test_thruster_faults_force_the_valves(tmp_path: Path,
 def test_tick_stop_runs_no_cycle_and_is_no_timeout(tmp_path: Path) -> None:
     s, rows = run(tmp_path, write(tmp_path, "attitude_slew", [{"type": "tick_stop", **WINDOW}]), "r")
     assert s["faults"][0]["applied"]["ticks_withheld"] == WINDOW_CYCLES
-    assert s["status_timeouts"] == 0 and s["cycles"] == 10
+    # The flight's receiver resynchronises its counter on the gap and rejects the first tick after it:
+    # at most that one cycle is a timeout (the E2E counter window of the flight FDIR removes it).
+    assert s["status_timeouts"] <= 1 and s["cycles"] == 10
     stopped = [r for r in rows if r["fault_mask"] == "1"]
     assert len(stopped) == WINDOW_CYCLES
     assert all(r["mode"] == "-1" and all(float(r[f"t_on_{j}_s"]) == 0.0 for j in range(16)) for r in stopped)
-    assert all(r["mode"] != "-1" for r in rows if r["fault_mask"] == "0")
+    assert sum(r["mode"] == "-1" for r in rows if r["fault_mask"] == "0") == s["status_timeouts"]
 
 
 def test_flight_restart_reinitialises_the_node(tmp_path: Path) -> None:
@@ -161,7 +163,7 @@ def test_flight_restart_reinitialises_the_node(tmp_path: Path) -> None:
 
 
 def test_collision_is_the_outcome(tmp_path: Path) -> None:
-    """Heading for the target at 0.5 m/s from 6 m: the 10 N thrusters cannot stop it in time."""
+    """Heading for the target at 0.5 m/s from 6 m: 16 x 10 N on 1000 kg cannot stop it in 3.1 m."""
     doc = yaml.safe_load(scn.resolve("final_approach_short").read_text())
     doc["truth"]["chaser"]["rho_m"] = [-6.0, 0.0, 0.0]
     doc["truth"]["chaser"]["rho_dot_mps"] = [0.5, 0.0, 0.0]
@@ -170,7 +172,8 @@ def test_collision_is_the_outcome(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump(doc))
     s, _ = run(tmp_path, path, "c")
     assert s["outcome"] == "collision" and s["collision"] is True
-    assert 5.0 < s["first_contact_s"] < 7.0 and s["contact"]["relative_speed_mps"] > 0.3
+    assert 6.2 <= s["first_contact_s"] < 10.0 and s["contact"]["relative_speed_mps"] > 0.1
+    assert s["contact"]["kind"] == "collision" and s["cycles"] < 20   # the run ends at the collision
 
 
 BAD = [

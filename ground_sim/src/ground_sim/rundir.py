@@ -26,7 +26,7 @@ SUMMARY_KEYS = (
     "final", "delta_v_mps", "min_range_m", "cone_violations", "frames", "deadline_misses", "gnc",
     "telemetry_sha256",
 )
-OUTCOMES = ("berthed", "completed", "aborted", "timeout", "failed")
+OUTCOMES = ("berthed", "completed", "aborted", "timeout", "failed", "collision")
 
 
 def _fmt(value: Any) -> str:

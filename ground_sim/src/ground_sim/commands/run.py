@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from ground_sim import scenario as scn
@@ -20,17 +22,33 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--channel", default="vcan0", help="SocketCAN interface (HIL)")
     p.add_argument("--status-timeout", type=float, default=5.0, help="lockstep wait for the flight status [s]")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--seed", type=int, default=None,
+                   help="simulator seed; with --dispersion-index, the campaign seed the draws come from")
+    p.add_argument("--dispersion-index", type=int, default=None, metavar="K",
+                   help="apply draw K of the scenario's dispersions section (= run K of a campaign)")
+    p.add_argument("--no-report", action="store_true", help="skip rendering report/ (campaign runs)")
     p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
+    # A dispersed (or re-seeded) run is an ordinary scenario file written here; copied into the run dir.
+    inputs = Path(tempfile.mkdtemp(prefix="ground-sim-inputs-"))
+    try:
+        return _main(args, inputs)
+    finally:
+        shutil.rmtree(inputs, ignore_errors=True)
+
+
+def _main(args: argparse.Namespace, inputs: Path) -> int:
+    from ground_sim import dispersions
+
     # Imported here: the simulator stack is heavy, and `ground-sim --help` should not pay for it.
     from ground_sim.flight_process import FlightProcessError
     from ground_sim.session import RunRequest, execute, native_vcan, run_in_vm
 
     try:
-        sc = scn.load(args.scenario)
+        sc = scn.load(str(dispersions.prepare_run(args.scenario, args.seed, args.dispersion_index, inputs)))
         if args.duration is not None:
             sc = scn.with_duration(sc, args.duration)
     except ConfigError as exc:
@@ -45,10 +63,13 @@ def main(args: argparse.Namespace) -> int:
             print(f"ground-sim run: native {args.channel} unavailable ({why})", file=sys.stderr)
             return run_in_vm(sys.argv[1:], args.out)  # the same command line, inside the VM
     req = RunRequest(scenario=sc, mode=args.mode, out=args.out, realtime=args.realtime, channel=args.channel,
-                     inside_vm=args.inside_vm, progress=not args.no_progress, report=not args.inside_vm,
+                     inside_vm=args.inside_vm, progress=not args.no_progress,
+                     report=not (args.inside_vm or args.no_report),
                      status_timeout_s=args.status_timeout)
     try:
-        status, _ = execute(req)
+        status, final = execute(req)
+        if any(inputs.iterdir()):
+            shutil.copytree(inputs, final / "inputs")
     except (FlightProcessError, OSError) as exc:
         print(f"ground-sim run: {exc}", file=sys.stderr)
         return 1

@@ -19,6 +19,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "run",
     "report",
     "icd",
+    "campaign",
 )
 
 

@@ -164,23 +164,26 @@ def prepare(spec_name: str, out: Path) -> Plan:
 
 
 def _check_draws(plan: Plan, src: disp.Source, doc: dict[str, Any]) -> None:
-    """Every run's dispersed documents load (paths exist, shapes match, values stay physical)."""
+    """The dispersed documents load: run 0 in full, every run's vehicle document (paths, shapes, physics)."""
+    from ground_sim.vehicle.config import vehicle_from_mapping
     from ground_sim.vehicle.truth import truth_config_from_mapping
 
     base = dict(doc)
     base.pop("dispersions")
     scratch = Path(tempfile.mkdtemp(prefix="ground-sim-campaign-check-"))
     try:
-        # Run 0 through the real loader (run-level fields), every run through the physics loader.
         source = disp.Source(src.path, base, src.vehicle_doc, src.vehicle_ref, plan.dispersions, False)
         path, _ = disp.write_run_files(source, plan.spec.seed, 0, scratch)
         scn.load(str(path))
+        # The truth loader builds the target's orbit (slow): run 0 only; the vehicle loader is cheap.
+        sdoc, vdoc, _ = disp.draw_run(plan.dispersions, base, src.vehicle_doc, plan.spec.seed, 0)
+        truth_config_from_mapping(vdoc, dict(sdoc.get("truth", {})), path="scenario.truth")
         for k in range(plan.spec.runs):
-            sdoc, vdoc, _ = disp.draw_run(plan.dispersions, base, src.vehicle_doc, plan.spec.seed, k)
+            _, vdoc, _ = disp.draw_run(plan.dispersions, base, src.vehicle_doc, plan.spec.seed, k)
             try:
-                truth_config_from_mapping(vdoc, dict(sdoc.get("truth", {})), path="scenario.truth")
+                vehicle_from_mapping(vdoc)
             except ConfigError as exc:
-                raise ConfigError(f"run {k}", f"its draws give an invalid scenario: {exc}") from None
+                raise ConfigError(f"run {k}", f"its draws give an invalid vehicle: {exc}") from None
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 

@@ -266,7 +266,8 @@ def run_sequence(campaign_seed: int, index: int) -> np.random.SeedSequence:
     """The stream of run ``index``: ``SeedSequence(campaign_seed).spawn(runs)[index]`` for any runs > index."""
     if index < 0:
         raise ConfigError("--dispersion-index", f"expected an integer >= 0, got {index}")
-    return np.random.SeedSequence(campaign_seed).spawn(index + 1)[index]
+    # Built directly: spawn(n)[k] is the root's entropy with spawn_key (k,), without making k + 1 children.
+    return np.random.SeedSequence(campaign_seed, spawn_key=(index,))
 
 
 def _param_rng(run: np.random.SeedSequence, path: str) -> np.random.Generator:

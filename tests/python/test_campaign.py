@@ -100,8 +100,7 @@ def test_twenty_runs_on_a_local_cluster_aggregate_matches_summaries(twenty: Path
 def test_rerun_skips_every_complete_run_and_gives_the_same_aggregate(twenty: Path) -> None:
     before = (twenty / "campaign.json").read_bytes()
     stamps = [(twenty / "runs" / f"{k:05d}" / "summary.json").stat().st_mtime_ns for k in range(20)]
-    spec = twenty / "spec.yaml"
-    proc = _campaign(str(spec), "--out", str(twenty), "--workers", "1")
+    proc = _campaign(str(twenty.parent / "mc.yaml"), "--out", str(twenty), "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     assert "0 to run, 20 already complete" in proc.stdout
     assert (twenty / "campaign.json").read_bytes() == before
@@ -117,8 +116,12 @@ def test_one_run_alone_gives_its_campaign_hash(twenty: Path, tmp_path: Path) -> 
     assert proc.returncode in (0, 1), proc.stderr
     alone = json.loads((tmp_path / "alone" / "summary.json").read_text())
     assert alone["telemetry_sha256"] == want
-    # The dispersed inputs are an ordinary scenario: run without any draws, they give the same bytes.
-    assert (tmp_path / "alone" / "inputs" / "scenario.yaml").exists()
+    # The dispersed inputs are an ordinary scenario file: run as such, without any draws, the same bytes.
+    proc = subprocess.run([*GS, "run", "--scenario", str(tmp_path / "alone" / "inputs" / "scenario.yaml"),
+                           "--mode", "sil", "--out", str(tmp_path / "plain"), "--no-progress", "--no-report"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode in (0, 1), proc.stderr
+    assert json.loads((tmp_path / "plain" / "summary.json").read_text())["telemetry_sha256"] == want
 
 
 def test_draws_come_from_the_spawned_stream_of_the_run() -> None:

@@ -158,9 +158,16 @@ def prepare(spec_name: str, out: Path) -> Plan:
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", f"{out} exists and is not a directory")
     existing = plan.scenario_file
-    if existing.exists() and existing.read_text(encoding="utf-8") != text:
+    if existing.exists() and not _same_campaign(existing.read_text(encoding="utf-8"), text):
         raise ConfigError("--out", f"{out} holds another campaign (its scenario.yaml differs); choose another --out")
     return plan
+
+
+def _same_campaign(a: str, b: str) -> bool:
+    """Same scenario, dispersions and seed (the spec's name and run count may differ: runs extend)."""
+    def key(t: str) -> list[str]:
+        return [line for line in t.splitlines() if not line.startswith("# Campaign ")]
+    return key(a) == key(b)
 
 
 def _check_draws(plan: Plan, src: disp.Source, doc: dict[str, Any]) -> None:
@@ -294,7 +301,8 @@ def write_inputs(plan: Plan) -> None:
         tmp = plan.scenario_file.with_name("scenario.yaml.tmp")
         tmp.write_text(plan.scenario_text, encoding="utf-8")
         tmp.replace(plan.scenario_file)
-    shutil.copyfile(plan.spec_path, plan.out / "spec.yaml")
+    if plan.spec_path != (plan.out / "spec.yaml").resolve():
+        shutil.copyfile(plan.spec_path, plan.out / "spec.yaml")
 
 
 def pending(plan: Plan) -> list[int]:

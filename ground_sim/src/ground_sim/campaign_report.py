@@ -13,7 +13,7 @@ import numpy as np
 from ground_sim.campaign_results import CRITERIA, QUANTITIES, Row, as_numbers
 
 if TYPE_CHECKING:
-    from ground_sim.campaign import Plan
+    from ground_sim.campaign_spec import Plan
 
 WORST = 10
 UNITS = {"pos_err_m": "m", "speed_mps": "m/s", "att_err_deg": "deg", "rate_dps": "deg/s",

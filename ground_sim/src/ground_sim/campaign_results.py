@@ -25,7 +25,7 @@ from scipy.stats import beta
 from ground_sim import dispersions as disp
 
 if TYPE_CHECKING:
-    from ground_sim.campaign import Plan
+    from ground_sim.campaign_spec import Plan
 
 QUANTITIES = ("pos_err_m", "speed_mps", "att_err_deg", "rate_dps", "delta_v_mps", "min_range_m")
 CRITERIA = ("pos_err_m", "speed_mps", "att_err_deg", "rate_dps")

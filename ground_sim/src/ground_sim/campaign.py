@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ground_sim import campaign_report, campaign_results
-from ground_sim.campaign_spec import Plan, prepare
+from ground_sim.campaign_spec import RUN_DIGITS, Plan, prepare
 from ground_sim.validate import ConfigError
 
 __all__ = ["Plan", "prepare", "run", "execute_run"]
@@ -163,7 +163,8 @@ def run(plan: Plan, workers: int, scheduler: str | None, progress: bool = True) 
         n_workers = len(client.scheduler_info().get("workers", {}))
         print(f"campaign {plan.name}: {plan.spec.runs} runs, {len(todo)} to run, "
               f"{plan.spec.runs - len(todo)} already complete; {n_workers} workers")
-        print(f"dashboard: {client.dashboard_link}")
+        served = "dashboard" in client.scheduler_info().get("services", {})
+        print(f"dashboard: {client.dashboard_link if served else 'not served by this scheduler'}")
         t0 = time.monotonic()
         token = uuid.uuid4().hex[:8]
         futures = [client.submit(execute_run, plan.command(k), str(plan.run_dir(k)), plan.spec.run_timeout_s,

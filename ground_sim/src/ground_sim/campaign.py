@@ -71,6 +71,8 @@ def execute_run(args: list[str], final: str, timeout_s: float | None) -> dict[st
     error_file = dest.with_name(dest.name + ".error.txt")
     if (scratch / "summary.json").exists():
         (scratch / "run.log").write_text(out + err, encoding="utf-8")
+        if dest.exists() and not (dest / "summary.json").exists():
+            shutil.rmtree(dest)               # an incomplete leftover (not written by a campaign)
         try:
             os.rename(scratch, dest)          # the run directory appears complete or not at all
         except OSError:

@@ -41,7 +41,7 @@ SCENARIO_CASES = [
     ("typo in a truth field", ("rho_dot_mps: [0.02", "rho_dott_mps: [0.02"), ["scenario.truth.chaser.rho_dott_mps"]),
     ("unknown top-level sensors", ("ideal: false", "ideal: false\nsensors: {noise: .nan}"), ["scenario.sensors"]),
     ("unknown top-level thrusters", ("ideal: false", "ideal: false\nthrusters: {}"), ["scenario.thrusters"]),
-    ("reserved dispersions section", ("ideal: false", "ideal: false\ndispersions: []"), ["scenario.dispersions"]),
+    ("dispersions not a mapping", ("ideal: false", "ideal: false\ndispersions: []"), ["scenario.dispersions"]),
     ("unknown fault type", ("ideal: false", "ideal: false\nfaults: [{type: bogus}]"), ["scenario.faults[0].type"]),
     ("duplicate key", ("seed: 11", "seed: 11\nseed: 12"), ["scenario.seed: duplicate key"]),
     ("duration beyond the tick's range", ("duration_s: 900.0", "duration_s: 1.0e12"), ["scenario.duration_s"]),

@@ -22,6 +22,7 @@ SUBCOMMANDS: tuple[str, ...] = (
     "scenarios",
     "report",
     "icd",
+    "campaign",
 )
 
 

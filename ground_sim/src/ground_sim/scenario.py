@@ -20,6 +20,7 @@ from typing import Any
 import pydantic
 import yaml
 
+from ground_sim import dispersion_model
 from ground_sim import scenario_model as model
 from ground_sim import validate as v
 
@@ -165,7 +166,13 @@ def _validate(raw: Any, source: Path) -> tuple[model.ScenarioFile, Path]:
     for key, what in model.RESERVED_SECTIONS.items():
         if key in raw:
             errors.append((f"scenario.{key}", f"not supported yet ({what} is planned but not built)"))
-    body = {k: val for k, val in raw.items() if k not in model.RESERVED_SECTIONS}
+    if "dispersions" in raw:
+        # Validated here with everything else; drawn and applied per run by ground_sim.dispersions.
+        try:
+            dispersion_model.parse(raw["dispersions"], "scenario.dispersions")
+        except v.ConfigError as exc:
+            errors.append((exc.path, str(exc).removeprefix(f"{exc.path}: ")))
+    body = {k: val for k, val in raw.items() if k not in model.RESERVED_SECTIONS and k != "dispersions"}
     unknown = sorted(str(k) for k in body if k not in model.ScenarioFile.model_fields)
     allowed = ", ".join(model.ScenarioFile.model_fields)
     for k in unknown:

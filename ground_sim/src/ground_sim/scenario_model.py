@@ -6,9 +6,8 @@ command times, the tick's simulated time) within the signal range of the ICD's D
 clamped on the wire without a word. Unknown and duplicate keys are errors. The JSON Schema of
 :class:`ScenarioFile` (``ground-sim scenario-schema``) lets editors complete scenario files.
 
-Sections that later work adds (dispersions) get their own model here and a field of :class:`ScenarioFile`;
-until then ``dispersions:`` is rejected as not supported yet. The ``faults:`` entries are the models of
-``ground_sim.faults``.
+The ``faults:`` entries are the models of ``ground_sim.faults``; the ``dispersions:`` section is validated by
+``ground_sim.dispersion_model`` at the same time.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ from ground_sim.dynamics.constants import MOON_ECC_DEFAULT
 #: Control (= PWM) periods the flight node accepts (GNC_NODE_PERIOD_MIN_S / _MAX_S, flight_sw/include/gnc/node.h).
 PERIOD_MIN_S, PERIOD_MAX_S = 0.05, 1.0
 #: Top-level sections reserved for work in progress: named in the error instead of "unknown field".
-RESERVED_SECTIONS = {"dispersions": "Monte Carlo dispersions"}
+RESERVED_SECTIONS: dict[str, str] = {}
 START_MODES = ("init", "final")
 #: Ground commands a scenario may schedule: the ICD's GND_CMD.command values except NONE.
 COMMANDS = tuple(name for name in icd.COMMANDS if name != "NONE")

@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 from ground_sim import scenario as scn
@@ -40,6 +42,11 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--status-timeout", type=float, default=5.0, metavar="SECONDS",
                    help="lockstep: how long to wait for the flight's status frame each cycle [s]")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="simulator seed; with --dispersion-index, the campaign seed the draws come from")
+    p.add_argument("--dispersion-index", type=int, default=None, metavar="K",
+                   help="apply draw K of the scenario's dispersions section (= run K of a campaign)")
+    p.add_argument("--no-report", action="store_true", help="skip rendering report/ (campaign runs)")
     p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
@@ -66,10 +73,21 @@ def check_args(args: argparse.Namespace) -> list[str]:
 
 
 def main(args: argparse.Namespace) -> int:
+    # A dispersed (or re-seeded) run is an ordinary scenario file written here; copied into the run dir.
+    inputs = Path(tempfile.mkdtemp(prefix="ground-sim-inputs-"))
+    try:
+        return _main(args, inputs)
+    finally:
+        shutil.rmtree(inputs, ignore_errors=True)
+
+
+def _main(args: argparse.Namespace, inputs: Path) -> int:
+    from ground_sim import dispersions
+
     errors = check_args(args)
     sc = None
     try:
-        sc = scn.load(args.scenario)
+        sc = scn.load(str(dispersions.prepare_run(args.scenario, args.seed, args.dispersion_index, inputs)))
         if args.duration is not None and not errors:
             sc = scn.with_duration(sc, args.duration)
     except ConfigError as exc:
@@ -95,10 +113,12 @@ def main(args: argparse.Namespace) -> int:
             _final_line(out)
             return status
     req = RunRequest(scenario=sc, mode=args.mode, out=out, realtime=args.realtime, channel=args.channel,
-                     inside_vm=args.inside_vm, progress=progress, report=not args.inside_vm,
+                     inside_vm=args.inside_vm, progress=progress, report=not (args.inside_vm or args.no_report),
                      status_timeout_s=args.status_timeout, force=args.force)
     try:
         status, final = execute(req)
+        if any(inputs.iterdir()):
+            shutil.copytree(inputs, final / "inputs")
     except OutPathError as exc:
         return _fail([str(exc)])
     except (FlightProcessError, OSError) as exc:

@@ -1,4 +1,4 @@
-"""The interface control document at run time: encode and check frames with cantools.
+"""The interface control document at run time: encode and check frames (layout from cantools' database).
 
 The DBC file ``icd/gnc_icd.dbc`` defines every frame once. This module adds
 the end-to-end protection that the DBC describes but cantools does not apply:
@@ -9,7 +9,9 @@ the end-to-end protection that the DBC describes but cantools does not apply:
   followed by payload bytes 0..6.
 
 The flight receiver (``flight_sw/src/io``) implements the same rules; the
-receive checks run in the same order: unknown ID, DLC, CRC, counter.
+receive checks run in the same order: unknown ID, DLC, CRC, counter. The bits are
+packed by ``ground_sim.codec`` (derived from the same cantools database at start-up,
+byte-identical to ``Message.encode``/``decode``, ~10x cheaper per frame).
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from typing import Any
 
 import cantools
 import cantools.database
-from crccheck.crc import Crc8SaeJ1850
+
+from ground_sim.codec import Codec, crc8
 
 #: Frame-ID blocks of the two directions (ICD).
 GROUND_TO_FLIGHT = range(0x100, 0x200)
@@ -82,9 +85,10 @@ def name_of(table: Mapping[str, int], value: int) -> str:
     return f"?{value}"
 
 
-def crc8(frame_id: int, data: bytes) -> int:
-    """CRC-8/SAE-J1850 over [id_hi, id_lo, data[0..6]]."""
-    return int(Crc8SaeJ1850.calc(bytes(((frame_id >> 8) & 0xFF, frame_id & 0xFF)) + bytes(data[:7])))
+@functools.cache
+def load_codec(path: str | None = None) -> Codec:
+    """The packers/unpackers of a DBC, generated once per path."""
+    return Codec(load_database(path))
 
 
 @dataclass
@@ -114,6 +118,7 @@ class Icd:
     def __init__(self, dbc_path: str | os.PathLike[str] | None = None) -> None:
         self.path = Path(dbc_path) if dbc_path is not None else default_dbc_path()
         self.db = load_database(str(self.path))
+        self._codec = load_codec(str(self.path))
         self._tx_counter: dict[int, int] = {}
         self._rx_counter: dict[int, int] = {}
         self.rejects = RejectCounts()
@@ -127,28 +132,23 @@ class Icd:
 
         Raises ValueError on a missing signal or a non-finite value (never sent).
         """
-        msg = self.db.get_message_by_name(name)
-        phys: dict[str, Any] = {}
-        for sig in msg.signals:
-            if sig.name in ("counter", "crc"):
-                continue
-            if sig.name not in values:
-                raise ValueError(f"{name}.{sig.name}: value missing")
-            v = float(values[sig.name])
+        try:
+            mc = self._codec.by_name[name]
+        except KeyError:
+            raise ValueError(f"{name}: not a message of the ICD") from None
+        phys: list[float] = []
+        for sig, lo, hi in zip(mc.payload, mc.lows, mc.highs):
+            if sig not in values:
+                raise ValueError(f"{name}.{sig}: value missing")
+            v = float(values[sig])
             if not math.isfinite(v):
-                raise ValueError(f"{name}.{sig.name}: non-finite value {v!r}")
-            lo = sig.minimum if sig.minimum is not None else -math.inf
-            hi = sig.maximum if sig.maximum is not None else math.inf
-            phys[sig.name] = min(max(v, lo), hi)
-        fid = int(msg.frame_id)
+                raise ValueError(f"{name}.{sig}: non-finite value {v!r}")
+            phys.append(min(max(v, lo), hi))
+        fid = mc.frame_id
         ctr = self._tx_counter.get(fid, -1)
         ctr = (ctr + 1) & 0xF
         self._tx_counter[fid] = ctr
-        phys["counter"] = ctr
-        phys["crc"] = 0
-        data = bytearray(msg.encode(phys, scaling=True, padding=False, strict=True))
-        data[7] = crc8(fid, bytes(data))
-        return fid, bytes(data)
+        return fid, Codec.finish(mc, mc.pack(*phys, ctr))
 
     # -- receive ----------------------------------------------------------------------------
     def check(self, frame_id: int, data: bytes, *, block: range = FLIGHT_TO_GROUND) -> dict[str, Any] | None:
@@ -159,7 +159,7 @@ class Icd:
         if frame_id not in block:
             return None
         try:
-            msg = self.db.get_message_by_frame_id(frame_id)
+            mc = self._codec.by_id[frame_id]
         except KeyError:
             self.rejects.unknown_id += 1
             return None
@@ -175,12 +175,10 @@ class Icd:
         if last is not None and ctr != ((last + 1) & 0xF):
             self.rejects.counter += 1
             return None
-        decoded = msg.decode(bytes(data), decode_choices=False, scaling=True)
-        assert isinstance(decoded, dict)
-        return {k: v for k, v in decoded.items() if k not in ("counter", "crc")}
+        return mc.unpack(int.from_bytes(data, "little"))
 
     def name_of(self, frame_id: int) -> str:
-        return str(self.db.get_message_by_frame_id(frame_id).name)
+        return self._codec.by_id[frame_id].name
 
 
 @dataclass

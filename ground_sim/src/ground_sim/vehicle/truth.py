@@ -29,7 +29,11 @@ Thruster forces act on translation (rotated body -> LVLH -> M).
 
 How it is integrated (``vehicle/truth_rhs.py``, docs/physics.md "Throughput"): the right-hand
 side in float arithmetic; on each segment, variables that absorb the rise/fall transient exactly
-(so a segment is usually one step); Hairer's DOP853 compiled in scipy, with the per-block ATOL.
+(so a segment is usually one step); Hairer's DOP853 with the per-block ATOL. Two implementations of
+the same integrator (``TruthConfig.integrator``): ``"compiled"`` (default, ``vehicle/truth_jit.py``:
+right-hand side and step loop in numba, work arrays reused, no allocation per segment) and
+``"scipy"`` (``scipy.integrate.ode("dop853")`` calling the Python right-hand side, one integrator
+object per truth), kept as the cross-check; both give the same bits (``tests/python/test_truth_jit.py``).
 """
 
 from __future__ import annotations
@@ -55,6 +59,7 @@ from ground_sim.dynamics.vec3 import cross
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
+from ground_sim.vehicle import truth_jit as jit
 from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
 
 Arr = NDArray[np.float64]
@@ -68,6 +73,7 @@ _INV_ATOL = 1.0 / ATOL
 _MAX_STEPS = 1_000_000        # dop853 step limit per segment (a failure, reported, not a silent stop)
 _TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
 _IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
+INTEGRATORS = ("compiled", "scipy")
 
 
 def _impact_functions(y: Arr) -> tuple[float, float]:
@@ -92,6 +98,7 @@ class TruthConfig:
     rtol: float = RTOL
     max_step_s: float = math.inf
     target_mean_anomaly_rad: float | None = None   # informative: how target_state was obtained
+    integrator: str = "compiled"                   # INTEGRATORS: the same DOP853, compiled or scipy's
 
 
 @dataclass(frozen=True)
@@ -149,6 +156,29 @@ class Truth:
         self.events: list[str] = []
         self._rtol = cfg.rtol
         self._max_step = cfg.max_step_s
+        if cfg.integrator not in INTEGRATORS:
+            raise ValueError(f"integrator: expected one of {', '.join(INTEGRATORS)}, got {cfg.integrator!r}")
+        self.integrator = cfg.integrator
+        # compiled path: parameter vector (body and Moon entries fixed here) and work arrays, reused
+        self._p = self._body_parameters()
+        self._work = np.zeros((14, jit.N_STATE))
+        self._last_z = np.zeros(jit.N_STATE)
+        # scipy path: one integrator object for the whole run, its callbacks dispatching to the segment
+        # being integrated (an ode object per segment kept its callbacks alive: memory grew per cycle)
+        self._ode: Any = None
+        self._ode_state: list[Any] = [None, None]   # current rhs; last accepted step [t, z, g, crossed]
+
+    def _body_parameters(self) -> Arr:
+        p = np.zeros(jit.SEG_SIZE)
+        body, moon = self._body, self._moon
+        p[jit.SEG_I:jit.SEG_I + 9] = [x for row in body.i_rows for x in row]
+        p[jit.SEG_J:jit.SEG_J + 9] = [x for row in body.j_rows for x in row]
+        p[jit.SEG_MU] = body.mu
+        p[jit.SEG_ECC] = moon.ecc
+        p[jit.SEG_NU0] = moon.nu0
+        p[jit.SEG_M0] = moon._m0 if moon.ecc != 0.0 else 0.0
+        p[jit.SEG_P], p[jit.SEG_P15], p[jit.SEG_P3], p[jit.SEG_SQRTP], p[jit.SEG_BETA] = moon._consts
+        return p
 
     # -- set-up -------------------------------------------------------------------------------
     def _initial_state(self, cfg: TruthConfig) -> Arr:
@@ -174,7 +204,30 @@ class Truth:
 
     # -- dynamics -------------------------------------------------------------------------------
     def _segment(self, a: float, b: float, y: Arr, seg: Segment) -> tuple[float, Arr, str | None]:
-        """Integrate one breakpoint-free segment; returns (t reached, state, impact event or None).
+        """Integrate one breakpoint-free segment; returns (t reached, state, impact event or None)."""
+        dyn = SegmentDynamics(self._body, seg)
+        # The segment variables make the forcing smooth enough that a whole segment is usually one step;
+        # a rise/fall tail still couples into ω × Iω for a few T, so start those with 8 T.
+        h0 = min(b - a, _TAIL_FIRST_STEP_T * seg.time_constant_s) if dyn.transient else b - a
+        if self.integrator == "scipy":
+            return self._segment_scipy(a, b, y, dyn, h0)
+        p = self._p
+        jit.segment_parameters(p, t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
+                               force_a=seg.force_a.tolist(), torque_a=seg.torque_a.tolist(),
+                               inv_mass=self._body.inv_mass)
+        z = y.copy()
+        code, t_last = jit.integrate(a, b, z, min(h0, self._max_step),
+                                     0.0 if math.isinf(self._max_step) else self._max_step, self._rtol,
+                                     _MAX_STEPS, p, ATOL, _INV_ATOL, self._work, self._last_z)
+        if code == jit.CROSSED:
+            return self._impact(dyn, float(t_last), self._last_z.copy(), b)
+        if code != jit.DONE:
+            raise RuntimeError(f"truth integration failed in [{a:.3f}, {b:.3f}] s: dop853 code {code}")
+        return b, dyn.to_state(b, z), None
+
+    def _segment_scipy(self, a: float, b: float, y: Arr, dyn: SegmentDynamics,
+                       h0: float) -> tuple[float, Arr, str | None]:
+        """The scipy cross-check of ``_segment`` (``integrator: scipy``).
 
         Hairer's DOP853 as compiled in scipy (``scipy.integrate.ode``, "dop853"): the step loop runs in
         compiled code, where scipy's Python ``DOP853`` class spends more per step than the 12 right-hand
@@ -183,30 +236,30 @@ class Truth:
         step the impact functions are checked; on a fall through zero that step is redone by
         ``_impact`` (dense output and brentq, as solve_ivp locates events).
         """
-        dyn = SegmentDynamics(self._body, seg)
-        rhs = dyn.rhs
-        # The segment variables make the forcing smooth enough that a whole segment is usually one step;
-        # a rise/fall tail still couples into ω × Iω for a few T, so start those with 8 T.
-        h0 = min(b - a, _TAIL_FIRST_STEP_T * seg.time_constant_s) if dyn.transient else b - a
-        last: list[Any] = [a, y, _impact_functions(y), False]   # last accepted step: t, z, g; crossed
+        st = self._ode_state
+        st[0] = dyn.rhs
+        st[1] = last = [a, y, _impact_functions(y), False]   # last accepted step: t, z, g; crossed
+        if self._ode is None:
+            def scaled(t: float, zs: Arr) -> Arr:
+                return st[0](t, zs * ATOL) * _INV_ATOL
 
-        def scaled(t: float, zs: Arr) -> Arr:
-            return rhs(t, zs * ATOL) * _INV_ATOL
+            def after_step(t: float, zs: Arr) -> int:
+                rec = st[1]
+                z = zs * ATOL
+                g = _impact_functions(z)
+                g0 = rec[2]
+                if (g0[0] >= 0.0 and g[0] <= 0.0) or (g0[1] >= 0.0 and g[1] <= 0.0):
+                    rec[3] = True
+                    return -1               # stop; rec keeps the step's start
+                rec[:3] = [t, z, g]
+                return 0
 
-        def after_step(t: float, zs: Arr) -> int:
-            z = zs * ATOL
-            g = _impact_functions(z)
-            g0 = last[2]
-            if (g0[0] >= 0.0 and g[0] <= 0.0) or (g0[1] >= 0.0 and g[1] <= 0.0):
-                last[3] = True
-                return -1               # stop; last keeps the step's start
-            last[:3] = [t, z, g]
-            return 0
-
-        solver = ode(scaled).set_integrator("dop853", rtol=self._rtol, atol=1.0, nsteps=_MAX_STEPS,
-                                            max_step=0.0 if math.isinf(self._max_step) else self._max_step,
-                                            first_step=min(h0, self._max_step))
-        solver.set_solout(after_step)
+            self._ode = ode(scaled).set_integrator(
+                "dop853", rtol=self._rtol, atol=1.0, nsteps=_MAX_STEPS,
+                max_step=0.0 if math.isinf(self._max_step) else self._max_step)
+            self._ode.set_solout(after_step)
+        solver = self._ode
+        solver._integrator.first_step = min(h0, self._max_step)   # read by the reset in set_initial_value
         solver.set_initial_value(y * _INV_ATOL, a)
         zs = solver.integrate(b)
         if not solver.successful():
@@ -319,7 +372,8 @@ def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping
         chaser:     {rho_m: [-50000, -7602.4, 5994.6],       # LVLH
                      rho_dot_mps: [0, 0, 0], q_cl: [1, 0, 0, 0], w_cl_rps: [0, 0, 0]}
         thrusters:  {ideal: false}                           # optional
-        integrator: {rtol: 1.0e-11, max_step_s: 0}           # optional; 0 = no step limit
+        integrator: {rtol: 1.0e-11, max_step_s: 0,           # optional; 0 = no step limit
+                     method: compiled}                       # or scipy (the cross-check, same bits)
     """
     veh = vehicle_from_mapping(vehicle_doc)
     root = v.mapping(truth_doc, path)
@@ -361,7 +415,8 @@ def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping
     v.reject_unknown(thn, ("ideal",), f"{path}.thrusters")
     ip = f"{path}.integrator"
     inn = v.mapping(v.get(root, "integrator", path, {}), ip)
-    v.reject_unknown(inn, ("rtol", "max_step_s"), ip)
+    v.reject_unknown(inn, ("rtol", "max_step_s", "method"), ip)
+    method = v.choice(inn, "method", ip, INTEGRATORS, "compiled")
     max_step = v.number(inn, "max_step_s", ip, 0.0, lo=0.0)
     return TruthConfig(
         vehicle=veh, moon=moon, target_state=xt, rho_m=rho,
@@ -370,5 +425,5 @@ def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping
         ideal_thrusters=v.boolean(thn, "ideal", f"{path}.thrusters", False),
         rtol=v.number(inn, "rtol", ip, RTOL, lo=1e-14, hi=1e-6),
         max_step_s=max_step if max_step > 0.0 else math.inf,
-        target_mean_anomaly_rad=mean_anom,
+        target_mean_anomaly_rad=mean_anom, integrator=str(method),
     )

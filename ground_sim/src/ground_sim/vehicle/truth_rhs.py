@@ -94,7 +94,15 @@ class SegmentDynamics:
                   j20 * nb[0] + j21 * nb[1] + j22 * nb[2])                       # I⁻¹ N_B
         self.f = (fb[0] * body.inv_mass, fb[1] * body.inv_mass, fb[2] * body.inv_mass)   # F_B / m
         self.transient = self.tc > 0.0 and any(x != 0.0 for x in nb + fb)
-        self.rhs = self._make_rhs(body, seg)
+        self._body, self._seg = body, seg
+        self._rhs: Rhs | None = None
+
+    @property
+    def rhs(self) -> Rhs:
+        """The right-hand side as a Python closure (built on first use: the compiled path never needs it)."""
+        if self._rhs is None:
+            self._rhs = self._make_rhs(self._body, self._seg)
+        return self._rhs
 
     def _phi_psi(self, t: float) -> tuple[float, float]:
         """Φ(τ) = T(1 - e^(-τ/T)) and Ψ(τ) = T(τ - Φ), without cancellation in Φ."""

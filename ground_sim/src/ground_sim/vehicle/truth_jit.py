@@ -1,0 +1,462 @@
+"""The truth's segment integration compiled with numba (nopython): right-hand side and DOP853 step loop.
+
+Same equations as ``truth_rhs.SegmentDynamics`` (term by term, in the same order of floating-point
+operations) and the same integrator as ``scipy.integrate.ode("dop853")`` (Hairer's DOP853 as scipy
+compiles it: step-size control, error norm, stiffness test, solout after each accepted step), so a run
+integrated here writes the same bits as one integrated by scipy; ``tests/python/test_truth_jit.py`` checks
+that on pulse segments and whole runs. What changes is the cost: no Python call per right-hand side
+evaluation, no integrator object per segment (the work arrays belong to the ``Truth`` and are reused).
+
+Segment parameters travel in one float64 vector (``SEG_*`` indices below); the scaling of the state by
+the per-block ATOL is done here exactly as ``Truth._segment`` does it for scipy (z / ATOL, atol = 1).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ground_sim.dynamics.constants import AU_MPS2, DU_M, MOON_RADIUS_M, TU_S, VU_MPS
+
+# -- segment parameter vector ------------------------------------------------------------------------------
+SEG_TA, SEG_TC, SEG_TRANSIENT, SEG_KN, SEG_INV_KN = 0, 1, 2, 3, 4
+SEG_K, SEG_F, SEG_FA, SEG_NA = 5, 8, 11, 14          # 3 each: I⁻¹N_B, F_B/m, F_A/m, N_A
+SEG_I, SEG_J = 17, 26                                 # 9 each: inertia and its inverse, row-major
+SEG_MU, SEG_ECC, SEG_NU0, SEG_M0 = 35, 36, 37, 38
+SEG_P, SEG_P15, SEG_P3, SEG_SQRTP, SEG_BETA = 39, 40, 41, 42, 43
+SEG_SIZE = 44
+
+N_STATE = 19
+_INV_DU, _INV_VU, _INV_TU = 1.0 / DU_M, 1.0 / VU_MPS, 1.0 / TU_S
+_KEPLER_MAX_ITER = 30
+
+# Integrator return codes (scipy's idid where one exists).
+DONE, CROSSED, TOO_MANY_STEPS, STEP_TOO_SMALL, STIFF = 1, 2, -2, -3, -4
+
+
+@njit(cache=True, nogil=True)
+def moon_scalars(t: float, p: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    """``MoonOrbit.scalars`` (ν, ν̇, ν̈, ν⃛, r_em, ṙ_em) at t (TU)."""
+    e = p[SEG_ECC]
+    if e == 0.0:
+        nu = p[SEG_NU0] + t
+    else:
+        m = p[SEG_M0] + t
+        big_e = m + e * math.sin(m)
+        for _ in range(_KEPLER_MAX_ITER):
+            f = big_e - e * math.sin(big_e) - m
+            d = f / (1.0 - e * math.cos(big_e))
+            big_e -= d
+            if abs(d) < 1e-15 * max(1.0, abs(big_e)):
+                break
+        beta = p[SEG_BETA]
+        nu = big_e + 2.0 * math.atan2(beta * math.sin(big_e), 1.0 - beta * math.cos(big_e))
+    s, c = math.sin(nu), math.cos(nu)
+    k = 1.0 + e * c
+    k3 = k ** 3.0
+    p3 = p[SEG_P3]
+    nu_dot = k * k / p[SEG_P15]
+    nu_ddot = -2.0 * e * s * k3 / p3
+    nu_dddot = -2.0 * e * (c * k3 - 3.0 * e * s * s * k * k) / p3 * nu_dot
+    return nu, nu_dot, nu_ddot, nu_dddot, p[SEG_P] / k, e * s / p[SEG_SQRTP]
+
+
+@njit(cache=True, nogil=True)
+def _kepler_diff(x0: float, x1: float, x2: float, d0: float, d1: float, d2: float) -> tuple[float, float, float]:
+    xx = x0 * x0 + x1 * x1 + x2 * x2
+    q = (2.0 * (x0 * d0 + x1 * d1 + x2 * d2) + (d0 * d0 + d1 * d1 + d2 * d2)) / xx
+    s3 = (1.0 + q) ** 1.5
+    f = q * (3.0 + 3.0 * q + q * q) / (1.0 + s3)
+    y0, y1, y2 = x0 + d0, x1 + d1, x2 + d2
+    yy = y0 * y0 + y1 * y1 + y2 * y2
+    k = 1.0 / (yy * math.sqrt(yy))
+    return (d0 - x0 * f) * k, (d1 - x1 * f) * k, (d2 - x2 * f) * k
+
+
+@njit(cache=True, nogil=True)
+def rhs(t: float, z: np.ndarray, out: np.ndarray, p: np.ndarray) -> None:
+    """ż = f(t, z) of one segment into ``out`` (``SegmentDynamics.rhs``)."""
+    rx, ry, rz, vx, vy, vz = z[0], z[1], z[2], z[3], z[4], z[5]
+    dx, dy, dz, px, py, pz = z[6], z[7], z[8], z[9], z[10], z[11]
+    s1, s2, s3, s4, ux, uy, uz = z[12], z[13], z[14], z[15], z[16], z[17], z[18]
+    _, w, wd, _, r_em, _ = moon_scalars(t * _INV_TU, p)
+    w2 = w * w
+    mu = p[SEG_MU]
+    mu1 = 1.0 - mu
+    transient = p[SEG_TRANSIENT] != 0.0
+    k0, k1, k2 = p[SEG_K], p[SEG_K + 1], p[SEG_K + 2]
+    phi = 0.0
+    e0 = e1 = e2 = e3 = 0.0
+    if transient:
+        tc = p[SEG_TC]
+        tau = t - p[SEG_TA]
+        phi = -tc * math.expm1(-tau / tc)
+        half = 0.5 * p[SEG_KN] * tc * (tau - phi)
+        e0 = math.cos(half)
+        sk = math.sin(half) * p[SEG_INV_KN]
+        e1, e2, e3 = k0 * sk, k1 * sk, k2 * sk
+        q1 = s1 * e0 - s2 * e1 - s3 * e2 - s4 * e3
+        q2 = s1 * e1 + e0 * s2 + s3 * e3 - s4 * e2
+        q3 = s1 * e2 + e0 * s3 + s4 * e1 - s2 * e3
+        q4 = s1 * e3 + e0 * s4 + s2 * e2 - s3 * e1
+        wx, wy, wz = ux + k0 * phi, uy + k1 * phi, uz + k2 * phi
+    else:
+        q1, q2, q3, q4, wx, wy, wz = s1, s2, s3, s4, ux, uy, uz
+    x0, x1, x2 = rx * _INV_DU, ry * _INV_DU, rz * _INV_DU
+    v0, v1, v2 = vx * _INV_VU, vy * _INV_VU, vz * _INV_VU
+    d0, d1, d2 = dx * _INV_DU, dy * _INV_DU, dz * _INV_DU
+    rr = x0 * x0 + x1 * x1 + x2 * x2
+    rn = math.sqrt(rr)
+    km = mu / (rr * rn)
+    p0 = x0 - r_em
+    pp = p0 * p0 + x1 * x1 + x2 * x2
+    ke = mu1 / (pp * math.sqrt(pp))
+    a0 = -km * x0 - ke * p0 - mu1 / (r_em * r_em) + 2.0 * w * v1 + wd * x1 + w2 * x0
+    a1 = -km * x1 - ke * x1 - 2.0 * w * v0 - wd * x0 + w2 * x1
+    a2 = -km * x2 - ke * x2
+    c0, c1, c2 = x1 * v2 - x2 * v1, x2 * v0 - x0 * v2, x0 * v1 - x1 * v0
+    hn = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    kx, ky, kz = -x0 / rn, -x1 / rn, -x2 / rn
+    jx, jy, jz = -c0 / hn, -c1 / hn, -c2 / hn
+    ix, iy, iz = jy * kz - jz * ky, jz * kx - jx * kz, jx * ky - jy * kx
+    wl0 = iz * w * _INV_TU
+    wl1 = (-hn / rr + jz * w) * _INV_TU
+    wl2 = (-rn / hn * (c0 * a0 + c1 * a1 + c2 * a2) / hn + kz * w) * _INV_TU
+    r00 = 1.0 - 2.0 * (q3 * q3 + q4 * q4)
+    r01 = 2.0 * (q2 * q3 + q1 * q4)
+    r02 = 2.0 * (q2 * q4 - q1 * q3)
+    r10 = 2.0 * (q2 * q3 - q1 * q4)
+    r11 = 1.0 - 2.0 * (q2 * q2 + q4 * q4)
+    r12 = 2.0 * (q3 * q4 + q1 * q2)
+    r20 = 2.0 * (q2 * q4 + q1 * q3)
+    r21 = 2.0 * (q3 * q4 - q1 * q2)
+    r22 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
+    o0 = wx - (r00 * wl0 + r01 * wl1 + r02 * wl2)
+    o1 = wy - (r10 * wl0 + r11 * wl1 + r12 * wl2)
+    o2 = wz - (r20 * wl0 + r21 * wl1 + r22 * wl2)
+    fa0, fa1, fa2 = p[SEG_FA], p[SEG_FA + 1], p[SEG_FA + 2]
+    fl0 = r00 * fa0 + r10 * fa1 + r20 * fa2
+    fl1 = r01 * fa0 + r11 * fa1 + r21 * fa2
+    fl2 = r02 * fa0 + r12 * fa1 + r22 * fa2
+    t0 = ix * fl0 + jx * fl1 + kx * fl2
+    t1 = iy * fl0 + jy * fl1 + ky * fl2
+    t2 = iz * fl0 + jz * fl1 + kz * fl2
+    if transient:
+        g0b, g1b, g2b = p[SEG_F], p[SEG_F + 1], p[SEG_F + 2]
+        gl0 = r00 * g0b + r10 * g1b + r20 * g2b
+        gl1 = r01 * g0b + r11 * g1b + r21 * g2b
+        gl2 = r02 * g0b + r12 * g1b + r22 * g2b
+        gm0 = ix * gl0 + jx * gl1 + kx * gl2
+        gm1 = iy * gl0 + jy * gl1 + ky * gl2
+        gm2 = iz * gl0 + jz * gl1 + kz * gl2
+        wl_0 = r00 * wx + r10 * wy + r20 * wz
+        wl_1 = r01 * wx + r11 * wy + r21 * wz
+        wl_2 = r02 * wx + r12 * wy + r22 * wz
+        wm0 = ix * wl_0 + jx * wl_1 + kx * wl_2
+        wm1 = iy * wl_0 + jy * wl_1 + ky * wl_2
+        wm2 = iz * wl_0 + jz * wl_1 + kz * wl_2 - w * _INV_TU
+        ddx, ddy, ddz = px + phi * gm0, py + phi * gm1, pz + phi * gm2
+        t0 -= phi * (wm1 * gm2 - wm2 * gm1)
+        t1 -= phi * (wm2 * gm0 - wm0 * gm2)
+        t2 -= phi * (wm0 * gm1 - wm1 * gm0)
+        v0_, v1_, v2_ = o0 - k0 * phi, o1 - k1 * phi, o2 - k2 * phi
+        c0_, c1_, c2_ = e2 * v2_ - e3 * v1_, e3 * v0_ - e1 * v2_, e1 * v1_ - e2 * v0_
+        o0 = v0_ + 2.0 * (e0 * c0_ + e2 * c2_ - e3 * c1_)
+        o1 = v1_ + 2.0 * (e0 * c1_ + e3 * c0_ - e1 * c2_)
+        o2 = v2_ + 2.0 * (e0 * c2_ + e1 * c1_ - e2 * c0_)
+    else:
+        ddx, ddy, ddz = px, py, pz
+    e0_, e1_ = ddx * _INV_VU, ddy * _INV_VU
+    g0, g1, g2 = _kepler_diff(x0, x1, x2, d0, d1, d2)
+    h0, h1, h2 = _kepler_diff(p0, x1, x2, d0, d1, d2)
+    b0 = -mu * g0 - mu1 * h0 + 2.0 * w * e1_ + wd * d1 + w2 * d0
+    b1 = -mu * g1 - mu1 * h1 - 2.0 * w * e0_ - wd * d0 + w2 * d1
+    b2 = -mu * g2 - mu1 * h2
+    i00, i01, i02 = p[SEG_I], p[SEG_I + 1], p[SEG_I + 2]
+    i10, i11, i12 = p[SEG_I + 3], p[SEG_I + 4], p[SEG_I + 5]
+    i20, i21, i22 = p[SEG_I + 6], p[SEG_I + 7], p[SEG_I + 8]
+    l0 = i00 * wx + i01 * wy + i02 * wz
+    l1 = i10 * wx + i11 * wy + i12 * wz
+    l2 = i20 * wx + i21 * wy + i22 * wz
+    m0 = p[SEG_NA] - (wy * l2 - wz * l1)
+    m1 = p[SEG_NA + 1] - (wz * l0 - wx * l2)
+    m2 = p[SEG_NA + 2] - (wx * l1 - wy * l0)
+    out[0] = vx
+    out[1] = vy
+    out[2] = vz
+    out[3] = a0 * AU_MPS2
+    out[4] = a1 * AU_MPS2
+    out[5] = a2 * AU_MPS2
+    out[6] = ddx
+    out[7] = ddy
+    out[8] = ddz
+    out[9] = b0 * AU_MPS2 + t0
+    out[10] = b1 * AU_MPS2 + t1
+    out[11] = b2 * AU_MPS2 + t2
+    out[12] = 0.5 * (-s2 * o0 - s3 * o1 - s4 * o2)
+    out[13] = 0.5 * (s1 * o0 + s3 * o2 - s4 * o1)
+    out[14] = 0.5 * (s1 * o1 + s4 * o0 - s2 * o2)
+    out[15] = 0.5 * (s1 * o2 + s2 * o1 - s3 * o0)
+    j = SEG_J
+    out[16] = p[j] * m0 + p[j + 1] * m1 + p[j + 2] * m2
+    out[17] = p[j + 3] * m0 + p[j + 4] * m1 + p[j + 5] * m2
+    out[18] = p[j + 6] * m0 + p[j + 7] * m1 + p[j + 8] * m2
+
+
+@njit(cache=True, nogil=True)
+def _scaled(t: float, zs: np.ndarray, out: np.ndarray, p: np.ndarray, atol: np.ndarray, inv_atol: np.ndarray,
+            z: np.ndarray) -> None:
+    """The right-hand side of the scaled state zs = z / ATOL (``Truth._segment``'s ``scaled``)."""
+    for i in range(N_STATE):
+        z[i] = zs[i] * atol[i]
+    rhs(t, z, out, p)
+    for i in range(N_STATE):
+        out[i] = out[i] * inv_atol[i]
+
+
+@njit(cache=True, nogil=True)
+def _impact_g(z: np.ndarray) -> tuple[float, float]:
+    cx, cy, cz = z[0] + z[6], z[1] + z[7], z[2] + z[8]
+    return (math.sqrt(cx * cx + cy * cy + cz * cz) - MOON_RADIUS_M,
+            math.sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]) - MOON_RADIUS_M)
+
+
+# DOP853 coefficients (Hairer, Nørsett & Wanner; the values scipy's dop853 uses).
+C2, C3, C4, C5 = 0.526001519587677318785587544488e-01, 0.789002279381515978178381316732e-01, \
+    0.118350341907227396726757197510e+00, 0.281649658092772603273242802490e+00
+C6, C7, C8, C9 = 0.333333333333333333333333333333e+00, 0.25e+00, 0.307692307692307692307692307692e+00, \
+    0.651282051282051282051282051282e+00
+C10, C11 = 0.6e+00, 0.857142857142857142857142857142e+00
+B1, B6, B7, B8 = 5.42937341165687622380535766363e-2, 4.45031289275240888144113950566e0, \
+    1.89151789931450038304281599044e0, -5.8012039600105847814672114227e0
+B9, B10, B11, B12 = 3.1116436695781989440891606237e-1, -1.52160949662516078556178806805e-1, \
+    2.01365400804030348374776537501e-1, 4.47106157277725905176885569043e-2
+BHH1, BHH2, BHH3 = 0.244094488188976377952755905512e+00, 0.733846688281611857341361741547e+00, \
+    0.220588235294117647058823529412e-01
+ER1, ER6, ER7, ER8 = 0.1312004499419488073250102996e-01, -0.1225156446376204440720569753e+01, \
+    -0.4957589496572501915214079952e+00, 0.1664377182454986536961530415e+01
+ER9, ER10, ER11, ER12 = -0.3503288487499736816886487290e+00, 0.3341791187130174790297318841e+00, \
+    0.8192320648511571246570742613e-01, -0.2235530786388629525884427845e-01
+A21 = 5.26001519587677318785587544488e-2
+A31, A32 = 1.97250569845378994544595329183e-2, 5.91751709536136983633785987549e-2
+A41, A43 = 2.95875854768068491816892993775e-2, 8.87627564304205475450678981324e-2
+A51, A53, A54 = 2.41365134159266685502369798665e-1, -8.84549479328286085344864962717e-1, \
+    9.24834003261792003115737966543e-1
+A61, A64, A65 = 3.7037037037037037037037037037e-2, 1.70828608729473871279604482173e-1, \
+    1.25467687566822425016691814123e-1
+A71, A74, A75, A76 = 3.7109375e-2, 1.70252211019544039314978060272e-1, 6.02165389804559606850219397283e-2, \
+    -1.7578125e-2
+A81, A84, A85 = 3.70920001185047927108779319836e-2, 1.70383925712239993810214054705e-1, \
+    1.07262030446373284651809199168e-1
+A86, A87 = -1.53194377486244017527936158236e-2, 8.27378916381402288758473766002e-3
+A91, A94, A95 = 6.24110958716075717114429577812e-1, -3.36089262944694129406857109825e0, \
+    -8.68219346841726006818189891453e-1
+A96, A97, A98 = 2.75920996994467083049415600797e1, 2.01540675504778934086186788979e1, \
+    -4.34898841810699588477366255144e1
+A101, A104, A105 = 4.77662536438264365890433908527e-1, -2.48811461997166764192642586468e0, \
+    -5.90290826836842996371446475743e-1
+A106, A107, A108, A109 = 2.12300514481811942347288949897e1, 1.52792336328824235832596922938e1, \
+    -3.32882109689848629194453265587e1, -2.03312017085086261358222928593e-2
+A111, A114, A115 = -9.3714243008598732571704021658e-1, 5.18637242884406370830023853209e0, \
+    1.09143734899672957818500254654e0
+A116, A117, A118 = -8.14978701074692612513997267357e0, -1.85200656599969598641566180701e1, \
+    2.27394870993505042818970056734e1
+A119, A1110 = 2.49360555267965238987089396762e0, -3.0467644718982195003823669022e0
+A121, A124, A125 = 2.27331014751653820792359768449e0, -1.05344954667372501984066689879e1, \
+    -2.00087205822486249909675718444e0
+A126, A127, A128 = -1.79589318631187989172765950534e1, 2.79488845294199600508499808837e1, \
+    -2.85899827713502369474065508674e0
+A129, A1210, A1211 = -8.87285693353062954433549289258e0, 1.23605671757943030647266201528e1, \
+    6.43392746015763530355970484046e-1
+
+_UROUND = 2.220446049250313e-16
+_SAFE, _FAC1, _FAC2, _NSTIFF = 0.9, 0.3, 6.0, 1000      # scipy ode("dop853") defaults (dfactor, ifactor)
+
+
+@njit(cache=True, nogil=True)
+def integrate(a: float, b: float, y: np.ndarray, h: float, hmax: float, rtol: float, nmax: int, p: np.ndarray,
+              atol: np.ndarray, inv_atol: np.ndarray, work: np.ndarray, last_z: np.ndarray) -> tuple[int, float]:
+    """Integrate the segment [a, b] from the physical state y (overwritten with the state at b).
+
+    The step loop of scipy's dop853 (iout = 1, scalar atol = 1 on z / ATOL, fac1 = 0.3, fac2 = 6,
+    safety 0.9, beta 0): ``h`` is the first step, ``hmax`` <= 0 means b - a. After every accepted step
+    the impact functions are tested like ``Truth._segment``'s ``after_step``; on a fall through zero it
+    stops and returns ``(CROSSED, t)`` with ``last_z`` the physical state at the start of that step.
+    Otherwise ``(DONE, b)`` or a negative scipy code. ``work``: (14, 19) scratch, reused.
+    """
+    n = N_STATE
+    zs, k1, k2, k3, k4, k5 = work[0], work[1], work[2], work[3], work[4], work[5]
+    k6, k7, k8, k9, k10, y1, zt = work[6], work[7], work[8], work[9], work[10], work[11], work[12]
+    for i in range(n):
+        zs[i] = y[i] * inv_atol[i]
+    g_last0, g_last1 = _impact_g(y)
+    t_last = a
+    x = a
+    xend = b
+    if hmax <= 0.0:
+        hmax = xend - x
+    facold = 1.0e-4
+    expo1 = 1.25e-1
+    facc1 = 1.0 / _FAC1
+    facc2 = 1.0 / _FAC2
+    posneg = math.copysign(1.0, xend - x)
+    atoli = 1.0
+    rtoli = rtol
+    hlamb = 0.0
+    iasti = 0
+    nonsti = 0
+    reject = False
+    last = False
+    nstep = 0
+    naccept = 0
+    _scaled(x, zs, k1, p, atol, inv_atol, zt)
+    hmax = abs(hmax)
+    # solout at the initial point (as scipy calls it), then after every accepted step
+    for i in range(n):
+        zt[i] = zs[i] * atol[i]
+    g0, g1 = _impact_g(zt)
+    if (g_last0 >= 0.0 and g0 <= 0.0) or (g_last1 >= 0.0 and g1 <= 0.0):
+        for i in range(n):
+            last_z[i] = y[i]
+        return CROSSED, t_last
+    t_last, g_last0, g_last1 = x, g0, g1
+    for i in range(n):
+        last_z[i] = zt[i]
+    while True:
+        if nstep > nmax:
+            return TOO_MANY_STEPS, x
+        if 0.1 * abs(h) <= abs(x) * _UROUND:
+            return STEP_TOO_SMALL, x
+        if (x + (1.01 * h) - xend) * posneg > 0.0:
+            h = xend - x
+            last = True
+        nstep += 1
+        for i in range(n):
+            y1[i] = zs[i] + h * A21 * k1[i]
+        _scaled(x + C2 * h, y1, k2, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A31 * k1[i] + A32 * k2[i])
+        _scaled(x + C3 * h, y1, k3, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A41 * k1[i] + A43 * k3[i])
+        _scaled(x + C4 * h, y1, k4, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A51 * k1[i] + A53 * k3[i] + A54 * k4[i])
+        _scaled(x + C5 * h, y1, k5, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A61 * k1[i] + A64 * k4[i] + A65 * k5[i])
+        _scaled(x + C6 * h, y1, k6, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A71 * k1[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i])
+        _scaled(x + C7 * h, y1, k7, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A81 * k1[i] + A84 * k4[i] + A85 * k5[i] + A86 * k6[i] + A87 * k7[i])
+        _scaled(x + C8 * h, y1, k8, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A91 * k1[i] + A94 * k4[i] + A95 * k5[i] + A96 * k6[i] + A97 * k7[i] + A98 * k8[i])
+        _scaled(x + C9 * h, y1, k9, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A101 * k1[i] + A104 * k4[i] + A105 * k5[i] + A106 * k6[i] + A107 * k7[i]
+                                 + A108 * k8[i] + A109 * k9[i])
+        _scaled(x + C10 * h, y1, k10, p, atol, inv_atol, zt)
+        for i in range(n):
+            y1[i] = zs[i] + h * (A111 * k1[i] + A114 * k4[i] + A115 * k5[i] + A116 * k6[i] + A117 * k7[i]
+                                 + A118 * k8[i] + A119 * k9[i] + A1110 * k10[i])
+        _scaled(x + C11 * h, y1, k2, p, atol, inv_atol, zt)
+        xph = x + h
+        for i in range(n):
+            y1[i] = zs[i] + h * (A121 * k1[i] + A124 * k4[i] + A125 * k5[i] + A126 * k6[i] + A127 * k7[i]
+                                 + A128 * k8[i] + A129 * k9[i] + A1210 * k10[i] + A1211 * k2[i])
+        _scaled(xph, y1, k3, p, atol, inv_atol, zt)
+        for i in range(n):
+            k4[i] = B1 * k1[i] + B6 * k6[i] + B7 * k7[i] + B8 * k8[i] + B9 * k9[i] + B10 * k10[i] + B11 * k2[i] \
+                + B12 * k3[i]
+            k5[i] = zs[i] + h * k4[i]
+        err = 0.0
+        err2 = 0.0
+        for i in range(n):
+            sk = atoli + rtoli * max(abs(zs[i]), abs(k5[i]))
+            erri = k4[i] - BHH1 * k1[i] - BHH2 * k9[i] - BHH3 * k3[i]
+            q = erri / sk
+            err2 = err2 + q * q
+            erri = ER1 * k1[i] + ER6 * k6[i] + ER7 * k7[i] + ER8 * k8[i] + ER9 * k9[i] + ER10 * k10[i] \
+                + ER11 * k2[i] + ER12 * k3[i]
+            q = erri / sk
+            err = err + q * q
+        deno = err + 0.01 * err2
+        if deno <= 0.0:
+            deno = 1.0
+        err = abs(h) * err * math.sqrt(1.0 / (n * deno))
+        fac11 = err ** expo1
+        fac = fac11 / 1.0            # / facold**beta with beta = 0
+        fac = max(facc2, min(facc1, fac / _SAFE))
+        hnew = h / fac
+        if err <= 1.0:
+            facold = max(err, 1.0e-4)
+            naccept += 1
+            _scaled(xph, k5, k4, p, atol, inv_atol, zt)
+            if naccept % _NSTIFF == 0 or iasti > 0:
+                stnum = 0.0
+                stden = 0.0
+                for i in range(n):
+                    d1 = k4[i] - k3[i]
+                    d2 = k5[i] - y1[i]
+                    stnum = stnum + d1 * d1
+                    stden = stden + d2 * d2
+                if stden > 0.0:
+                    hlamb = abs(h) * math.sqrt(stnum / stden)
+                if hlamb > 6.1:
+                    nonsti = 0
+                    iasti += 1
+                    if iasti == 15:
+                        return STIFF, x
+                else:
+                    nonsti += 1
+                    if nonsti == 6:
+                        iasti = 0
+            for i in range(n):
+                k1[i] = k4[i]
+                zs[i] = k5[i]
+            x = xph
+            for i in range(n):
+                zt[i] = zs[i] * atol[i]
+            g0, g1 = _impact_g(zt)
+            if (g_last0 >= 0.0 and g0 <= 0.0) or (g_last1 >= 0.0 and g1 <= 0.0):
+                return CROSSED, t_last
+            t_last, g_last0, g_last1 = x, g0, g1
+            for i in range(n):
+                last_z[i] = zt[i]
+            if last:
+                for i in range(n):
+                    y[i] = zt[i]
+                return DONE, b
+            if abs(hnew) > hmax:
+                hnew = posneg * hmax
+            if reject:
+                hnew = posneg * min(abs(hnew), abs(h))
+            reject = False
+        else:
+            hnew = h / min(facc1, facc1 / _SAFE)
+            reject = True
+            last = False
+        h = hnew
+    return DONE, b
+
+
+def segment_parameters(out: np.ndarray, *, t_a: float, tc: float, transient: bool, k: tuple[float, float, float],
+                       f: tuple[float, float, float], force_a: tuple[float, float, float],
+                       torque_a: tuple[float, float, float], inv_mass: float) -> None:
+    """Fill the per-segment entries of a parameter vector (the body and Moon entries are set once)."""
+    k0, k1, k2 = k
+    kn = math.sqrt(k0 * k0 + k1 * k1 + k2 * k2)
+    out[SEG_TA] = t_a
+    out[SEG_TC] = tc
+    out[SEG_TRANSIENT] = 1.0 if transient else 0.0
+    out[SEG_KN] = kn
+    out[SEG_INV_KN] = 1.0 / kn if kn > 0.0 else 0.0
+    out[SEG_K:SEG_K + 3] = k
+    out[SEG_F:SEG_F + 3] = f
+    out[SEG_FA:SEG_FA + 3] = [x * inv_mass for x in force_a]
+    out[SEG_NA:SEG_NA + 3] = torque_a

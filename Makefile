@@ -5,6 +5,7 @@
 #   make hil SCENARIO=name [RUN_DIR=dir] [REALTIME=1]
 #   make sil SCENARIO=name [RUN_DIR=dir]
 #   make TARGET=<triple> test  build and run the C unit tests for one target
+#   make bench [BASELINE=dir] [BENCH_CYCLES=n]  SIL cycles/s (hold, final approach), RSS slope
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
 TARGET ?= host
@@ -15,7 +16,7 @@ SCENARIO ?= attitude_slew
 RUN_DIR ?= runs/$(SCENARIO)-$(shell date -u +%Y%m%dT%H%M%S)
 CROSS_TARGETS := aarch64-linux-gnu riscv64-linux-gnu cortex-m7
 
-.PHONY: all setup test demo hil sil clean test-c test-py test-cross test-hil
+.PHONY: all setup test demo hil sil clean test-c test-py test-cross test-hil bench
 
 setup:
 	@./scripts/setup.sh
@@ -46,6 +47,9 @@ hil: setup flight
 
 sil: setup flight
 	$(VENV)/bin/ground-sim run --scenario $(SCENARIO) --mode sil --out $(RUN_DIR)
+
+bench: setup flight
+	$(PY) scripts/bench.py $(if $(BASELINE),--baseline $(BASELINE),) $(if $(BENCH_CYCLES),--hold-cycles $(BENCH_CYCLES),)
 
 demo: setup flight
 	$(VENV)/bin/ground-sim run --scenario attitude_slew --mode hil --out runs/demo

@@ -17,6 +17,7 @@ import io
 import json
 import os
 import shutil
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
@@ -37,32 +38,62 @@ def _fmt(value: Any) -> str:
 
 
 class TelemetryWriter:
-    """Streams telemetry rows to CSV and hashes the bytes as they are written."""
+    """Streams telemetry rows to CSV and hashes the bytes as they are written.
+
+    Rows are formatted one by one (CSV, ``repr`` of floats) and written in batches: every
+    ``BATCH_ROWS`` rows or ``BATCH_SECONDS`` of wall time, whichever comes first, so a crash loses at
+    most that much and a long run does not pay a write and a hash update per row.
+    """
+
+    BATCH_ROWS = 200
+    BATCH_SECONDS = 1.0
 
     def __init__(self, path: Path, columns: Sequence[str]) -> None:
         self.columns = tuple(columns)
         self._file: TextIO = open(path, "w", newline="", encoding="ascii")
         self._sha = hashlib.sha256()
         self.rows = 0
-        self._write_line(self.columns)
+        self._pending: list[str] = []
+        self._last_flush = time.monotonic()
+        self._pending.append(self._line(self.columns))
+        self._flush()
 
-    def _write_line(self, fields: Sequence[Any]) -> None:
-        buf = io.StringIO()
-        csv.writer(buf, lineterminator="\n").writerow([_fmt(f) for f in fields])
-        text = buf.getvalue()
-        self._sha.update(text.encode("ascii"))
-        self._file.write(text)
+    @staticmethod
+    def _line(fields: Sequence[Any]) -> str:
+        out = []
+        for f in fields:
+            t = type(f)
+            if t is float:
+                out.append(repr(f))
+            elif t is int:
+                out.append(str(f))
+            else:
+                # anything else (text, numpy scalars): the csv module's quoting rules, as before
+                buf = io.StringIO()
+                csv.writer(buf, lineterminator="\n").writerow([_fmt(x) for x in fields])
+                return buf.getvalue()
+        return ",".join(out) + "\n"
+
+    def _flush(self) -> None:
+        if self._pending:
+            text = "".join(self._pending)
+            self._pending.clear()
+            self._sha.update(text.encode("ascii"))
+            self._file.write(text)
+            self._file.flush()
+        self._last_flush = time.monotonic()
 
     def write(self, row: Sequence[Any]) -> None:
         if len(row) != len(self.columns):
             raise ValueError(f"telemetry row has {len(row)} fields, expected {len(self.columns)}")
-        self._write_line(row)
+        self._pending.append(self._line(row))
         self.rows += 1
-        if self.rows % 10 == 0:  # a crash keeps all but the last few rows
-            self._file.flush()
+        if len(self._pending) >= self.BATCH_ROWS or time.monotonic() - self._last_flush >= self.BATCH_SECONDS:
+            self._flush()
 
     def close(self) -> str:
         if not self._file.closed:
+            self._flush()
             self._file.close()
         return self._sha.hexdigest()
 

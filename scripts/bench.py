@@ -1,0 +1,118 @@
+#!/usr/bin/env python3
+"""SIL throughput and memory benchmark (``make bench``): cycles/s of a long hold and of the final approach.
+
+    scripts/bench.py [--tree DIR] [--baseline DIR] [--hold-cycles N] [--repeat R]
+
+Runs ``ground-sim run --mode sil`` of each tree (its own ``.venv``) as a child process and reads, per run:
+cycles and loop wall time from ``summary.json``, CPU time and peak RSS from the child's rusage. Workloads:
+
+* hold: ``heracles_full`` cut to ``--hold-cycles`` cycles (the far-range holds are the bulk of the full run);
+* final approach: ``final_approach_short`` (whole scenario, berthing);
+* RSS slope: the peak RSS of a hold of N/5 cycles against N cycles, in kB per cycle (flat memory: ~0).
+
+With ``--baseline`` the same workloads run for the other tree too, interleaved (A B A B ...) so that both see
+the same machine load; the ratios are of medians. The load average is printed with the results. A benchmark,
+not a test: it asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+PERIOD_S = 0.5
+
+
+@dataclass
+class Sample:
+    cycles: int
+    loop_s: float         # summary wall_time_s: the closed loop, without start-up
+    cpu_s: float          # child user + system, start-up included
+    maxrss_kb: int
+    sha: str
+
+    @property
+    def rate(self) -> float:
+        return self.cycles / self.loop_s
+
+
+def run(tree: Path, scenario: str, duration: float | None, out: Path) -> Sample:
+    cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "run", "--scenario", scenario, "--mode", "sil",
+           "--out", str(out), "--no-progress"]
+    if duration is not None:
+        cmd += ["--duration", repr(duration)]
+    proc = subprocess.Popen(cmd, cwd=tree, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    assert proc.stderr is not None
+    err = proc.stderr.read()
+    _, status, ru = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    summary_path = out / "summary.json"
+    if not summary_path.exists():
+        sys.exit(f"bench: {' '.join(cmd)} wrote no summary (exit {proc.returncode}): {err.decode()[-400:]}")
+    s = json.loads(summary_path.read_text())
+    shutil.rmtree(out, ignore_errors=True)
+    return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
+                  str(s["telemetry_sha256"]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tree", type=Path, default=Path(__file__).resolve().parents[1])
+    ap.add_argument("--baseline", type=Path, default=None, help="another checkout (built, with .venv)")
+    ap.add_argument("--hold-cycles", type=int, default=20_000)
+    ap.add_argument("--repeat", type=int, default=1)
+    args = ap.parse_args()
+    trees = {"this": args.tree.resolve()}
+    if args.baseline is not None:
+        trees["baseline"] = args.baseline.resolve()
+    workloads = {
+        "hold": ("heracles_full", args.hold_cycles * PERIOD_S),
+        "hold_short": ("heracles_full", args.hold_cycles / 5 * PERIOD_S),
+        "final_approach_short": ("final_approach_short", None),
+    }
+    results: dict[tuple[str, str], list[Sample]] = {}
+    load0 = os.getloadavg()
+    t0 = time.monotonic()
+    with tempfile.TemporaryDirectory(prefix="gnc-bench-") as tmp:
+        for rep in range(args.repeat):
+            for wname, (scenario, duration) in workloads.items():
+                for tname, tree in trees.items():
+                    smp = run(tree, scenario, duration, Path(tmp) / f"{tname}-{wname}-{rep}")
+                    results.setdefault((tname, wname), []).append(smp)
+                    print(f"  {tname:8s} {wname:22s} {smp.cycles:6d} cycles  {smp.rate:8.1f} cycles/s  "
+                          f"cpu {smp.cpu_s:7.1f} s  rss {smp.maxrss_kb / 1024:6.1f} MB", flush=True)
+    load1 = os.getloadavg()
+    print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
+          f"{load1[2]:.2f}; {os.cpu_count()} CPUs; {time.monotonic() - t0:.0f} s in all")
+    print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'peak RSS MB':>11s}  telemetry sha256")
+    med: dict[tuple[str, str], float] = {}
+    for (tname, wname), smps in results.items():
+        rate = statistics.median(s.rate for s in smps)
+        cpu_rate = statistics.median(s.cycles / s.cpu_s for s in smps)
+        med[(tname, wname)] = rate
+        rss = statistics.median(s.maxrss_kb for s in smps) / 1024
+        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f}  {smps[0].sha[:16]}")
+    for tname in trees:
+        long_, short = results[(tname, "hold")][0], results[(tname, "hold_short")][0]
+        slope = (long_.maxrss_kb - short.maxrss_kb) / max(1, long_.cycles - short.cycles)
+        print(f"{tname}: RSS slope {slope:.3f} kB/cycle over cycles {short.cycles}..{long_.cycles}")
+    if "baseline" in trees:
+        for wname in ("hold", "final_approach_short"):
+            print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x")
+        for wname in workloads:
+            same = results[("this", wname)][0].sha == results[("baseline", wname)][0].sha
+            print(f"telemetry hash {wname}: {'same' if same else 'DIFFERENT'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

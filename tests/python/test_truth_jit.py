@@ -1,0 +1,79 @@
+"""The compiled truth integrator (numba) and scipy's dop853 give the same bits, segment by segment.
+
+The compiled path is the default; ``integrator: {method: scipy}`` is the cross-check. Both run Hairer's
+DOP853 with the same step control on the same right-hand side, so the stated bound is zero: every state
+component equal after every control period, on pulse trains with rise/fall transients, ideal pulses,
+and coasting.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ground_sim import quaternion as quat
+from ground_sim.vehicle import truth_jit
+from ground_sim.vehicle.config import load_vehicle_doc
+from ground_sim.vehicle.truth import Truth, truth_config_from_mapping
+from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
+
+VEH = load_vehicle_doc()
+MA_DEG = 141.7
+
+
+def _cfg(ideal: bool, method: str = "compiled") -> Any:
+    ch = {"rho_m": [-100.0, 3.0, -2.0], "rho_dot_mps": [0.02, -0.01, 0.005],
+          "q_cl": list(quat.from_rotvec([0.3, -0.2, 0.5])), "w_cl_rps": [2e-3, -1e-3, 3e-3]}
+    return truth_config_from_mapping(VEH, {"target": {"mean_anomaly_deg": MA_DEG}, "chaser": ch,
+                                           "thrusters": {"ideal": ideal}, "integrator": {"method": method}})
+
+
+@pytest.mark.parametrize("ideal", [False, True])
+def test_compiled_and_scipy_integrators_agree_bit_for_bit(ideal: bool) -> None:
+    cfg = _cfg(ideal)
+    a, b = Truth(cfg, 11), Truth(dataclasses.replace(cfg, integrator="scipy"), 11)
+    assert (a.integrator, b.integrator) == ("compiled", "scipy")
+    rng = np.random.default_rng(5)
+    segments = 0
+    for k in range(60):
+        if k % 7 == 6:
+            on = np.zeros(16)                                   # coasting
+        else:
+            on = np.where(rng.random(16) < 0.25, rng.uniform(0.0, 0.5, 16), 0.0)
+        ra, rb = a.step(on, 0.5), b.step(on, 0.5)
+        segments += ra.segments
+        assert ra.segments == rb.segments and ra.delta_v_mps == rb.delta_v_mps
+        assert np.array_equal(a._y, b._y), (k, np.max(np.abs(a._y - b._y)))
+    assert segments > 120                                       # many pulse segments were exercised
+    sa, sb = a.snapshot(), b.snapshot()
+    assert np.array_equal(sa.rho_m, sb.rho_m) and np.array_equal(sa.q_cl, sb.q_cl)
+
+
+def test_compiled_right_hand_side_equals_the_python_closure() -> None:
+    truth = Truth(_cfg(False), 3)
+    truth.thrusters.command(0.0, np.full(16, 0.2), 0.5)
+    body = ChaserBody(truth.cfg.moon, truth.cfg.vehicle.mass_kg, truth.cfg.vehicle.inertia_kgm2)
+    p = truth._body_parameters()
+    rng = np.random.default_rng(9)
+    for a, b in ((0.0, 0.2), (0.2, 0.5)):                       # firing, then the tails after switch-off
+        seg = truth.thrusters.segment(a, b)
+        dyn = SegmentDynamics(body, seg)
+        assert dyn.transient
+        truth_jit.segment_parameters(p, t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
+                                     force_a=seg.force_a.tolist(), torque_a=seg.torque_a.tolist(),
+                                     inv_mass=body.inv_mass)
+        out = np.empty(19)
+        for _ in range(50):
+            t = rng.uniform(a, b)
+            z = truth._y * (1.0 + 1e-6 * rng.normal(size=19))
+            truth_jit.rhs(t, z, out, p)
+            assert np.array_equal(out, dyn.rhs(t, z))
+
+
+def test_unknown_integrator_is_a_config_error() -> None:
+    from ground_sim.validate import ConfigError
+    with pytest.raises(ConfigError, match="method"):
+        _cfg(False, method="rk4")

@@ -74,6 +74,7 @@ _MAX_STEPS = 1_000_000        # dop853 step limit per segment (a failure, report
 _TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
 _IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
 INTEGRATORS = ("compiled", "scipy")
+_POWERS = np.array([2.0, 3.0])   # exponents of the compiled snapshot (libm pow, as in the numpy snapshot)
 
 
 def _impact_functions(y: Arr) -> tuple[float, float]:
@@ -163,6 +164,7 @@ class Truth:
         self._p = self._body_parameters()
         self._work = np.zeros((14, jit.N_STATE))
         self._last_z = np.zeros(jit.N_STATE)
+        self._snap_scratch = np.zeros((14, 3))
         # scipy path: one integrator object for the whole run, its callbacks dispatching to the segment
         # being integrated (an ode object per segment kept its callbacks alive: memory grew per cycle)
         self._ode: Any = None
@@ -325,6 +327,24 @@ class Truth:
 
     # -- outputs ------------------------------------------------------------------------------------
     def snapshot(self) -> TruthSnapshot:
+        """The true state now (compiled with the compiled integrator; numpy with the scipy cross-check)."""
+        if self.integrator == "scipy":
+            return self._snapshot_numpy()
+        t = self._t
+        q_tl, w_tl = self.target_attitude.state(t)
+        o = np.empty(jit.SN_SIZE)
+        veh = self.cfg.vehicle
+        jit.snapshot(t, self._y, self._p, q_tl, w_tl, veh.chaser_port_m, veh.target_port_m, _POWERS, o,
+                     self._snap_scratch)
+        return TruthSnapshot(
+            t_s=t, rho_m=o[1:4], rho_dot_mps=o[4:7], range_m=float(o[0]), q_cl=o[7:11], w_ci_body_rps=o[11:14],
+            w_cl_body_rps=o[14:17], q_tl=q_tl, w_tl_body_rps=w_tl, q_ct=o[17:21], rho_pp_m=o[21:24],
+            rho_pp_dot_mps=o[24:27], target_r_m=o[27:30], target_v_mps=o[30:33], chaser_r_m=o[33:36],
+            chaser_v_mps=o[36:39], moon_nu_rad=float(o[39]), c_lm=o[40:49].reshape(3, 3), omega_li_rps=o[49:52],
+            omega_li_dot_rps2=o[52:55], r_l_m=o[55:58], r_em_l_m=o[58:61],
+        )
+
+    def _snapshot_numpy(self) -> TruthSnapshot:
         y = self._y
         t = self._t
         prim = self._moon.state(t / TU_S)

@@ -16,7 +16,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
 from ground_sim.dynamics.constants import AU_MPS2, DU_M, MOON_RADIUS_M, TU_S, VU_MPS
 
@@ -460,3 +462,232 @@ def segment_parameters(out: np.ndarray, *, t_a: float, tc: float, transient: boo
     out[SEG_F:SEG_F + 3] = f
     out[SEG_FA:SEG_FA + 3] = [x * inv_mass for x in force_a]
     out[SEG_NA:SEG_NA + 3] = torque_a
+
+
+# -- snapshot ---------------------------------------------------------------------------------------------
+# ``Truth.snapshot`` evaluates its dot products and 3x3 products with numpy, which hands them to BLAS; on
+# this project's x86-64 machines OpenBLAS computes them as fused multiply-adds in a fixed order. The
+# compiled snapshot spells out those orders (``_dot``, ``_mv``, ``_mvt``) with exact fma, so it reproduces
+# the numpy snapshot bit for bit where numpy's BLAS does that (``tests/python/test_truth_jit.py`` checks),
+# and gives the same bits on every machine.
+
+@intrinsic
+def fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
+    """a * b + c with one rounding (llvm.fma: the instruction, or libm's exact fma without one)."""
+    sig = types.float64(types.float64, types.float64, types.float64)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        dbl = ir.DoubleType()
+        fn = builder.module.declare_intrinsic("llvm.fma", [dbl], ir.FunctionType(dbl, [dbl, dbl, dbl]))
+        return builder.call(fn, args)
+
+    return sig, codegen
+
+
+@njit(cache=True, nogil=True)
+def _dot(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> float:
+    """numpy's ``a @ b`` of two 3-vectors (BLAS ddot)."""
+    return fma(a2, b2, fma(a1, b1, a0 * b0))
+
+
+@njit(cache=True, nogil=True)
+def _mv(m: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray, o: int) -> None:
+    """numpy's ``m @ v`` of a C-ordered 3x3 matrix (BLAS dgemv on the rows) into out[o:o+3]."""
+    for i in range(3):
+        out[o + i] = fma(m[i, 2], v2, fma(m[i, 0], v0, m[i, 1] * v1))
+
+
+@njit(cache=True, nogil=True)
+def _mvt(m: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray, o: int) -> None:
+    """numpy's ``m.T @ v`` (the transposed view: BLAS dgemv on the columns) into out[o:o+3]."""
+    for i in range(3):
+        out[o + i] = fma(m[2, i], v2, fma(m[1, i], v1, m[0, i] * v0))
+
+
+@njit(cache=True, nogil=True)
+def _cross(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> tuple[float, float, float]:
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@njit(cache=True, nogil=True)
+def _grad_g_mv(x0: float, x1: float, x2: float, v0: float, v1: float, v2: float,
+               g: np.ndarray, tmp: np.ndarray) -> tuple[float, float, float]:
+    """``er3bp._grad_g(x) @ v``: -(I - 3 x xᵀ / |x|²) / |x|³, then the product."""
+    rr = _dot(x0, x1, x2, x0, x1, x2)
+    n = math.sqrt(rr)
+    den = rr * n
+    x = (x0, x1, x2)
+    for i in range(3):
+        for j in range(3):
+            eye = 1.0 if i == j else 0.0
+            g[i, j] = -(eye - 3.0 * (x[i] * x[j]) / rr) / den
+    _mv(g, v0, v1, v2, tmp, 0)
+    return tmp[0], tmp[1], tmp[2]
+
+
+@njit(cache=True, nogil=True)
+def _canonical4(q0: float, q1: float, q2: float, q3: float, out: np.ndarray, o: int) -> None:
+    n = math.sqrt(fma(q3, q3, fma(q2, q2, fma(q1, q1, q0 * q0))))
+    a0, a1, a2, a3 = q0 / n, q1 / n, q2 / n, q3 / n
+    if a0 < 0.0:
+        a0, a1, a2, a3 = -a0, -a1, -a2, -a3
+    out[o], out[o + 1], out[o + 2], out[o + 3] = a0, a1, a2, a3
+
+
+@njit(cache=True, nogil=True)
+def _dcm(q: np.ndarray, o: int, m: np.ndarray) -> None:
+    q1, q2, q3, q4 = q[o], q[o + 1], q[o + 2], q[o + 3]
+    m[0, 0] = 1 - 2 * (q3 * q3 + q4 * q4)
+    m[0, 1] = 2 * (q2 * q3 + q1 * q4)
+    m[0, 2] = 2 * (q2 * q4 - q1 * q3)
+    m[1, 0] = 2 * (q2 * q3 - q1 * q4)
+    m[1, 1] = 1 - 2 * (q2 * q2 + q4 * q4)
+    m[1, 2] = 2 * (q3 * q4 + q1 * q2)
+    m[2, 0] = 2 * (q2 * q4 + q1 * q3)
+    m[2, 1] = 2 * (q3 * q4 - q1 * q2)
+    m[2, 2] = 1 - 2 * (q2 * q2 + q3 * q3)
+
+
+# output layout of ``snapshot`` (TruthSnapshot fields)
+SN_RANGE, SN_RHO, SN_RHO_DOT, SN_Q_CL, SN_W_CI, SN_W_CL, SN_Q_CT = 0, 1, 4, 7, 11, 14, 17
+SN_RHO_PP, SN_RHO_PP_DOT, SN_TR, SN_TV, SN_CR, SN_CV, SN_NU = 21, 24, 27, 30, 33, 36, 39
+SN_C_LM, SN_W_LI, SN_W_LI_DOT, SN_R_L, SN_R_EM_L = 40, 49, 52, 55, 58
+SN_SIZE = 61
+_TU2 = TU_S**2
+
+
+@njit(cache=True, nogil=True)
+def snapshot(t: float, y: np.ndarray, p: np.ndarray, q_tl: np.ndarray, w_tl: np.ndarray, rpc: np.ndarray,
+             rpt: np.ndarray, powers: np.ndarray, out: np.ndarray, scratch: np.ndarray) -> None:
+    """``Truth.snapshot`` (the same formulas: er3bp.accel_m, jerk_m, lvlh.kinematics_from, dcm_lm) into out.
+
+    ``scratch``: (14, 3) work rows, reused. ``powers`` = [2.0, 3.0]: exponents read at run time, so that x**2 and x**3 are libm's pow as in
+    Python rather than a multiplication the compiler would substitute.
+    """
+    c = scratch[0:3, :]
+    g = scratch[3:6, :]
+    rcl = scratch[6:9, :]
+    rtl = scratch[9:12, :]
+    tmp = scratch[12, :]
+    tmp2 = scratch[13, :]
+    mu = p[SEG_MU]
+    mu1 = 1.0 - mu
+    nu, nd, ndd, nddd, rem, remd = moon_scalars(t / TU_S, p)
+    e0 = -rem                                   # r_em_vec = [-r_em, 0, 0]
+    ed0 = -remd                                 # r_em_vec_dot
+    r0, r1, r2 = y[0] / DU_M, y[1] / DU_M, y[2] / DU_M
+    v0, v1, v2 = y[3] / VU_MPS, y[4] / VU_MPS, y[5] / VU_MPS
+    # gravity(r) = -mu inv(r) - (1 - mu) (inv(d) - inv(r_em_vec)), inv(x) = x / (|x|² |x|)
+    d0, d1, d2 = r0 + e0, r1 + 0.0, r2 + 0.0
+    rr = _dot(r0, r1, r2, r0, r1, r2)
+    kr = rr * math.sqrt(rr)
+    dd = _dot(d0, d1, d2, d0, d1, d2)
+    kd = dd * math.sqrt(dd)
+    ee = _dot(e0, 0.0, 0.0, e0, 0.0, 0.0)
+    ke = ee * math.sqrt(ee)
+    ie0, ie1, ie2 = e0 / ke, 0.0 / ke, 0.0 / ke
+    ga0 = -mu * (r0 / kr) - mu1 * (d0 / kd - ie0)
+    ga1 = -mu * (r1 / kr) - mu1 * (d1 / kd - ie1)
+    ga2 = -mu * (r2 / kr) - mu1 * (d2 / kd - ie2)
+    # frame_accel: -2 ω×v - ω̇×r - ω×(ω×r), ω = [0, 0, ν̇], ω̇ = [0, 0, ν̈]
+    wv = _cross(0.0, 0.0, nd, v0, v1, v2)
+    wdr = _cross(0.0, 0.0, ndd, r0, r1, r2)
+    wr = _cross(0.0, 0.0, nd, r0, r1, r2)
+    wwr = _cross(0.0, 0.0, nd, wr[0], wr[1], wr[2])
+    a0 = ga0 + (-2.0 * wv[0] - wdr[0] - wwr[0])
+    a1 = ga1 + (-2.0 * wv[1] - wdr[1] - wwr[1])
+    a2 = ga2 + (-2.0 * wv[2] - wdr[2] - wwr[2])
+    # jerk_m
+    gr = _grad_g_mv(r0, r1, r2, v0, v1, v2, g, tmp)
+    gd = _grad_g_mv(d0, d1, d2, v0 + ed0, v1 + 0.0, v2 + 0.0, g, tmp)
+    ge = _grad_g_mv(e0, 0.0, 0.0, ed0, 0.0, 0.0, g, tmp)
+    wdv = _cross(0.0, 0.0, ndd, v0, v1, v2)
+    wa = _cross(0.0, 0.0, nd, a0, a1, a2)
+    wddr = _cross(0.0, 0.0, nddd, r0, r1, r2)
+    wdwr = _cross(0.0, 0.0, ndd, wr[0], wr[1], wr[2])
+    wwdr = _cross(0.0, 0.0, nd, wdr[0], wdr[1], wdr[2])
+    wwv = _cross(0.0, 0.0, nd, wv[0], wv[1], wv[2])
+    jk = tmp2
+    for i in range(3):
+        gdot = mu * gr[i] + mu1 * (gd[i] - ge[i])
+        jk[i] = (gdot - 2.0 * wdv[i] - 2.0 * wa[i] - wddr[i] - wdv[i] - wdwr[i] - wwdr[i] - wwv[i])
+    # kinematics_from
+    h0, h1, h2 = _cross(r0, r1, r2, v0, v1, v2)
+    hn = math.sqrt(_dot(h0, h1, h2, h0, h1, h2))
+    rn = math.sqrt(_dot(r0, r1, r2, r0, r1, r2))
+    zh0, zh1, zh2 = h0 / hn, h1 / hn, h2 / hn
+    rdot = _dot(r0, r1, r2, v0, v1, v2) / rn
+    ra = _cross(r0, r1, r2, a0, a1, a2)
+    hdot = _dot(h0, h1, h2, ra[0], ra[1], ra[2]) / hn
+    za = _dot(zh0, zh1, zh2, a0, a1, a2)
+    zj = _dot(zh0, zh1, zh2, jk[0], jk[1], jk[2])   # tmp2 (the jerk) is free again below
+    p2, p3 = powers[0], powers[1]
+    wlm0, wlm1, wlm2 = 0.0, -hn / rn ** p2, -rn / hn * za
+    wdlm0 = 0.0
+    wdlm1 = -hdot / rn ** p2 + 2.0 * hn * rdot / rn ** p3
+    wdlm2 = -rn / hn * ((rdot / rn - 2.0 * hdot / hn) * za + zj)
+    # dcm_lm(r, v): rows i = j × k, j = -h/|h|, k = -r/|r|
+    nr = math.sqrt(_dot(r0, r1, r2, r0, r1, r2))
+    k0, k1, k2 = -r0 / nr, -r1 / nr, -r2 / nr
+    nh = math.sqrt(_dot(h0, h1, h2, h0, h1, h2))
+    j0, j1, j2 = -h0 / nh, -h1 / nh, -h2 / nh
+    i0, i1, i2 = _cross(j0, j1, j2, k0, k1, k2)
+    c[0, 0], c[0, 1], c[0, 2] = i0, i1, i2
+    c[1, 0], c[1, 1], c[1, 2] = j0, j1, j2
+    c[2, 0], c[2, 1], c[2, 2] = k0, k1, k2
+    _mv(c, 0.0, 0.0, nd, tmp, 0)
+    wmi0, wmi1, wmi2 = tmp[0], tmp[1], tmp[2]
+    wli0, wli1, wli2 = wlm0 + wmi0, wlm1 + wmi1, wlm2 + wmi2
+    _mv(c, 0.0, 0.0, ndd, tmp, 0)
+    cx = _cross(wlm0, wlm1, wlm2, wmi0, wmi1, wmi2)
+    out[SN_W_LI_DOT] = (wdlm0 + tmp[0] - cx[0]) / _TU2
+    out[SN_W_LI_DOT + 1] = (wdlm1 + tmp[1] - cx[1]) / _TU2
+    out[SN_W_LI_DOT + 2] = (wdlm2 + tmp[2] - cx[2]) / _TU2
+    _mv(c, r0, r1, r2, out, SN_R_L)
+    _mv(c, e0, 0.0, 0.0, out, SN_R_EM_L)
+    for i in range(3):
+        out[SN_R_L + i] = out[SN_R_L + i] * DU_M
+        out[SN_R_EM_L + i] = out[SN_R_EM_L + i] * DU_M
+    # the snapshot proper
+    wl0, wl1, wl2 = wlm0 / TU_S, wlm1 / TU_S, wlm2 / TU_S
+    _mv(c, y[6], y[7], y[8], out, SN_RHO)
+    rho0, rho1, rho2 = out[SN_RHO], out[SN_RHO + 1], out[SN_RHO + 2]
+    _mv(c, y[9], y[10], y[11], tmp, 0)
+    cr = _cross(wl0, wl1, wl2, rho0, rho1, rho2)
+    for i in range(3):
+        out[SN_RHO_DOT + i] = tmp[i] - cr[i]
+    _canonical4(y[12], y[13], y[14], y[15], out, SN_Q_CL)
+    _dcm(out, SN_Q_CL, rcl)
+    w_li0, w_li1, w_li2 = wli0 / TU_S, wli1 / TU_S, wli2 / TU_S
+    out[SN_W_LI], out[SN_W_LI + 1], out[SN_W_LI + 2] = w_li0, w_li1, w_li2
+    _mv(rcl, w_li0, w_li1, w_li2, tmp, 0)
+    for i in range(3):
+        out[SN_W_CI + i] = y[16 + i]
+        out[SN_W_CL + i] = y[16 + i] - tmp[i]
+    _dcm(q_tl, 0, rtl)
+    _mvt(rcl, rpc[0], rpc[1], rpc[2], tmp, 0)
+    _mvt(rtl, rpt[0], rpt[1], rpt[2], tmp2, 0)
+    for i in range(3):
+        out[SN_RHO_PP + i] = out[SN_RHO + i] + tmp[i] - tmp2[i]
+    wcl0, wcl1, wcl2 = out[SN_W_CL], out[SN_W_CL + 1], out[SN_W_CL + 2]
+    xc = _cross(wcl0, wcl1, wcl2, rpc[0], rpc[1], rpc[2])
+    xt = _cross(w_tl[0], w_tl[1], w_tl[2], rpt[0], rpt[1], rpt[2])
+    _mvt(rcl, xc[0], xc[1], xc[2], tmp, 0)
+    _mvt(rtl, xt[0], xt[1], xt[2], tmp2, 0)
+    for i in range(3):
+        out[SN_RHO_PP_DOT + i] = out[SN_RHO_DOT + i] + tmp[i] - tmp2[i]
+    out[SN_RANGE] = math.sqrt(_dot(rho0, rho1, rho2, rho0, rho1, rho2))
+    # q_c/t = canonical(conj(q_t/l) ⊗ q_c/l)
+    aw, ax, ay, az = q_tl[0], -q_tl[1], -q_tl[2], -q_tl[3]
+    bw, bx, by, bz = out[SN_Q_CL], out[SN_Q_CL + 1], out[SN_Q_CL + 2], out[SN_Q_CL + 3]
+    _canonical4(aw * bw - ax * bx - ay * by - az * bz, aw * bx + bw * ax + ay * bz - az * by,
+                aw * by + bw * ay + az * bx - ax * bz, aw * bz + bw * az + ax * by - ay * bx, out, SN_Q_CT)
+    for i in range(3):
+        out[SN_TR + i] = y[i]
+        out[SN_TV + i] = y[3 + i]
+        out[SN_CR + i] = y[i] + y[6 + i]
+        out[SN_CV + i] = y[3 + i] + y[9 + i]
+    out[SN_NU] = nu
+    for i in range(3):
+        for j in range(3):
+            out[SN_C_LM + 3 * i + j] = c[i, j]

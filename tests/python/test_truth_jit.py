@@ -3,7 +3,7 @@
 The compiled path is the default; ``integrator: {method: scipy}`` is the cross-check. Both run Hairer's
 DOP853 with the same step control on the same right-hand side, so the stated bound is zero: every state
 component equal after every control period, on pulse trains with rise/fall transients, ideal pulses,
-and coasting.
+and coasting; likewise every field of the compiled snapshot against the numpy one.
 """
 
 from __future__ import annotations
@@ -47,9 +47,11 @@ def test_compiled_and_scipy_integrators_agree_bit_for_bit(ideal: bool) -> None:
         segments += ra.segments
         assert ra.segments == rb.segments and ra.delta_v_mps == rb.delta_v_mps
         assert np.array_equal(a._y, b._y), (k, np.max(np.abs(a._y - b._y)))
+        if k % 5 == 0:   # the compiled snapshot against the numpy one (the scipy truth's), every field
+            sa, sb = a.snapshot(), b.snapshot()
+            for f in dataclasses.fields(sa):
+                assert np.array_equal(np.asarray(getattr(sa, f.name)), np.asarray(getattr(sb, f.name))), f.name
     assert segments > 120                                       # many pulse segments were exercised
-    sa, sb = a.snapshot(), b.snapshot()
-    assert np.array_equal(sa.rho_m, sb.rho_m) and np.array_equal(sa.q_cl, sb.q_cl)
 
 
 def test_compiled_right_hand_side_equals_the_python_closure() -> None:

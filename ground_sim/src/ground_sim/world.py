@@ -20,6 +20,7 @@ from ground_sim.icd import COMMANDS, MODES, Icd
 from ground_sim.scenario import Scenario
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
+from ground_sim.vehicle import truth_jit
 from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
 
@@ -71,6 +72,7 @@ class World:
         self.cone_violations = 0
         self.hold_point_arrivals: list[dict[str, float]] = []
         self.cone_half_angle = self.vehicle.cone_half_angle_rad
+        self._row_geometry = np.zeros(10)
         snap = self.truth.snapshot()
         self.min_range_m = float(snap.range_m)
         self._snap = snap
@@ -177,13 +179,18 @@ class World:
                       nav: dict[str, float]) -> list[Any]:
         s = self._snap
         nan = float("nan")
+        # canonical q_c/l, pointing and relative-attitude angles compiled (the same bits as
+        # pointing_error_deg / relative_attitude_deg); everything in the row is a plain float or int
+        g = self._row_geometry
+        truth_jit.row_geometry(s.q_cl, s.rho_m, s.q_ct, g)
+        q = g[0:4].tolist()
         return [
             k, self.t, int(status.get("mode", -1)), int(status.get("solver", -1)),
             int(status.get("reason", -1)), int(status.get("sdre_iter", -1)),
-            *map(float, s.rho_m), *map(float, s.rho_dot_mps), float(s.range_m),
-            *map(float, quat.canonical(s.q_cl)), *map(float, s.w_cl_body_rps),
-            pointing_error_deg(s), relative_attitude_deg(s),
-            *map(float, torque), *map(float, force), *map(float, on_times), self.delta_v_mps,
+            *s.rho_m.tolist(), *s.rho_dot_mps.tolist(), float(s.range_m),
+            *q, *s.w_cl_body_rps.tolist(),
+            math.degrees(float(g[4])), math.degrees(float(g[5])),
+            *torque.tolist(), *force.tolist(), *np.asarray(on_times, dtype=float).tolist(), self.delta_v_mps,
             int(nav.get("hp_index", -1)), int(nav.get("nav_status", -1)),
             *(nav.get(key, nan) for key in ("nav_x", "nav_y", "nav_z", "nav_vx", "nav_vy", "nav_vz",
                                             "sig_pos", "sig_vel")),

@@ -691,3 +691,24 @@ def snapshot(t: float, y: np.ndarray, p: np.ndarray, q_tl: np.ndarray, w_tl: np.
     for i in range(3):
         for j in range(3):
             out[SN_C_LM + 3 * i + j] = c[i, j]
+
+
+@njit(cache=True, nogil=True)
+def row_geometry(q_cl: np.ndarray, rho: np.ndarray, q_ct: np.ndarray, out: np.ndarray) -> None:
+    """The telemetry row's derived attitude terms (``world.telemetry_row``), in radians, into out[0:6].
+
+    out[0:4] = canonical(q_c/l); out[4] = angle between body x and the line of sight to the target
+    (``world.pointing_error_deg``); out[5] = rotation angle of q_c/t (``quaternion.angle``).
+    """
+    _canonical4(q_cl[0], q_cl[1], q_cl[2], q_cl[3], out, 0)
+    q1, q2, q3, q4 = q_cl[0], q_cl[1], q_cl[2], q_cl[3]
+    x0 = 1 - 2 * (q3 * q3 + q4 * q4)
+    x1 = 2 * (q2 * q3 + q1 * q4)
+    x2 = 2 * (q2 * q4 - q1 * q3)
+    m = max(math.sqrt(_dot(rho[0], rho[1], rho[2], rho[0], rho[1], rho[2])), 1e-12)
+    l0, l1, l2 = -rho[0] / m, -rho[1] / m, -rho[2] / m
+    c0, c1, c2 = _cross(x0, x1, x2, l0, l1, l2)
+    out[4] = math.atan2(math.sqrt(_dot(c0, c1, c2, c0, c1, c2)), _dot(x0, x1, x2, l0, l1, l2))
+    _canonical4(q_ct[0], q_ct[1], q_ct[2], q_ct[3], out, 6)
+    v1, v2, v3 = out[7], out[8], out[9]
+    out[5] = 2.0 * math.atan2(math.sqrt(_dot(v1, v2, v3, v1, v2, v3)), out[6])

@@ -166,7 +166,7 @@ class Icd:
         if len(data) != 8:
             self.rejects.dlc += 1
             return None
-        if data[7] != crc8(frame_id, data):
+        if not Codec.crc_ok(mc, data):
             self.rejects.crc += 1
             return None
         ctr = (data[6] >> 4) & 0xF

@@ -153,13 +153,16 @@ class ThrusterSet:
             raise ValueError(f"on_times_s: expected 16 values, got shape {ton.shape}")
         if not (math.isfinite(period_s) and period_s > 0.0):
             raise ValueError(f"period_s: expected a finite number > 0, got {period_s!r}")
-        bad = np.flatnonzero(~np.isfinite(ton) | (ton < 0.0) | (ton > period_s * (1.0 + 1e-12)))
-        if bad.size:
-            j = int(bad[0])
-            raise ValueError(f"on_times_s[{j}]: expected 0 <= t_on <= period ({period_s:g} s), got {ton[j]!r}")
+        vals = ton.tolist()         # plain floats: this runs every cycle, numpy's per-call cost dominated it
+        lim = period_s * (1.0 + 1e-12)
+        for j, x in enumerate(vals):
+            if not 0.0 <= x <= lim:     # also NaN
+                raise ValueError(f"on_times_s[{j}]: expected 0 <= t_on <= period ({period_s:g} s), got {ton[j]!r}")
         new: list[Pulse] = []
         for j in range(N_THRUSTERS):
-            t_on = self.effective_on_time(min(float(ton[j]), period_s), period_s)
+            if vals[j] == 0.0:
+                continue                # effective_on_time(0) is 0: nothing to fire or count
+            t_on = self.effective_on_time(min(vals[j], period_s), period_s)
             if t_on <= 0.0:
                 continue
             if self.ideal:

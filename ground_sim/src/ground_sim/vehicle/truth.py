@@ -331,7 +331,10 @@ class Truth:
         if self.integrator == "scipy":
             return self._snapshot_numpy()
         t = self._t
-        q_tl, w_tl = self.target_attitude.state(t)
+        ta = self.target_attitude
+        tl = np.empty(7)
+        jit.target_state(t, ta._amp, ta._period, ta._phase, tl)
+        q_tl, w_tl = tl[0:4], tl[4:7]
         o = np.empty(jit.SN_SIZE)
         veh = self.cfg.vehicle
         jit.snapshot(t, self._y, self._p, q_tl, w_tl, veh.chaser_port_m, veh.target_port_m, _POWERS, o,

@@ -712,3 +712,43 @@ def row_geometry(q_cl: np.ndarray, rho: np.ndarray, q_ct: np.ndarray, out: np.nd
     _canonical4(q_ct[0], q_ct[1], q_ct[2], q_ct[3], out, 6)
     v1, v2, v3 = out[7], out[8], out[9]
     out[5] = 2.0 * math.atan2(math.sqrt(_dot(v1, v2, v3, v1, v2, v3)), out[6])
+
+
+@njit(cache=True, nogil=True)
+def _qmul(a0: float, a1: float, a2: float, a3: float, b0: float, b1: float, b2: float,
+          b3: float) -> tuple[float, float, float, float]:
+    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + b0 * a1 + a2 * b3 - a3 * b2,
+            a0 * b2 + b0 * a2 + a3 * b1 - a1 * b3, a0 * b3 + b0 * a3 + a1 * b2 - a2 * b1)
+
+
+@njit(cache=True, nogil=True)
+def target_state(t: float, amp: np.ndarray, period: np.ndarray, phase: np.ndarray, out: np.ndarray) -> None:
+    """``TargetLimitCycle.state``: out[0:4] = q_t/l, out[4:7] = ω_t/l (target axes)."""
+    th0 = th1 = th2 = 0.0
+    d0 = d1 = d2 = 0.0
+    for i in range(3):
+        if amp[i] == 0.0 or not math.isfinite(period[i]):
+            continue
+        f = (t / period[i] + phase[i] + 0.25) % 1.0
+        if f < 0.5:
+            val, slope = 4.0 * f - 1.0, 4.0
+        else:
+            val, slope = 3.0 - 4.0 * f, -4.0
+        th = amp[i] * val
+        thd = amp[i] * slope / period[i]
+        if i == 0:
+            th0, d0 = th, thd
+        elif i == 1:
+            th1, d1 = th, thd
+        else:
+            th2, d2 = th, thd
+    qz = (math.cos(0.5 * th2), 0.0, 0.0, math.sin(0.5 * th2))
+    qy = (math.cos(0.5 * th1), 0.0, math.sin(0.5 * th1), 0.0)
+    qx = (math.cos(0.5 * th0), math.sin(0.5 * th0), 0.0, 0.0)
+    a = _qmul(qz[0], qz[1], qz[2], qz[3], qy[0], qy[1], qy[2], qy[3])
+    q = _qmul(a[0], a[1], a[2], a[3], qx[0], qx[1], qx[2], qx[3])
+    _canonical4(q[0], q[1], q[2], q[3], out, 0)
+    sx, cx, sy, cy = math.sin(th0), math.cos(th0), math.sin(th1), math.cos(th1)
+    out[4] = d0 - d2 * sy
+    out[5] = d1 * cx + d2 * cy * sx
+    out[6] = -d1 * sx + d2 * cy * cx

@@ -79,3 +79,25 @@ def test_unknown_integrator_is_a_config_error() -> None:
     from ground_sim.validate import ConfigError
     with pytest.raises(ConfigError, match="method"):
         _cfg(False, method="rk4")
+
+
+def test_compiled_measurement_equals_the_numpy_spelling_in_every_suite() -> None:
+    from ground_sim.vehicle.config import vehicle_from_mapping
+    from ground_sim.vehicle.sensors import SensorSuite, Suite
+    cfg = vehicle_from_mapping(VEH).sensors
+    truth = Truth(_cfg(False), 4)
+    rs = np.random.default_rng(2)
+    seen = set()
+    for k in range(90):
+        truth.step(np.where(rs.random(16) < 0.2, rs.uniform(0, 0.5, 16), 0.0), 0.5)
+        snap = truth.snapshot()
+        f = (300.0, 3000.0, 30000.0)[k % 3] * rs.uniform(0.5, 1.5) / snap.range_m   # WAC, NAC, ISL bands
+        snap = dataclasses.replace(snap, rho_m=snap.rho_m * f, range_m=float(np.linalg.norm(snap.rho_m * f)))
+        a, b = SensorSuite(cfg), SensorSuite(cfg)
+        ga, gb = np.random.default_rng(k), np.random.default_rng(k)
+        ma, mb = a.measure(snap, ga, True), b.measure_numpy(snap, gb, True)
+        seen.add(ma.suite)
+        for fl in dataclasses.fields(ma):
+            assert np.array_equal(np.asarray(getattr(ma, fl.name)), np.asarray(getattr(mb, fl.name))), fl.name
+        assert ga.random() == gb.random()        # the same draws, in the same order
+    assert seen == {Suite.WAC, Suite.NAC, Suite.ISL}

@@ -30,9 +30,11 @@ from numpy.typing import NDArray
 from ground_sim import quaternion as quat
 from ground_sim.vehicle.config import SensorConfig
 from ground_sim.vehicle.thrusters import tilt
+from ground_sim.vehicle import truth_jit
 from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
+_NO_AXIS = np.zeros(3)
 
 
 class Suite(str, Enum):
@@ -104,6 +106,30 @@ class SensorSuite:
         return self.active
 
     def measure(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
+        """One measurement: the random draws here (their order is the reproducibility contract), the
+        geometry compiled (``truth_jit.measurement``: the same formulas and bits as ``measure_numpy``)."""
+        c = self.cfg
+        r = snap.range_m
+        self.select(r, hold_point_switch)
+        valid = r > 0.0 and math.isfinite(r)
+        r_meas, a1, a2 = self._range_and_lateral(r, rng) if valid else (0.0, 0.0, 0.0)
+        n_vel = rng.normal(0.0, c.velocity_noise_sigma_per_s, size=3)
+        n_att = rng.normal(0.0, c.attitude_sigma_rad, size=3)
+        n_rate = rng.normal(0.0, c.rate_noise_sigma_per_s, size=3)
+        wac = self.active is Suite.WAC
+        if wac:
+            axis = rng.normal(size=3)
+            u = float(rng.uniform(0.0, c.wac_attitude_max_rad))
+        else:
+            axis, u = _NO_AXIS, 0.0
+        o = np.empty(18)
+        truth_jit.measurement(snap.rho_m, float(r), valid, r_meas, a1, a2, math.hypot(a1, a2), snap.rho_dot_mps,
+                              n_vel, snap.q_cl, n_att, snap.w_ci_body_rps, n_rate, wac, snap.q_ct, axis, u, o)
+        return Measurement(snap.t_s, self.active, valid, o[0:3], o[3:6], float(o[17]), o[6:10], o[10:13],
+                           wac, o[13:17])
+
+    def measure_numpy(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
+        """The reference spelling of ``measure`` with the quaternion and vector helpers."""
         c = self.cfg
         r = snap.range_m
         self.select(r, hold_point_switch)

@@ -752,3 +752,68 @@ def target_state(t: float, amp: np.ndarray, period: np.ndarray, phase: np.ndarra
     out[4] = d0 - d2 * sy
     out[5] = d1 * cx + d2 * cy * sx
     out[6] = -d1 * sx + d2 * cy * cx
+
+
+@njit(cache=True, nogil=True)
+def _from_rotvec(p0: float, p1: float, p2: float, out: np.ndarray, o: int) -> None:
+    """``quaternion.from_rotvec`` into out[o:o+4]."""
+    th = math.sqrt(_dot(p0, p1, p2, p0, p1, p2))
+    if th < 1e-12:
+        _canonical4(1.0, 0.5 * p0, 0.5 * p1, 0.5 * p2, out, o)
+        return
+    s = math.sin(0.5 * th) / th
+    out[o], out[o + 1], out[o + 2], out[o + 3] = math.cos(0.5 * th), s * p0, s * p1, s * p2
+
+
+@njit(cache=True, nogil=True)
+def measurement(rho: np.ndarray, r: float, valid: bool, r_meas: float, a1: float, a2: float, th: float,
+                rho_dot: np.ndarray, n_vel: np.ndarray, q_cl: np.ndarray, n_att: np.ndarray, w_ci: np.ndarray,
+                n_rate: np.ndarray, wac: bool, q_ct: np.ndarray, axis: np.ndarray, u: float,
+                out: np.ndarray) -> None:
+    """``SensorSuite.measure`` after its random draws (taken by the caller, in the same order).
+
+    out: [ρ̃ (3), ρ̃̇ (3), q̃_c/l (4), ω̃ (3), q̃_c/t (4), |ρ̃|]. ``th`` = hypot(a1, a2) (Python's).
+    """
+    if valid:
+        d0, d1, d2 = rho[0] / r, rho[1] / r, rho[2] / r
+        # thrusters.tilt(d, a1, a2): normal basis, then Rodrigues about k ⟂ d
+        if abs(d0) < 0.9:
+            e1 = _cross(d0, d1, d2, 1.0, 0.0, 0.0)
+        else:
+            e1 = _cross(d0, d1, d2, 0.0, 1.0, 0.0)
+        n1 = math.sqrt(_dot(e1[0], e1[1], e1[2], e1[0], e1[1], e1[2]))
+        e10, e11, e12 = e1[0] / n1, e1[1] / n1, e1[2] / n1
+        e20, e21, e22 = _cross(d0, d1, d2, e10, e11, e12)
+        if th == 0.0:
+            l0, l1, l2 = d0, d1, d2
+        else:
+            k0, k1, k2 = (a1 * e10 + a2 * e20) / th, (a1 * e11 + a2 * e21) / th, (a1 * e12 + a2 * e22) / th
+            c0, c1, c2 = _cross(k0, k1, k2, d0, d1, d2)
+            ct, st = math.cos(th), math.sin(th)
+            l0, l1, l2 = d0 * ct + c0 * st, d1 * ct + c1 * st, d2 * ct + c2 * st
+        m = max(r_meas, 0.0)
+        out[0], out[1], out[2] = m * l0, m * l1, m * l2
+    else:
+        out[0], out[1], out[2] = 0.0, 0.0, 0.0
+    x0, x1, x2 = out[0] - rho[0], out[1] - rho[1], out[2] - rho[2]
+    pos_err = math.sqrt(_dot(x0, x1, x2, x0, x1, x2))
+    for i in range(3):
+        out[3 + i] = rho_dot[i] + pos_err * n_vel[i]
+    _from_rotvec(n_att[0], n_att[1], n_att[2], out, 13)        # dq (out[13:17] is scratch until q̃_c/t)
+    dw, dx, dy, dz = out[13], out[14], out[15], out[16]
+    q = _qmul(q_cl[0], q_cl[1], q_cl[2], q_cl[3], dw, dx, dy, dz)
+    _canonical4(q[0], q[1], q[2], q[3], out, 6)
+    _canonical4(dw, dx, dy, dz, out, 13)                      # quaternion.angle(dq)
+    v1, v2, v3 = out[14], out[15], out[16]
+    att_err = 2.0 * math.atan2(math.sqrt(_dot(v1, v2, v3, v1, v2, v3)), out[13])
+    for i in range(3):
+        out[10 + i] = w_ci[i] + att_err * n_rate[i]
+    if wac:
+        na = math.sqrt(_dot(axis[0], axis[1], axis[2], axis[0], axis[1], axis[2]))
+        b0, b1, b2 = axis[0] / na, axis[1] / na, axis[2] / na
+        _from_rotvec(b0 * u, b1 * u, b2 * u, out, 13)
+        q = _qmul(q_ct[0], q_ct[1], q_ct[2], q_ct[3], out[13], out[14], out[15], out[16])
+        _canonical4(q[0], q[1], q[2], q[3], out, 13)
+    else:
+        out[13], out[14], out[15], out[16] = 1.0, 0.0, 0.0, 0.0
+    out[17] = math.sqrt(_dot(out[0], out[1], out[2], out[0], out[1], out[2]))

@@ -19,6 +19,7 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--duration", type=float, default=None, help="override the scenario duration [s]")
     p.add_argument("--channel", default="vcan0", help="SocketCAN interface (HIL)")
     p.add_argument("--status-timeout", type=float, default=5.0, help="lockstep wait for the flight status [s]")
+    p.add_argument("--integrator", choices=("compiled", "scipy"), default=None, help="truth DOP853: compiled (default) or scipy's (cross-check, same bits)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
@@ -33,6 +34,9 @@ def main(args: argparse.Namespace) -> int:
         sc = scn.load(args.scenario)
         if args.duration is not None:
             sc = scn.with_duration(sc, args.duration)
+        if args.integrator is not None:
+            from ground_sim.vehicle.truth import with_integrator
+            sc = with_integrator(sc, args.integrator)
     except ConfigError as exc:
         print(f"ground-sim run: {exc}", file=sys.stderr)
         return 2

@@ -450,3 +450,17 @@ def truth_config_from_mapping(vehicle_doc: Mapping[str, Any], truth_doc: Mapping
         max_step_s=max_step if max_step > 0.0 else math.inf,
         target_mean_anomaly_rad=mean_anom, integrator=str(method),
     )
+
+
+def with_integrator(sc: Any, method: str) -> Any:
+    """The same scenario (``ground_sim.scenario.Scenario``) with ``truth.integrator.method`` set (``--integrator``)."""
+    import dataclasses
+
+    if method not in INTEGRATORS:
+        raise v.ConfigError("--integrator", f"expected one of {', '.join(INTEGRATORS)}, got {method!r}")
+    raw = dict(sc.raw)
+    truth = dict(v.mapping(raw.get("truth", {}), "scenario.truth"))
+    truth["integrator"] = {**dict(v.mapping(truth.get("integrator", {}), "scenario.truth.integrator")),
+                           "method": method}
+    raw["truth"] = truth
+    return dataclasses.replace(sc, raw=raw)

@@ -4,11 +4,12 @@
     scripts/bench.py [--tree DIR] [--baseline DIR] [--hold-cycles N] [--repeat R]
 
 Runs ``ground-sim run --mode sil`` of each tree (its own ``.venv``) as a child process and reads, per run:
-cycles and loop wall time from ``summary.json``, CPU time and peak RSS from the child's rusage. Workloads:
+cycles and loop wall time from ``summary.json``, CPU time from the child's rusage. Workloads:
 
 * hold: ``heracles_full`` cut to ``--hold-cycles`` cycles (the far-range holds are the bulk of the full run);
 * final approach: ``final_approach_short`` (whole scenario, berthing);
-* RSS slope: the peak RSS of a hold of N/5 cycles against N cycles, in kB per cycle (flat memory: ~0).
+* RSS: sampled every second against the telemetry rows written; the loop's peak and its slope after
+  2000 cycles (least squares, kB per cycle: flat memory is ~0), apart from the report's peak at the end.
 
 With ``--baseline`` the same workloads run for the other tree too, interleaved (A B A B ...) so that both see
 the same machine load; the ratios are of medians. The load average is printed with the results. A benchmark,
@@ -36,8 +37,10 @@ PERIOD_S = 0.5
 class Sample:
     cycles: int
     loop_s: float         # summary wall_time_s: the closed loop, without start-up
-    cpu_s: float          # child user + system, start-up included
-    maxrss_kb: int
+    cpu_s: float          # child user + system, start-up (and the report) included
+    maxrss_kb: int        # peak of the whole process (the report at the end included)
+    loop_rss_kb: int      # peak while the loop ran (sampled)
+    slope_kb: float       # RSS growth per cycle during the loop after warm-up (least squares on samples)
     sha: str
 
     @property
@@ -45,23 +48,65 @@ class Sample:
         return self.cycles / self.loop_s
 
 
-def run(tree: Path, scenario: str, duration: float | None, out: Path) -> Sample:
+def _rss_kb(pid: int) -> int:
+    try:
+        with open(f"/proc/{pid}/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return 0
+
+
+def _rows(path: Path) -> int:
+    try:
+        with open(path, "rb") as f:
+            return max(0, f.read().count(b"\n") - 1)
+    except OSError:
+        return 0
+
+
+def _slope(points: list[tuple[int, int]]) -> float:
+    if len(points) < 3:
+        return float("nan")
+    xs, ys = [float(p[0]) for p in points], [float(p[1]) for p in points]
+    mx, my = statistics.fmean(xs), statistics.fmean(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
+
+
+def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: int = 2000) -> Sample:
     cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "run", "--scenario", scenario, "--mode", "sil",
            "--out", str(out), "--no-progress"]
     if duration is not None:
         cmd += ["--duration", repr(duration)]
-    proc = subprocess.Popen(cmd, cwd=tree, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    assert proc.stderr is not None
-    err = proc.stderr.read()
-    _, status, ru = os.wait4(proc.pid, 0)
+    err = out.with_name(out.name + ".stderr")
+    with open(err, "wb") as ef:
+        proc = subprocess.Popen(cmd, cwd=tree, stdout=subprocess.DEVNULL, stderr=ef)
+        # sample RSS against the telemetry rows written so far (the loop phase: rows still growing)
+        tel = out.with_name(out.name + ".partial") / "telemetry.csv"
+        points: list[tuple[int, int]] = []
+        loop_peak = 0
+        while True:
+            pid, status, ru = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            rows, rss = _rows(tel), _rss_kb(proc.pid)
+            if rows and (not points or rows > points[-1][0]):
+                loop_peak = max(loop_peak, rss)
+                if rows >= warmup:
+                    points.append((rows, rss))
+            time.sleep(1.0)
     proc.returncode = os.waitstatus_to_exitcode(status)
     summary_path = out / "summary.json"
     if not summary_path.exists():
-        sys.exit(f"bench: {' '.join(cmd)} wrote no summary (exit {proc.returncode}): {err.decode()[-400:]}")
+        sys.exit(f"bench: {' '.join(cmd)} wrote no summary (exit {proc.returncode}): "
+                 f"{err.read_text(errors='replace')[-400:]}")
     s = json.loads(summary_path.read_text())
     shutil.rmtree(out, ignore_errors=True)
     return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
-                  str(s["telemetry_sha256"]))
+                  loop_peak, _slope(points), str(s["telemetry_sha256"]))
 
 
 def main() -> int:
@@ -76,7 +121,6 @@ def main() -> int:
         trees["baseline"] = args.baseline.resolve()
     workloads = {
         "hold": ("heracles_full", args.hold_cycles * PERIOD_S),
-        "hold_short": ("heracles_full", args.hold_cycles / 5 * PERIOD_S),
         "final_approach_short": ("final_approach_short", None),
     }
     results: dict[tuple[str, str], list[Sample]] = {}
@@ -89,22 +133,23 @@ def main() -> int:
                     smp = run(tree, scenario, duration, Path(tmp) / f"{tname}-{wname}-{rep}")
                     results.setdefault((tname, wname), []).append(smp)
                     print(f"  {tname:8s} {wname:22s} {smp.cycles:6d} cycles  {smp.rate:8.1f} cycles/s  "
-                          f"cpu {smp.cpu_s:7.1f} s  rss {smp.maxrss_kb / 1024:6.1f} MB", flush=True)
+                          f"cpu {smp.cpu_s:7.1f} s  rss loop {smp.loop_rss_kb / 1024:6.1f} MB, "
+                          f"with report {smp.maxrss_kb / 1024:6.1f} MB", flush=True)
     load1 = os.getloadavg()
     print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
           f"{load1[2]:.2f}; {os.cpu_count()} CPUs; {time.monotonic() - t0:.0f} s in all")
-    print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'peak RSS MB':>11s}  telemetry sha256")
+    print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'loop RSS MB':>11s} "
+          f"{'kB/cycle':>9s}  telemetry sha256")
     med: dict[tuple[str, str], float] = {}
     for (tname, wname), smps in results.items():
         rate = statistics.median(s.rate for s in smps)
         cpu_rate = statistics.median(s.cycles / s.cpu_s for s in smps)
         med[(tname, wname)] = rate
-        rss = statistics.median(s.maxrss_kb for s in smps) / 1024
-        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f}  {smps[0].sha[:16]}")
-    for tname in trees:
-        long_, short = results[(tname, "hold")][0], results[(tname, "hold_short")][0]
-        slope = (long_.maxrss_kb - short.maxrss_kb) / max(1, long_.cycles - short.cycles)
-        print(f"{tname}: RSS slope {slope:.3f} kB/cycle over cycles {short.cycles}..{long_.cycles}")
+        rss = statistics.median(s.loop_rss_kb for s in smps) / 1024
+        slope = statistics.median(s.slope_kb for s in smps)
+        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f}  {smps[0].sha[:16]}")
+    print("(cpu cycles/s includes start-up and the report; kB/cycle: RSS slope during the loop after "
+          "2000 cycles)")
     if "baseline" in trees:
         for wname in ("hold", "final_approach_short"):
             print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x")

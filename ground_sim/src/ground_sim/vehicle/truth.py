@@ -225,7 +225,11 @@ class Truth:
             return self._impact(dyn, float(t_last), self._last_z.copy(), b)
         if code != jit.DONE:
             raise RuntimeError(f"truth integration failed in [{a:.3f}, {b:.3f}] s: dop853 code {code}")
-        return b, dyn.to_state(b, z), None
+        if not dyn.transient:
+            return b, z, None                                   # y = z (z is already a copy)
+        y_b = np.empty(jit.N_STATE)
+        jit.to_state(b, z, p, y_b)
+        return b, y_b, None
 
     def _segment_scipy(self, a: float, b: float, y: Arr, dyn: SegmentDynamics,
                        h0: float) -> tuple[float, Arr, str | None]:

@@ -817,3 +817,39 @@ def measurement(rho: np.ndarray, r: float, valid: bool, r_meas: float, a1: float
     else:
         out[13], out[14], out[15], out[16] = 1.0, 0.0, 0.0, 0.0
     out[17] = math.sqrt(_dot(out[0], out[1], out[2], out[0], out[1], out[2]))
+
+
+@njit(cache=True, nogil=True)
+def to_state(t: float, z: np.ndarray, p: np.ndarray, y: np.ndarray) -> None:
+    """``SegmentDynamics.to_state`` for a segment with a transient: the physical state y from z at t."""
+    for i in range(N_STATE):
+        y[i] = z[i]
+    tc = p[SEG_TC]
+    tau = t - p[SEG_TA]
+    phi = -tc * math.expm1(-tau / tc)
+    psi = tc * (tau - phi)
+    k0, k1, k2 = p[SEG_K], p[SEG_K + 1], p[SEG_K + 2]
+    kn = math.sqrt(_dot(k0, k1, k2, k0, k1, k2))          # np.linalg.norm, as in the Python spelling
+    s = math.sin(0.5 * kn * psi) / kn if kn > 0.0 else 0.0
+    q = _qmul(z[12], z[13], z[14], z[15], math.cos(0.5 * kn * psi), k0 * s, k1 * s, k2 * s)
+    y[12], y[13], y[14], y[15] = q[0], q[1], q[2], q[3]
+    y[16], y[17], y[18] = z[16] + k0 * phi, z[17] + k1 * phi, z[18] + k2 * phi
+    # C_LM from the (SI) target position and velocity: lvlh.dcm_lm
+    r0, r1, r2, v0, v1, v2 = z[0], z[1], z[2], z[3], z[4], z[5]
+    h0, h1, h2 = _cross(r0, r1, r2, v0, v1, v2)
+    nr = math.sqrt(_dot(r0, r1, r2, r0, r1, r2))
+    nh = math.sqrt(_dot(h0, h1, h2, h0, h1, h2))
+    kk0, kk1, kk2 = -r0 / nr, -r1 / nr, -r2 / nr
+    j0, j1, j2 = -h0 / nh, -h1 / nh, -h2 / nh
+    i0, i1, i2 = _cross(j0, j1, j2, kk0, kk1, kk2)
+    c = np.empty((3, 3))
+    c[0, 0], c[0, 1], c[0, 2] = i0, i1, i2
+    c[1, 0], c[1, 1], c[1, 2] = j0, j1, j2
+    c[2, 0], c[2, 1], c[2, 2] = kk0, kk1, kk2
+    m = np.empty((3, 3))
+    _dcm(y, 12, m)
+    tmp = np.empty(6)
+    _mvt(m, p[SEG_F], p[SEG_F + 1], p[SEG_F + 2], tmp, 0)   # dcm(q).T @ f
+    _mvt(c, tmp[0], tmp[1], tmp[2], tmp, 3)                 # C_LM.T @ (...)
+    for i in range(3):
+        y[9 + i] = z[9 + i] + phi * tmp[3 + i]

@@ -1,7 +1,7 @@
 """The ICD's frames packed and unpacked at the cost of a few integer operations, byte-identical to cantools.
 
-cantools interprets the DBC on every call (signal objects, conversions, bitstruct formats): ~15 µs per
-frame, about a fifth of a SIL cycle. This module reads the same ``cantools`` database once, at start-up,
+cantools interprets the DBC on every call (signal objects, conversions, bitstruct formats): with ~10
+frames sent and ~14 received per SIL cycle that was about a third of the cycle. This module reads the same ``cantools`` database once, at start-up,
 and derives from each message's signals (start bit, length, sign, scale, offset) one specialised
 Python function that packs a frame into a 64-bit integer and one that unpacks it. There is no second
 description of the interface: every number below comes from the DBC through cantools' own objects, and

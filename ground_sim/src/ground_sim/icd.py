@@ -11,7 +11,8 @@ the end-to-end protection that the DBC describes but cantools does not apply:
 The flight receiver (``flight_sw/src/io``) implements the same rules; the
 receive checks run in the same order: unknown ID, DLC, CRC, counter. The bits are
 packed by ``ground_sim.codec`` (derived from the same cantools database at start-up,
-byte-identical to ``Message.encode``/``decode``, ~10x cheaper per frame).
+byte-identical to ``Message.encode``/``decode``; an encode with saturation and
+counter 7.7 µs against 25 µs with cantools, measured at load 7).
 """
 
 from __future__ import annotations

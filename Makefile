@@ -8,6 +8,7 @@
 ##   make TARGET=<triple> test  the C unit tests for one target (aarch64-linux-gnu, riscv64-linux-gnu, cortex-m7)
 ##   make clean                 remove build/ (run directories in runs/ are kept)
 ##   make help                  this list; `.venv/bin/ground-sim scenarios` lists the scenarios
+##   make bench [BASELINE=dir] [BENCH_CYCLES=n]  SIL cycles/s (hold, final approach), RSS slope
 SHELL := /bin/bash
 .DEFAULT_GOAL := all
 TARGET ?= host
@@ -18,7 +19,7 @@ SCENARIO ?= attitude_slew
 RUN_DIR ?= runs/$(SCENARIO)-$(shell date -u +%Y%m%dT%H%M%S)
 CROSS_TARGETS := aarch64-linux-gnu riscv64-linux-gnu cortex-m7
 
-.PHONY: all setup test demo hil sil clean help test-c test-py test-cross test-hil
+.PHONY: all setup test demo hil sil clean help test-c test-py test-cross test-hil bench
 
 setup:
 	@./scripts/setup.sh
@@ -49,6 +50,9 @@ hil: setup flight
 
 sil: setup flight
 	$(VENV)/bin/ground-sim run --scenario $(SCENARIO) --mode sil --out $(RUN_DIR)
+
+bench: setup flight
+	$(PY) scripts/bench.py $(if $(BASELINE),--baseline $(BASELINE),) $(if $(BENCH_CYCLES),--hold-cycles $(BENCH_CYCLES),)
 
 demo: setup flight
 	$(VENV)/bin/ground-sim run --scenario attitude_slew --mode hil --out runs/demo --force

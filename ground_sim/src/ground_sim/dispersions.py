@@ -162,10 +162,7 @@ class Source:
 def read_source(name_or_path: str) -> Source:
     """Read a scenario (name or path) without loading it yet; validates its dispersions section."""
     path = scn.resolve(name_or_path)
-    try:
-        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        raise ConfigError("scenario", f"{path}: not valid YAML: {exc}") from None
+    raw = scn.read_yaml(path, "scenario")  # the scenario's own safe reader: UTF-8, duplicate keys, depth
     if not isinstance(raw, Mapping):
         raise ConfigError("scenario", f"expected a mapping, got {type(raw).__name__}")
     doc = dict(raw)
@@ -182,7 +179,7 @@ def read_source(name_or_path: str) -> Source:
         vfile = scn.scenario_dir().parent / "vehicles" / f"{vehicle}.yaml"
     if not vfile.exists():
         raise ConfigError("scenario.vehicle", f"no vehicle file {vfile}")
-    vdoc = yaml.safe_load(vfile.read_text(encoding="utf-8"))
+    vdoc = scn.read_yaml(vfile, "vehicle")
     if not isinstance(vdoc, Mapping):
         raise ConfigError("vehicle", f"{vfile}: expected a mapping")
     return Source(path.resolve(), doc, dict(vdoc), vehicle, disp, has_section)
@@ -234,10 +231,10 @@ def prepare_run(name_or_path: str, seed: int | None, index: int | None, workdir:
     """
     if seed is not None and not 0 <= seed <= SEED_MAX:
         raise ConfigError("--seed", f"expected an integer in [0, {SEED_MAX}], got {seed}")
+    if index is None and seed is None:
+        return scn.resolve(name_or_path)  # the scenario's own file: scenario.load validates all of it
     src = read_source(name_or_path)
     if index is None:
-        if seed is None and not src.has_section:
-            return src.path
         return write_nominal(src, workdir, seed)
     campaign_seed = seed if seed is not None else int(src.doc.get("seed", 0))
     path, _ = write_run_files(src, campaign_seed, index, workdir)

@@ -47,6 +47,8 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--dispersion-index", type=int, default=None, metavar="K",
                    help="apply draw K of the scenario's dispersions section (= run K of a campaign)")
     p.add_argument("--no-report", action="store_true", help="skip rendering report/ (campaign runs)")
+    p.add_argument("--integrator", choices=("compiled", "scipy"), default=None,
+                   help="truth DOP853: compiled (default) or scipy's (the cross-check, same bits)")
     p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
@@ -90,6 +92,9 @@ def _main(args: argparse.Namespace, inputs: Path) -> int:
         sc = scn.load(str(dispersions.prepare_run(args.scenario, args.seed, args.dispersion_index, inputs)))
         if args.duration is not None and not errors:
             sc = scn.with_duration(sc, args.duration)
+        if args.integrator is not None:
+            from ground_sim.vehicle.truth import with_integrator
+            sc = with_integrator(sc, args.integrator)
     except ConfigError as exc:
         errors += error_lines(exc)
     try:

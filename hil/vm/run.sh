@@ -2,7 +2,7 @@
 # Run one command inside the HIL micro-VM, where vcan0 is a real SocketCAN
 # interface (this host's kernel has no CAN).
 #
-#   hil/vm/run.sh [--kvm] [--timeout S] [--] CMD ARGS...
+#   hil/vm/run.sh [--kvm] [--timeout S] [--port-tcp NAME=FD]... [--port-file NAME=PATH]... [--] CMD ARGS...
 #
 # The guest's root is this host's root over virtio-9p, so CMD sees the same
 # absolute paths and its writes land on the host. CMD runs as root in the
@@ -10,6 +10,12 @@
 # VM_PASS_ENV (space-separated); its stdin is /dev/null. Its stdout and stderr
 # stream back here; the kernel's messages go to a boot log instead. The exit
 # status is CMD's; 124 = timeout, 125 = the VM failed (the boot log is named).
+#
+# Extra virtio-serial ports for CMD (found in the guest by name under
+# /sys/class/virtio-ports): --port-tcp NAME=FD makes the host end the listening
+# TCP socket FD that the caller passes down (one client at a time; the guest sees
+# the client's connect and close as the port's host end opening and closing);
+# --port-file NAME=PATH writes what the guest sends on the port to host file PATH.
 #
 # Environment: VM_PASS_ENV, VM_TIMING_FILE (JSON: boot_s, command_s, total_s,
 # build_s), VM_BOOT_TIMEOUT (s until vcan0 must be up, default 180),
@@ -31,6 +37,24 @@ usage() {
 
 kvm=0
 timeout_s=3600
+extra_ports=()
+port_names=" vm.stdout vm.stderr vm.events "
+add_port() { # add_port KIND NAME=VALUE
+  local name=${2%%=*} value=${2#*=}
+  [[ $2 == *=* && $name =~ ^[A-Za-z0-9._-]+$ && -n $value ]] || fail "--port-$1 wants NAME=VALUE, got '$2'"
+  [[ $port_names != *" $name "* ]] || fail "virtio-serial port name '$name' used twice"
+  port_names+="$name "
+  local id=xp${#extra_ports[@]}
+  case "$1" in
+    tcp)
+      [[ $value =~ ^[0-9]+$ ]] && [ -e "/proc/$$/fd/$value" ] || fail "--port-tcp $name: '$value' is not an open file descriptor"
+      extra_ports+=(-chardev "socket,id=$id,fd=$value,server=on,wait=off,nodelay=on") ;;
+    file)
+      [ -d "$(dirname -- "$value")" ] || fail "--port-file $name: no directory for '$value'"
+      extra_ports+=(-chardev "file,id=$id,path=${value//,/,,}") ;;
+  esac
+  extra_ports+=(-device "virtserialport,chardev=$id,name=$name")
+}
 while [ $# -gt 0 ]; do
   case "$1" in
     --kvm) kvm=1; shift ;;
@@ -38,6 +62,9 @@ while [ $# -gt 0 ]; do
       [ $# -ge 2 ] || usage
       timeout_s=$2; shift 2 ;;
     --timeout=*) timeout_s=${1#--timeout=}; shift ;;
+    --port-tcp | --port-file)
+      [ $# -ge 2 ] || usage
+      add_port "${1#--port-}" "$2"; shift 2 ;;
     --) shift; break ;;
     -h | --help) usage ;;
     -*) echo "vm: unknown option $1" >&2; usage ;;
@@ -165,6 +192,7 @@ timeout --kill-after=5 "$timeout_s" \
   -chardev "$(chardev vmout "$ctl/out.fifo")" -device virtserialport,chardev=vmout,name=vm.stdout \
   -chardev "$(chardev vmerr "$ctl/err.fifo")" -device virtserialport,chardev=vmerr,name=vm.stderr \
   -chardev "$(chardev vmev "$ctl/ev.fifo")" -device virtserialport,chardev=vmev,name=vm.events \
+  "${extra_ports[@]}" \
   ${VM_QEMU_ARGS:-} </dev/null >"$ctl/qemu.log" 2>&1 &
 vm_pid=$!
 

@@ -2,7 +2,8 @@
 
 Both links move the same raw frame bytes; only the transport differs:
 
-* ``SocketCanLink``: a real SocketCAN interface through python-can (HIL).
+* ``SocketCanLink``: a real SocketCAN interface through python-can (HIL): this host's own
+  (``socketcan``), or the micro-VM's, reached over the guest's bridge (``socketcand``).
 * ``SilLink``: the flight core as a shared library, called in-process with ctypes
   (SIL: no bus; runs say so in their ``mode``).
 
@@ -40,15 +41,27 @@ class Link(Protocol):
 
 
 class SocketCanLink:
-    """python-can ``socketcan`` bus on a real (v)CAN interface."""
+    """python-can bus on a real (v)CAN interface.
 
-    def __init__(self, channel: str, mode: str) -> None:
+    ``socketcand=None``: the interface is this host's (``socketcan``). ``socketcand=(host, port)``:
+    it is served by a socketcand-protocol server there (the micro-VM's CAN bridge, hil/vm/can_bridge.c);
+    the flight filter is then applied by python-can on this side.
+    """
+
+    def __init__(self, channel: str, mode: str, socketcand: tuple[str, int] | None = None) -> None:
         self.mode = mode
         self.channel = channel
         self.tx = 0
         self.rx = 0
-        self.bus = can.Bus(interface="socketcan", channel=channel, can_filters=FLIGHT_FILTER,
-                           receive_own_messages=False)
+        self._closed = False
+        if socketcand is None:
+            self.bus = can.Bus(interface="socketcan", channel=channel, can_filters=FLIGHT_FILTER,
+                               receive_own_messages=False)
+        else:
+            # tcp_tune: TCP_NODELAY. Without it Nagle holds a cycle's later frames until the first is
+            # acknowledged, and the receiver delays that ACK: tens of ms per lockstep cycle.
+            self.bus = can.Bus(interface="socketcand", channel=channel, host=socketcand[0], port=socketcand[1],
+                               tcp_tune=True, can_filters=FLIGHT_FILTER)
 
     def send(self, frames: Sequence[Frame]) -> None:
         for fid, data in frames:
@@ -63,7 +76,9 @@ class SocketCanLink:
         return int(msg.arbitration_id), bytes(msg.data)
 
     def close(self) -> None:
-        self.bus.shutdown()
+        if not self._closed:  # idempotent: the VM transport closes the bus before stopping the flight
+            self._closed = True
+            self.bus.shutdown()
 
 
 class _GncFrame(ctypes.Structure):

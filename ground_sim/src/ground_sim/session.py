@@ -1,14 +1,16 @@
 """One run end to end: pick the transport, start the flight side, loop, write the run directory.
 
-HIL transport: a native vcan0 when this host has one (``hil-vcan``); otherwise
-the whole run is re-executed inside the QEMU micro-VM (``hil/vm/run.sh``),
-where vcan0 exists, and reports ``hil-vm``. The flight process and
-``candump -L`` run next to the simulator, on the same bus.
+HIL transport: a native vcan0 when this host has one (``hil-vcan``: the flight process and
+``candump -L`` run next to the simulator, on the same bus). Otherwise (``hil-vm``) the flight
+process and vcan0 are inside the QEMU micro-VM (``hil/vm/run.sh``) and the simulator stays here,
+native: the guest's CAN bridge (hil/vm/can_bridge.c) carries the frames over virtio-serial in the
+socketcand protocol, python-can's ``socketcand`` interface is the host end, and the bridge writes
+the bus log. The simulator is the same code on the same host in SIL and in both HIL transports,
+so a lockstep HIL run gives the SIL run's telemetry bit for bit.
 """
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
@@ -17,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
-from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
+from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError, VmFlight
 from ground_sim.icd import repo_root
 from ground_sim.link import Link, SilLink, SocketCanLink
 from ground_sim.rundir import RunDir
@@ -32,9 +34,8 @@ class RunRequest:
     out: Path
     realtime: bool = False
     channel: str = "vcan0"
-    inside_vm: bool = False
     progress: bool = True
-    report: bool = True       # render report/ (skipped inside the VM: the host renders it, much faster)
+    report: bool = True       # render report/
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
@@ -50,17 +51,6 @@ def native_vcan(channel: str) -> tuple[bool, str]:
     script = repo_root() / "hil" / "vm" / "have-native-vcan.sh"
     proc = subprocess.run([str(script), channel], capture_output=True, text=True)
     return proc.returncode == 0, proc.stderr.strip()
-
-
-def run_in_vm(argv: list[str], out: Path) -> int:
-    """Re-run this very command inside the micro-VM (same paths via 9p); render the report here after."""
-    script = repo_root() / "hil" / "vm" / "run.sh"
-    cmd = [str(script), "--", str(Path(sys.executable).with_name("ground-sim")), *argv, "--inside-vm"]
-    print("ground-sim: no native vcan on this host; running inside the micro-VM", file=sys.stderr)
-    status = subprocess.call(cmd, cwd=os.getcwd())
-    if (out / "summary.json").exists() and status in (0, 1):
-        render_report(out)
-    return status
 
 
 def execute(req: RunRequest) -> tuple[int, Path]:
@@ -90,26 +80,60 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             from ground_sim.tables.thruster_lut import layout_from_vehicle
             allocator = LpAllocator(layout_from_vehicle(str(sc.vehicle_path())), sil.period_s, sil.min_on_s)
     else:
-        mode = "hil-vm" if req.inside_vm else "hil-vcan"
         binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
-        candump = CanDump(req.channel, rd.file("can.log"))
-        try:
-            flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                                   log_path=rd.file("flight.log"), start_mode=sc.start_mode)
-        except FlightProcessError:
-            candump.stop()
-            raise
-        link = SocketCanLink(req.channel, mode)
-        extra["transport"] = f"SocketCAN {req.channel}"
-    runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                    progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
-    result = runner.run()
-    flight_summary: dict[str, Any] = {}
-    if flight is not None:
-        died = not flight.alive()
-        flight_summary = flight.stop()
-        if died and result.outcome in ("completed",):
-            result.outcome, result.reason = "failed", f"flight process died (status {flight_summary.get('exit_status')})"
+        native, why = native_vcan(req.channel)
+        if native:
+            mode = "hil-vcan"
+            candump = CanDump(req.channel, rd.file("can.log"))
+            try:
+                flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
+                                       log_path=rd.file("flight.log"), start_mode=sc.start_mode)
+            except FlightProcessError:
+                candump.stop()
+                raise
+            link = SocketCanLink(req.channel, mode)
+            extra["transport"] = f"SocketCAN {req.channel}"
+        else:
+            mode = "hil-vm"
+            print(f"ground-sim: no native {req.channel} on this host ({why}); the flight runs in the micro-VM",
+                  file=sys.stderr)
+            t_boot = time.monotonic()
+            flight = VmFlight(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
+                              log_path=rd.file("flight.log"), can_log=rd.file("can.log"), start_mode=sc.start_mode)
+            extra["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
+            try:
+                link = SocketCanLink(req.channel, mode, socketcand=flight.endpoint)
+            except BaseException:
+                flight.kill()
+                raise
+            extra["transport"] = (f"SocketCAN {req.channel} in the micro-VM; python-can socketcand on "
+                                  f"{flight.endpoint[0]}:{flight.endpoint[1]} to the guest's CAN bridge")
+    try:
+        runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
+                        progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
+        if isinstance(flight, VmFlight):
+            ready = flight.wait_ready()
+            if req.realtime:
+                _align_to_flight_clock(ready, sc.control_period_s)
+        loop0 = time.monotonic()
+        result = runner.run()
+        extra["loop_wall_s"] = round(time.monotonic() - loop0, 3)
+        if isinstance(flight, VmFlight):
+            link.close()  # the bridge stops the flight when the host's bus closes
+        flight_summary: dict[str, Any] = {}
+        if flight is not None:
+            died = not flight.alive()
+            flight_summary = flight.stop()
+            if died and not isinstance(flight, VmFlight) and result.outcome in ("completed",):
+                result.outcome, result.reason = "failed", f"flight process died (status {flight_summary.get('exit_status')})"
+            if isinstance(flight, VmFlight) and flight_summary.get("exit_status") != 0 and \
+                    result.outcome in ("completed",):
+                result.outcome, result.reason = "failed", f"flight side failed (status {flight_summary.get('exit_status')})"
+    except BaseException:
+        if isinstance(flight, VmFlight):  # any failure here ends the VM
+            link.close()
+            flight.kill()
+        raise
     if candump is not None:
         candump.stop()
     link.close()
@@ -147,6 +171,21 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         render_report(final)
     outcome = _read_outcome(final)
     return (0 if outcome in ("berthed", "completed") else 1), final
+
+
+def _align_to_flight_clock(ready_at: float, period_s: float) -> None:
+    """Real time over the VM: start the ground's periods half a period off the flight's timer.
+
+    gnc_flight arms its timer (first expiry one period later) just before it prints "ready", and the
+    flight starts only once the host's bus is open, so the ground can place its sends in the middle of
+    the flight's periods: each flight cycle then sees exactly one tick, with half a period of margin
+    for the latency of either side.
+    """
+    start = ready_at + 0.5 * period_s
+    now = time.monotonic()
+    while start < now + 0.002:
+        start += period_s
+    time.sleep(start - now)
 
 
 def render_report(run_dir: Path) -> None:

@@ -24,14 +24,13 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
                         "where the ground re-allocates the flight's commanded wrench every cycle with the "
                         "[B21] eq 33 LP (HiGHS), same PWM quantisation and minimum on-time (SIL only)")
     p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
     # Imported here: the simulator stack is heavy, and `ground-sim --help` should not pay for it.
     from ground_sim.flight_process import FlightProcessError
-    from ground_sim.session import RunRequest, execute, native_vcan, run_in_vm
+    from ground_sim.session import RunRequest, execute
 
     try:
         sc = scn.load(args.scenario)
@@ -46,13 +45,8 @@ def main(args: argparse.Namespace) -> int:
     if args.alloc != "flight" and args.mode != "sil":
         print("ground-sim run: --alloc optimal is a SIL experiment (needs --mode sil)", file=sys.stderr)
         return 2
-    if args.mode == "hil" and not args.inside_vm:
-        ok, why = native_vcan(args.channel)
-        if not ok:
-            print(f"ground-sim run: native {args.channel} unavailable ({why})", file=sys.stderr)
-            return run_in_vm(sys.argv[1:], args.out)  # the same command line, inside the VM
     req = RunRequest(scenario=sc, mode=args.mode, out=args.out, realtime=args.realtime, channel=args.channel,
-                     inside_vm=args.inside_vm, progress=not args.no_progress, report=not args.inside_vm,
+                     progress=not args.no_progress,
                      status_timeout_s=args.status_timeout, alloc=args.alloc)
     try:
         status, _ = execute(req)

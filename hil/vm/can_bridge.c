@@ -1,6 +1,6 @@
 // can_bridge: the guest end of the HIL bus when the simulator runs on the host.
 //
-//   can_bridge --iface vcan0 --port vm.can [--log-port vm.canlog] -- PROGRAM ARGS...
+//   can_bridge --iface vcan0 --port vm.can [--log-port vm.canlog] [--batch-end ID] -- PROGRAM ARGS...
 //
 // Runs inside the micro-VM (statically linked: no ld.so work under TCG emulation). It carries CAN
 // frames between a SocketCAN interface and a virtio-serial port whose host end is a TCP socket, in
@@ -14,6 +14,16 @@
 // host end is open), greet, accept `open` and `rawmode`, then start PROGRAM (the flight process;
 // it inherits stdout and stderr) and bridge. Every wake-up drains the CAN socket completely and
 // sends what it read to the host in one write, so a flight cycle's frames cross as one batch.
+// With --batch-end ID (hex; the ground's tick, which ends each of its batches), the host's frames
+// are held until a frame with that ID arrives, or the host has sent nothing for HOLD_MS, and then
+// go onto the bus together (one sendmmsg).
+//
+// Why batches: under TCG a switch between two guest processes costs about a millisecond (the
+// emulated TLB and jump caches are flushed with every address-space change), far more than the
+// frames themselves. The bridge and PROGRAM both run SCHED_BATCH (PROGRAM inherits it), so neither
+// preempts the other on a wake-up: per lockstep cycle the vCPU switches bridge -> flight once
+// (after the ground's batch) and flight -> bridge once (after the flight's), instead of once or
+// twice per frame.
 // When the host closes the connection the bridge sends SIGTERM to PROGRAM, keeps logging the bus
 // until PROGRAM has exited (SIGKILL after 10 s) and exits with PROGRAM's status (128+N: signal N).
 // If PROGRAM exits first, the bridge stops at once with its status.
@@ -32,6 +42,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -39,6 +50,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/syscall.h>
 #include <sys/time.h>
@@ -54,12 +66,15 @@
 #define TX_BATCH 256                 // frames per sendmmsg call
 #define MAX_CMD 256                  // longest socketcand command accepted
 #define STOP_GRACE_MS 10000          // SIGTERM -> SIGKILL
+#define YIELD_ROUNDS 32              // bound on the yields that gather one batch for the host
+#define HOLD_MS 5                    // host frames wait at most this long for the batch end
 
 typedef struct {
     const char *iface;
     const char *port;
     const char *log_port;
-    char **argv;  // PROGRAM ARGS..., NULL-terminated
+    long batch_end;  // CAN ID that ends a batch of host frames; -1: none
+    char **argv;     // PROGRAM ARGS..., NULL-terminated
 } options_t;
 
 typedef struct {
@@ -83,6 +98,8 @@ static char cmd_buf[CMD_BUF];
 static size_t cmd_len;
 static struct can_frame tx_frames[TX_BATCH];
 static size_t tx_count;
+static long batch_end = -1;
+static long long hold_since_ms;  // when the oldest held host frame came in
 
 static void say(const char *fmt, ...)
 {
@@ -97,13 +114,14 @@ static void say(const char *fmt, ...)
 static int usage(void)
 {
     (void)fprintf(stderr, "usage: can_bridge --iface NAME --port VIRTIO_PORT_NAME [--log-port VIRTIO_PORT_NAME]"
-                          " -- PROGRAM ARGS...\n");
+                          " [--batch-end HEX_ID] -- PROGRAM ARGS...\n");
     return 3;
 }
 
 static int parse(int argc, char **argv, options_t *o)
 {
     memset(o, 0, sizeof *o);
+    o->batch_end = -1;
     int i = 1;
     for (; i < argc; i++) {
         const char *a = argv[i];
@@ -120,6 +138,14 @@ static int parse(int argc, char **argv, options_t *o)
             o->port = argv[++i];
         } else if (strcmp(a, "--log-port") == 0) {
             o->log_port = argv[++i];
+        } else if (strcmp(a, "--batch-end") == 0) {
+            char *end = NULL;
+            const char *v = argv[++i];
+            o->batch_end = strtol(v, &end, 16);
+            if ((end == v) || (*end != '\0') || (o->batch_end < 0) || (o->batch_end > (long)CAN_EFF_MASK)) {
+                say("--batch-end wants a hex CAN ID, got %s", v);
+                return -1;
+            }
         } else {
             say("unknown option %s", a);
             return -1;
@@ -132,13 +158,25 @@ static int parse(int argc, char **argv, options_t *o)
     return 0;
 }
 
-// write() all of buf (blocking); 0 or -1 with errno.
+// write() all of buf; 0 or -1 with errno (EPIPE: the host end closed).
+// The ports are non-blocking once the host is connected: a blocking write to a virtio-serial port
+// makes the guest kernel spin until QEMU has taken the buffer, and under TCG on a loaded host that
+// spin takes the vCPU for milliseconds. Waiting in poll() instead lets the guest run meanwhile.
 static int write_all(int fd, const char *buf, size_t len)
 {
     while (len > 0U) {
         const ssize_t n = write(fd, buf, len);
         if (n < 0) {
             if (errno == EINTR) {
+                continue;
+            }
+            if (errno == EAGAIN) {
+                struct pollfd p = {fd, POLLOUT, 0};
+                if ((poll(&p, 1U, 1000) > 0) && ((p.revents & (POLLHUP | POLLERR)) != 0) &&
+                    ((p.revents & POLLOUT) == 0)) {
+                    errno = EPIPE;
+                    return -1;
+                }
                 continue;
             }
             return -1;
@@ -247,6 +285,13 @@ static int flush_host(void)
     return r;
 }
 
+static long long now_ms(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (long long)ts.tv_sec * 1000LL + ts.tv_nsec / 1000000L;
+}
+
 static const char HEX[] = "0123456789ABCDEF";
 
 // "ID" as socketcand and candump write it: 3 hex digits (standard) or 8 (extended).
@@ -333,9 +378,9 @@ static int host_frame(const struct can_frame *f, const struct timeval *tv)
     return 0;
 }
 
-// Drains the CAN socket: every frame is logged; the ones others sent also go to the host (if
-// `forward`). Returns 0, or -1 on an I/O error.
-static int drain_can(int forward)
+// Reads the CAN socket empty: every frame is logged; the ones others sent are queued for the host
+// (if `forward`). Returns 0, or -1 on an I/O error.
+static int read_can(int forward)
 {
     static struct mmsghdr msgs[RX_BATCH];
     static struct iovec iov[RX_BATCH];
@@ -385,6 +430,25 @@ static int drain_can(int forward)
         if (n < RX_BATCH) {
             break;
         }
+    }
+    return 0;
+}
+
+// Drains the CAN socket and sends the host what others put on the bus, as one write. While frames
+// keep coming, the bridge yields first: on one vCPU the bridge's wake-up preempts the flight after
+// its first frame of a cycle, and the yield lets it send the rest of the cycle's frames, so that the
+// host gets them together (one virtio-serial transfer and one TCP segment instead of one per frame).
+static int drain_can(int forward)
+{
+    for (int round = 0; round < YIELD_ROUNDS; round++) {
+        const unsigned long before = counts.to_host;
+        if (read_can(forward) != 0) {
+            return -1;
+        }
+        if (!forward || (counts.to_host == before)) {
+            break;
+        }
+        (void)sched_yield();
     }
     if (forward && (flush_host() != 0)) {
         if (errno == EPIPE || errno == ENODEV) {
@@ -510,6 +574,9 @@ static int parse_send(const char **tb, const char **te, size_t n)
     if ((id < 0) || (len < 0) || (n != (size_t)(3 + len))) {
         return 0;
     }
+    if (tx_count == 0U) {
+        hold_since_ms = now_ms();
+    }
     struct can_frame *f = &tx_frames[tx_count];
     memset(f, 0, sizeof *f);
     f->can_id = (canid_t)id | (ext ? CAN_EFF_FLAG : 0U);
@@ -552,7 +619,9 @@ static int handle_commands(int *raw)
         int ok = 0;
         if (*raw) {
             ok = (n <= 12U) && parse_send(tb, te, n);
-            if (ok && (tx_count == TX_BATCH) && (flush_tx() != 0)) {
+            const int ends = ok && (batch_end >= 0) &&
+                             ((tx_frames[tx_count - 1U].can_id & CAN_EFF_MASK) == (canid_t)batch_end);
+            if ((ends || (tx_count == TX_BATCH)) && (flush_tx() != 0)) {
                 return -1;
             }
         } else if ((n == 2U) && tok_is(tb[0], te[0], "open")) {
@@ -578,7 +647,7 @@ static int handle_commands(int *raw)
     }
     memmove(cmd_buf, &cmd_buf[start], cmd_len - start);
     cmd_len -= start;
-    return flush_tx();
+    return (batch_end < 0) ? flush_tx() : 0;  // with a batch end, the rest waits for it (or HOLD_MS)
 }
 
 // Reads what the host sent; returns 1 while connected, 0 once the host has closed, -1 on error.
@@ -624,11 +693,9 @@ static int exit_code(int status)
     return WIFSIGNALED(status) ? (128 + WTERMSIG(status)) : 5;
 }
 
-static long long now_ms(void)
+static double cpu_s(const struct rusage *ru)
 {
-    struct timespec ts;
-    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (long long)ts.tv_sec * 1000LL + ts.tv_nsec / 1000000L;
+    return (double)(ru->ru_utime.tv_sec + ru->ru_stime.tv_sec) + 1e-6 * (double)(ru->ru_utime.tv_usec + ru->ru_stime.tv_usec);
 }
 
 // After the host closed: stop PROGRAM, log the bus until it has gone. Returns its status.
@@ -684,14 +751,29 @@ int main(int argc, char **argv)
             return 4;
         }
     }
+    batch_end = o.batch_end;
+    // Inherited by PROGRAM through fork and exec (see the top of this file).
+    const struct sched_param sp = {0};
+    if (sched_setscheduler(0, SCHED_BATCH, &sp) != 0) {
+        say("SCHED_BATCH refused (%s): more context switches per cycle", strerror(errno));
+    }
     say("waiting for the host on port %s (bus %s)", o.port, o.iface);
     // Blocks until the host end of the port is connected.
     if (reply("< hi >") != 0) {
         say("greeting the host: %s", strerror(errno));
         return 4;
     }
+    // From here on non-blocking (see write_all); reads then return -EAGAIN while the host is
+    // connected and idle, 0 once it has closed.
+    if ((fcntl(port_fd, F_SETFL, fcntl(port_fd, F_GETFL) | O_NONBLOCK) != 0) ||
+        ((log_fd >= 0) && (fcntl(log_fd, F_SETFL, fcntl(log_fd, F_GETFL) | O_NONBLOCK) != 0))) {
+        say("fcntl O_NONBLOCK: %s", strerror(errno));
+        return 4;
+    }
     int raw = 0;
     while (!raw) {
+        struct pollfd hp = {port_fd, POLLIN, 0};
+        (void)poll(&hp, 1U, 1000);
         const int r = read_host(&raw);
         if (r <= 0) {
             say("the host %s before raw mode", (r == 0) ? "closed the connection" : "failed");
@@ -713,7 +795,12 @@ int main(int argc, char **argv)
     int host_open = 1;
     while (host_open) {
         struct pollfd p[3] = {{can_fd, POLLIN, 0}, {port_fd, POLLIN, 0}, {pidfd, POLLIN, 0}};
-        const int r = poll(p, (pidfd >= 0) ? 3U : 2U, (pidfd >= 0) ? 1000 : 50);
+        long long wait_ms = (pidfd >= 0) ? 1000 : 50;
+        if (tx_count > 0U) {
+            const long long left = hold_since_ms + HOLD_MS - now_ms();
+            wait_ms = (left < 0) ? 0 : left;
+        }
+        const int r = poll(p, (pidfd >= 0) ? 3U : 2U, (int)wait_ms);
         if ((r < 0) && (errno != EINTR)) {
             say("poll: %s", strerror(errno));
             break;
@@ -730,10 +817,15 @@ int main(int argc, char **argv)
             }
             host_open = (h == 1);
         }
-        if (r == 0 && flush_log() != 0) {  // idle: bring the log up to date
+        if ((tx_count > 0U) && (now_ms() >= (hold_since_ms + HOLD_MS)) && (flush_tx() != 0)) {
+            break;  // held frames whose batch end has not come: out after HOLD_MS
+        }
+        if ((r == 0) && (flush_log() != 0)) {  // idle: bring the log up to date
             break;
         }
-        const pid_t w = waitpid(pid, &status, WNOHANG);
+        // The program's end: its pidfd turns readable (or, without pidfd, a poll every 50 ms).
+        const int check = (pidfd < 0) || ((p[2].revents & POLLIN) != 0);
+        const pid_t w = check ? waitpid(pid, &status, WNOHANG) : 0;
         if (w == pid) {
             (void)drain_can(1);
             say("%s exited (status %d) while the host was connected", o.argv[0], exit_code(status));
@@ -749,7 +841,13 @@ int main(int argc, char **argv)
         say("bus log write: %s", strerror(errno));
         rc = (rc == 0) ? 5 : rc;
     }
-    say("host->bus %lu frames, bus->host %lu, logged %lu, bad commands %lu, send retries %lu; exit %d",
-        counts.to_bus, counts.to_host, counts.logged, counts.bad_cmds, counts.tx_retries, rc);
+    struct rusage self_ru;
+    struct rusage child_ru;
+    (void)getrusage(RUSAGE_SELF, &self_ru);
+    (void)getrusage(RUSAGE_CHILDREN, &child_ru);
+    say("host->bus %lu frames, bus->host %lu, logged %lu, bad commands %lu, send retries %lu; "
+        "cpu: bridge %.3f s, program %.3f s; exit %d",
+        counts.to_bus, counts.to_host, counts.logged, counts.bad_cmds, counts.tx_retries, cpu_s(&self_ru),
+        cpu_s(&child_ru), rc);
     return rc;
 }

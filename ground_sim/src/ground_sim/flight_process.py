@@ -136,6 +136,8 @@ class VmFlight(FlightProcess):
     The bridge's host end is a loopback TCP socket that this process binds and QEMU serves
     (``run.sh --port-tcp``): ``endpoint`` is its (host, port), for python-can's ``socketcand``
     interface. The bus log goes from the bridge to ``can_log`` on a second port (``--port-file``).
+    ``batch_end_id``: the CAN ID that ends each batch the host sends (the ground's tick); the bridge
+    puts a batch on the bus at once when it is complete (see hil/vm/can_bridge.c for why).
     Start-up in two steps: the constructor returns once the VM is up and the bridge waits for the
     host; connect the bus, then ``wait_ready()`` (the bridge starts the flight once the host is in
     raw mode). Closing the host's bus stops the flight (the bridge sends it SIGTERM) and the VM
@@ -145,12 +147,14 @@ class VmFlight(FlightProcess):
     BRIDGE_MARK = "can_bridge: waiting for the host"
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, log_path: Path,
-                 can_log: Path, start_mode: str = "init", boot_timeout_s: float = 300.0) -> None:
+                 can_log: Path, start_mode: str = "init", batch_end_id: int | None = None,
+                 boot_timeout_s: float = 300.0) -> None:
         from ground_sim.icd import repo_root
 
         repo = repo_root()
         bridge = Path(os.environ.get("VM_BUILD_DIR", repo / "build" / "vm")) / "can_bridge"
         self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode)
+        batch = ["--batch-end", f"{batch_end_id:X}"] if batch_end_id is not None else []
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         try:
             listener.bind(("127.0.0.1", 0))  # loopback only, a free port chosen by the kernel
@@ -159,7 +163,7 @@ class VmFlight(FlightProcess):
             fd = listener.fileno()
             cmd = [str(repo / "hil" / "vm" / "run.sh"), "--port-tcp", f"vm.can={fd}",
                    "--port-file", f"vm.canlog={can_log}", "--",
-                   str(bridge), "--iface", channel, "--port", "vm.can", "--log-port", "vm.canlog", "--", *self.args]
+                   str(bridge), "--iface", channel, "--port", "vm.can", "--log-port", "vm.canlog", *batch, "--", *self.args]
             env = dict(os.environ)
             env.setdefault("VM_SMP", "1")      # the flight and the bridge: one vCPU is faster under TCG
             env.setdefault("VM_MEM", "512")

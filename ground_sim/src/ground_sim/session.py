@@ -20,7 +20,7 @@ from typing import Any
 
 from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
 from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError, VmFlight
-from ground_sim.icd import repo_root
+from ground_sim.icd import Icd, repo_root
 from ground_sim.link import Link, SilLink, SocketCanLink
 from ground_sim.rundir import RunDir
 from ground_sim.runner import Runner, gnc_stats, write_summary
@@ -99,7 +99,8 @@ def execute(req: RunRequest) -> tuple[int, Path]:
                   file=sys.stderr)
             t_boot = time.monotonic()
             flight = VmFlight(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                              log_path=rd.file("flight.log"), can_log=rd.file("can.log"), start_mode=sc.start_mode)
+                              log_path=rd.file("flight.log"), can_log=rd.file("can.log"), start_mode=sc.start_mode,
+                              batch_end_id=Icd().frame_id("GND_TICK"))
             extra["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
             try:
                 link = SocketCanLink(req.channel, mode, socketcand=flight.endpoint)

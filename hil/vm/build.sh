@@ -5,7 +5,7 @@
 #   initramfs.cpio busybox + the CAN/virtio/9p/ext4 modules + hil/vm/guest-init.sh as /init
 #   stdlib.img     read-only ext4 image of /usr/lib/python3.11
 #   venv.img       read-only ext4 image of the project's .venv
-#   can_bridge     the guest's CAN <-> virtio-serial bridge (hil/vm/can_bridge.c),
+#   socketcand_bridge  the guest's CAN <-> virtio-serial bridge (hil/vm/socketcand_bridge.c),
 #                  statically linked: no dynamic loading under TCG emulation
 # Each part carries a stamp (a hash of everything it is made from) and is rebuilt
 # only when that changes. The kernel is fetched once; VM_REFRESH_KERNEL=1 fetches
@@ -191,14 +191,14 @@ fi
 # The project's flight warning set; static, so each start under TCG skips ld.so.
 bridge_cflags="-std=c99 -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wstrict-prototypes -Wmissing-prototypes -O2 -static"
 bkey=$( {
-  cat "$here/build.sh" "$here/can_bridge.c"
+  cat "$here/build.sh" "$here/socketcand_bridge.c"
   gcc --version | sed -n 1p
   dpkg-query -W -f='${Version}\n' libc6-dev 2>/dev/null || true
 } | hash_of)
-if [ "$(cat "$out/can_bridge.stamp" 2>/dev/null)" != "$bkey" ] || [ ! -x "$out/can_bridge" ]; then
-  log "building can_bridge"
+if [ "$(cat "$out/socketcand_bridge.stamp" 2>/dev/null)" != "$bkey" ] || [ ! -x "$out/socketcand_bridge" ]; then
+  log "building socketcand_bridge"
   # shellcheck disable=SC2086
-  gcc $bridge_cflags -o "$out/can_bridge.new" "$here/can_bridge.c" || die "compiling hil/vm/can_bridge.c failed"
-  mv "$out/can_bridge.new" "$out/can_bridge"
-  echo "$bkey" >"$out/can_bridge.stamp"
+  gcc $bridge_cflags -o "$out/socketcand_bridge.new" "$here/socketcand_bridge.c" || die "compiling hil/vm/socketcand_bridge.c failed"
+  mv "$out/socketcand_bridge.new" "$out/socketcand_bridge"
+  echo "$bkey" >"$out/socketcand_bridge.stamp"
 fi

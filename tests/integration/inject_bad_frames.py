@@ -1,6 +1,8 @@
-"""Run inside a host with vcan0 (the micro-VM): feed gnc_flight good and bad frames over SocketCAN.
+"""Feed gnc_flight good and bad frames over SocketCAN, on whichever HIL transport this host has.
 
-Writes a JSON report (argv[1]) that tests/integration/test_hil.py checks:
+Runs on the host: the flight side is started as for a HIL run (``ground_sim.session.HilSide``:
+this host's vcan0, or the micro-VM's behind the guest's CAN bridge), so the bad frames cross the
+same bridge as the simulator's. Writes a JSON report (argv[1]) that tests/integration/test_hil.py checks:
 the statuses the flight process answered, the flight's own reject counters
 (from its exit summary) and the ground's. Bad frames are built from copies
 of frames already sent, so each one costs exactly one reject of its kind and
@@ -14,10 +16,8 @@ import sys
 import time
 from pathlib import Path
 
-import can
-
-from ground_sim.flight_process import FlightProcess
 from ground_sim.icd import Icd, repo_root
+from ground_sim.session import HilSide
 
 SENSOR_VALUES = {
     "SNS_POS_XY": {"pos_x": -100.0, "pos_y": 0.0},
@@ -32,15 +32,23 @@ SENSOR_VALUES = {
 
 def main(out: Path) -> int:
     binary = repo_root() / "build" / "host" / "bin" / "gnc_flight"
-    log = out.with_suffix(".flight.log")
-    flight = FlightProcess(binary, "vcan0", realtime=False, period_s=0.5, log_path=log, start_mode="init")
-    bus = can.Bus(interface="socketcan", channel="vcan0",
-                  can_filters=[{"can_id": 0x200, "can_mask": 0x700, "extended": False}])
+    hil = HilSide(binary, "vcan0", realtime=False, period_s=0.5, start_mode="init",
+                  log_path=out.with_suffix(".flight.log"), can_log=out.with_suffix(".can.log"))
+    try:
+        hil.open()
+        return run(hil, out)
+    except BaseException:
+        hil.kill()
+        raise
+
+
+def run(hil: HilSide, out: Path) -> int:
+    link = hil.link  # python-can, flight frames only (0x200..0x2FF)
     tx, rx = Icd(), Icd()
     statuses: list[int] = []
 
     def send(fid: int, data: bytes) -> None:
-        bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
+        link.send([(fid, data)])
 
     def cycle(k: int, skip: str | None = None) -> tuple[int, bytes]:
         for name, vals in SENSOR_VALUES.items():
@@ -50,11 +58,11 @@ def main(out: Path) -> int:
         send(*tick)
         end = time.monotonic() + 10.0
         while time.monotonic() < end:
-            msg = bus.recv(timeout=0.5)
-            if msg is None:
+            frame = link.recv(0.5)
+            if frame is None:
                 continue
-            sig = rx.check(int(msg.arbitration_id), bytes(msg.data))
-            if sig is not None and msg.arbitration_id == 0x200:
+            sig = rx.check(*frame)
+            if sig is not None and frame[0] == 0x200:
                 statuses.append(int(sig["cycle"]))
                 if int(sig["cycle"]) == k:
                     break
@@ -74,13 +82,12 @@ def main(out: Path) -> int:
     cycle(2, skip="SNS_POS_XY")             # one sensor frame missing: stale at cycle 2
     cycle(3)
     time.sleep(0.3)
-    while (msg := bus.recv(timeout=0.2)) is not None:   # anything late (must be nothing)
-        sig = rx.check(int(msg.arbitration_id), bytes(msg.data))
-        if sig is not None and msg.arbitration_id == 0x200:
+    while (frame := link.recv(0.2)) is not None:   # anything late (must be nothing)
+        sig = rx.check(*frame)
+        if sig is not None and frame[0] == 0x200:
             statuses.append(int(sig["cycle"]))
-    summary = flight.stop()
-    bus.shutdown()
-    report = {"statuses": statuses, "flight": summary, "ground_rejects": rx.rejects.as_dict()}
+    summary = hil.stop()
+    report = {"statuses": statuses, "flight": summary, "ground_rejects": rx.rejects.as_dict(), "mode": hil.mode}
     out.write_text(json.dumps(report, indent=2))
     print(json.dumps(report))
     return 0

@@ -1,7 +1,7 @@
 """The flight process (``gnc_flight``) and ``candump -L`` as child processes of a HIL run.
 
 ``FlightProcess`` runs ``gnc_flight`` on this host's own SocketCAN interface. ``VmFlight`` runs
-it inside the QEMU micro-VM (hil/vm/run.sh) behind the guest's CAN bridge (hil/vm/can_bridge.c),
+it inside the QEMU micro-VM (hil/vm/run.sh) behind the guest's CAN bridge (hil/vm/socketcand_bridge.c),
 for hosts whose kernel has no CAN: the simulator stays here, native, and reaches the guest's
 vcan0 through python-can's ``socketcand`` interface on a loopback TCP socket that QEMU serves.
 """
@@ -77,9 +77,13 @@ class FlightProcess:
         self._flush_err()
         rc = self.proc.poll()
         self.kill()
-        tail = self.log_path.read_text(encoding="utf-8", errors="replace")[-800:]
-        raise FlightProcessError(f"flight process {'exited with ' + str(rc) if rc is not None else 'not ready'}"
-                                 f" ({' '.join(self.args)}): {tail.strip()}")
+        # One line: the last thing the flight side said (its full output is in the log).
+        lines = [ln for ln in self.log_path.read_text(encoding="utf-8", errors="replace").splitlines()
+                 if ln.strip() and not ln.startswith(("exit status", "vm-build:"))]
+        said = next((ln for ln in reversed(lines) if ln.startswith(("gnc_flight:", "socketcand_bridge:", "vm: error"))),
+                    lines[-1] if lines else "no output")
+        raise FlightProcessError(f"flight side {'exited with ' + str(rc) if rc is not None else 'not ready'}"
+                                 f" before '{mark}': {said.strip()} (log: {self.log_path})")
 
     def _flush_err(self) -> None:
         while True:
@@ -137,14 +141,14 @@ class VmFlight(FlightProcess):
     (``run.sh --port-tcp``): ``endpoint`` is its (host, port), for python-can's ``socketcand``
     interface. The bus log goes from the bridge to ``can_log`` on a second port (``--port-file``).
     ``batch_end_id``: the CAN ID that ends each batch the host sends (the ground's tick); the bridge
-    puts a batch on the bus at once when it is complete (see hil/vm/can_bridge.c for why).
+    puts a batch on the bus at once when it is complete (see hil/vm/socketcand_bridge.c for why).
     Start-up in two steps: the constructor returns once the VM is up and the bridge waits for the
     host; connect the bus, then ``wait_ready()`` (the bridge starts the flight once the host is in
     raw mode). Closing the host's bus stops the flight (the bridge sends it SIGTERM) and the VM
     powers off; ``stop()`` then collects the flight's summary. ``kill()`` stops the VM outright.
     """
 
-    BRIDGE_MARK = "can_bridge: waiting for the host"
+    BRIDGE_MARK = "socketcand_bridge: waiting for the host"
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, log_path: Path,
                  can_log: Path, start_mode: str = "init", batch_end_id: int | None = None,
@@ -152,7 +156,7 @@ class VmFlight(FlightProcess):
         from ground_sim.icd import repo_root
 
         repo = repo_root()
-        bridge = Path(os.environ.get("VM_BUILD_DIR", repo / "build" / "vm")) / "can_bridge"
+        bridge = Path(os.environ.get("VM_BUILD_DIR", repo / "build" / "vm")) / "socketcand_bridge"
         self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode)
         batch = ["--batch-end", f"{batch_end_id:X}"] if batch_end_id is not None else []
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -163,7 +167,8 @@ class VmFlight(FlightProcess):
             fd = listener.fileno()
             cmd = [str(repo / "hil" / "vm" / "run.sh"), "--port-tcp", f"vm.can={fd}",
                    "--port-file", f"vm.canlog={can_log}", "--",
-                   str(bridge), "--iface", channel, "--port", "vm.can", "--log-port", "vm.canlog", *batch, "--", *self.args]
+                   str(bridge), "--iface", channel, "--port", "vm.can", "--log-port", "vm.canlog", *batch,
+                   "--", *self.args]
             env = dict(os.environ)
             env.setdefault("VM_SMP", "1")      # the flight and the bridge: one vCPU is faster under TCG
             env.setdefault("VM_MEM", "512")

@@ -44,31 +44,44 @@ class SocketCanLink:
     """python-can bus on a real (v)CAN interface.
 
     ``socketcand=None``: the interface is this host's (``socketcan``). ``socketcand=(host, port)``:
-    it is served by a socketcand-protocol server there (the micro-VM's CAN bridge, hil/vm/can_bridge.c);
+    it is served by a socketcand-protocol server there (the micro-VM's CAN bridge, hil/vm/socketcand_bridge.c);
     the flight filter is then applied by python-can on this side.
     """
 
-    def __init__(self, channel: str, mode: str, socketcand: tuple[str, int] | None = None) -> None:
+    def __init__(self, channel: str, mode: str, socketcand: tuple[str, int] | None = None,
+                 connect: bool = True) -> None:
         self.mode = mode
         self.channel = channel
+        self.socketcand = socketcand
         self.tx = 0
         self.rx = 0
         self._closed = False
-        if socketcand is None:
-            self.bus = can.Bus(interface="socketcan", channel=channel, can_filters=FLIGHT_FILTER,
+        self.bus: can.BusABC | None = None
+        if connect:
+            self.open()
+
+    def open(self) -> None:
+        """Open the bus (``connect=False`` defers it: the VM's flight starts once the bus is open)."""
+        if self.bus is not None:
+            return
+        if self.socketcand is None:
+            self.bus = can.Bus(interface="socketcan", channel=self.channel, can_filters=FLIGHT_FILTER,
                                receive_own_messages=False)
         else:
             # tcp_tune: TCP_NODELAY. Without it Nagle holds a cycle's later frames until the first is
             # acknowledged, and the receiver delays that ACK: tens of ms per lockstep cycle.
-            self.bus = can.Bus(interface="socketcand", channel=channel, host=socketcand[0], port=socketcand[1],
+            host, port = self.socketcand
+            self.bus = can.Bus(interface="socketcand", channel=self.channel, host=host, port=port,
                                tcp_tune=True, can_filters=FLIGHT_FILTER)
 
     def send(self, frames: Sequence[Frame]) -> None:
+        assert self.bus is not None, "SocketCanLink.open() first"
         for fid, data in frames:
             self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
             self.tx += 1
 
     def recv(self, timeout_s: float) -> Frame | None:
+        assert self.bus is not None, "SocketCanLink.open() first"
         msg = self.bus.recv(timeout=max(timeout_s, 0.0))
         if msg is None:
             return None
@@ -78,7 +91,8 @@ class SocketCanLink:
     def close(self) -> None:
         if not self._closed:  # idempotent: the VM transport closes the bus before stopping the flight
             self._closed = True
-            self.bus.shutdown()
+            if self.bus is not None:
+                self.bus.shutdown()
 
 
 class _GncFrame(ctypes.Structure):

@@ -3,7 +3,7 @@
 HIL transport: a native vcan0 when this host has one (``hil-vcan``: the flight process and
 ``candump -L`` run next to the simulator, on the same bus). Otherwise (``hil-vm``) the flight
 process and vcan0 are inside the QEMU micro-VM (``hil/vm/run.sh``) and the simulator stays here,
-native: the guest's CAN bridge (hil/vm/can_bridge.c) carries the frames over virtio-serial in the
+native: the guest's CAN bridge (hil/vm/socketcand_bridge.c) carries the frames over virtio-serial in the
 socketcand protocol, python-can's ``socketcand`` interface is the host end, and the bridge writes
 the bus log. The simulator is the same code on the same host in SIL and in both HIL transports,
 so a lockstep HIL run gives the SIL run's telemetry bit for bit.
@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
-from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError, VmFlight
+from ground_sim.flight_process import CanDump, FlightProcess, VmFlight
 from ground_sim.icd import Icd, repo_root
 from ground_sim.link import Link, SilLink, SocketCanLink
 from ground_sim.rundir import RunDir
@@ -53,12 +53,85 @@ def native_vcan(channel: str) -> tuple[bool, str]:
     return proc.returncode == 0, proc.stderr.strip()
 
 
+class HilSide:
+    """The flight side of a HIL run and the ground's link to it, on whichever transport this host has.
+
+    Native vcan (``hil-vcan``): ``gnc_flight`` and ``candump -L`` here, python-can ``socketcan``.
+    No CAN in this kernel (``hil-vm``): ``gnc_flight`` in the micro-VM behind the guest's CAN bridge
+    (``VmFlight``), python-can ``socketcand``; the bridge writes ``can_log``. Start-up returns with
+    the flight side up; ``open()`` then opens the link (in the VM the flight starts only now: build
+    the ground first, so that in real time the flight's timer does not run ahead of the ground) and
+    waits for the flight to be ready. ``stop()`` ends the flight side in order and returns the
+    flight's summary; ``kill()`` ends it at once (any error on the host).
+    """
+
+    def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str,
+                 log_path: Path, can_log: Path) -> None:
+        native, why = native_vcan(channel)
+        self.vm = not native
+        self.candump: CanDump | None = None
+        self.flight: FlightProcess
+        self.info: dict[str, Any] = {}
+        if native:
+            self.mode = "hil-vcan"
+            self.candump = CanDump(channel, can_log)
+            try:
+                self.flight = FlightProcess(binary, channel, realtime=realtime, period_s=period_s,
+                                            log_path=log_path, start_mode=start_mode)
+                self.link = SocketCanLink(channel, self.mode)
+            except BaseException:
+                self.kill()
+                raise
+            self.info["transport"] = f"SocketCAN {channel}"
+            return
+        self.mode = "hil-vm"
+        print(f"ground-sim: no native {channel} on this host ({why}); the flight runs in the micro-VM",
+              file=sys.stderr)
+        t_boot = time.monotonic()
+        vm = VmFlight(binary, channel, realtime=realtime, period_s=period_s, log_path=log_path, can_log=can_log,
+                      start_mode=start_mode, batch_end_id=Icd().frame_id("GND_TICK"))
+        self.flight = vm
+        self.info["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
+        self.link = SocketCanLink(channel, self.mode, socketcand=vm.endpoint, connect=False)
+        self.info["transport"] = (f"SocketCAN {channel} in the micro-VM; python-can socketcand on "
+                                  f"{vm.endpoint[0]}:{vm.endpoint[1]} to the guest's CAN bridge")
+
+    def open(self) -> float:
+        """Open the link; until the flight is ready. Returns when it said so (time.monotonic())."""
+        try:
+            self.link.open()
+            if isinstance(self.flight, VmFlight):
+                return self.flight.wait_ready()
+            return self.flight.ready_at
+        except BaseException:
+            self.kill()
+            raise
+
+    def stop(self) -> dict[str, Any]:
+        if self.vm:
+            self.link.close()  # the bridge stops the flight when the host's bus closes
+        summary = self.flight.stop()
+        if self.candump is not None:
+            self.candump.stop()
+        self.link.close()
+        return summary
+
+    def kill(self) -> None:
+        link = getattr(self, "link", None)
+        if link is not None:
+            link.close()
+        flight = getattr(self, "flight", None)
+        if flight is not None:
+            flight.kill()
+        if self.candump is not None:
+            self.candump.stop()
+
+
 def execute(req: RunRequest) -> tuple[int, Path]:
     """Run one scenario; returns (exit status, final run directory)."""
     sc = req.scenario
     rd = RunDir(req.out)
-    flight: FlightProcess | None = None
-    candump: CanDump | None = None
+    hil: HilSide | None = None
     link: Link
     extra: dict[str, Any] = {}
     wall0 = time.monotonic()
@@ -80,63 +153,33 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             from ground_sim.tables.thruster_lut import layout_from_vehicle
             allocator = LpAllocator(layout_from_vehicle(str(sc.vehicle_path())), sil.period_s, sil.min_on_s)
     else:
-        binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
-        native, why = native_vcan(req.channel)
-        if native:
-            mode = "hil-vcan"
-            candump = CanDump(req.channel, rd.file("can.log"))
-            try:
-                flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                                       log_path=rd.file("flight.log"), start_mode=sc.start_mode)
-            except FlightProcessError:
-                candump.stop()
-                raise
-            link = SocketCanLink(req.channel, mode)
-            extra["transport"] = f"SocketCAN {req.channel}"
-        else:
-            mode = "hil-vm"
-            print(f"ground-sim: no native {req.channel} on this host ({why}); the flight runs in the micro-VM",
-                  file=sys.stderr)
-            t_boot = time.monotonic()
-            flight = VmFlight(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                              log_path=rd.file("flight.log"), can_log=rd.file("can.log"), start_mode=sc.start_mode,
-                              batch_end_id=Icd().frame_id("GND_TICK"))
-            extra["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
-            try:
-                link = SocketCanLink(req.channel, mode, socketcand=flight.endpoint)
-            except BaseException:
-                flight.kill()
-                raise
-            extra["transport"] = (f"SocketCAN {req.channel} in the micro-VM; python-can socketcand on "
-                                  f"{flight.endpoint[0]}:{flight.endpoint[1]} to the guest's CAN bridge")
+        hil = HilSide(req.flight_bin or build_dir() / "bin" / "gnc_flight", req.channel, realtime=req.realtime,
+                      period_s=sc.control_period_s, start_mode=sc.start_mode, log_path=rd.file("flight.log"),
+                      can_log=rd.file("can.log"))
+        link, mode = hil.link, hil.mode
+        extra.update(hil.info)
+    flight_summary: dict[str, Any] = {}
     try:
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
                         progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
-        if isinstance(flight, VmFlight):
-            ready = flight.wait_ready()
-            if req.realtime:
+        if hil is not None:
+            ready = hil.open()
+            if req.realtime and hil.vm:
                 _align_to_flight_clock(ready, sc.control_period_s)
         loop0 = time.monotonic()
         result = runner.run()
         extra["loop_wall_s"] = round(time.monotonic() - loop0, 3)
-        if isinstance(flight, VmFlight):
-            link.close()  # the bridge stops the flight when the host's bus closes
-        flight_summary: dict[str, Any] = {}
-        if flight is not None:
-            died = not flight.alive()
-            flight_summary = flight.stop()
-            if died and not isinstance(flight, VmFlight) and result.outcome in ("completed",):
-                result.outcome, result.reason = "failed", f"flight process died (status {flight_summary.get('exit_status')})"
-            if isinstance(flight, VmFlight) and flight_summary.get("exit_status") != 0 and \
-                    result.outcome in ("completed",):
-                result.outcome, result.reason = "failed", f"flight side failed (status {flight_summary.get('exit_status')})"
+        if hil is not None:
+            died = not hil.flight.alive()
+            flight_summary = hil.stop()
+            status = flight_summary.get("exit_status")
+            if (died or status != 0) and result.outcome in ("completed",):
+                result.outcome, result.reason = "failed", f"flight process died (status {status})" if died else \
+                    f"flight side ended with status {status}"
     except BaseException:
-        if isinstance(flight, VmFlight):  # any failure here ends the VM
-            link.close()
-            flight.kill()
+        if hil is not None:  # any failure on this side ends the flight side (and the VM)
+            hil.kill()
         raise
-    if candump is not None:
-        candump.stop()
     link.close()
     tel_sha, _ = runner.close()
     rejects = dict(runner.icd.rejects.as_dict())

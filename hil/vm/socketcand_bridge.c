@@ -1,6 +1,6 @@
-// can_bridge: the guest end of the HIL bus when the simulator runs on the host.
+// socketcand_bridge: the guest end of the HIL bus when the simulator runs on the host.
 //
-//   can_bridge --iface vcan0 --port vm.can [--log-port vm.canlog] [--batch-end ID] -- PROGRAM ARGS...
+//   socketcand_bridge --iface vcan0 --port vm.can [--log-port vm.canlog] [--batch-end ID] -- PROGRAM ARGS...
 //
 // Runs inside the micro-VM (statically linked: no ld.so work under TCG emulation). It carries CAN
 // frames between a SocketCAN interface and a virtio-serial port whose host end is a TCP socket, in
@@ -108,12 +108,12 @@ static void say(const char *fmt, ...)
     va_start(ap, fmt);
     (void)vsnprintf(line, sizeof line, fmt, ap);
     va_end(ap);
-    (void)fprintf(stderr, "can_bridge: %s\n", line);
+    (void)fprintf(stderr, "socketcand_bridge: %s\n", line);
 }
 
 static int usage(void)
 {
-    (void)fprintf(stderr, "usage: can_bridge --iface NAME --port VIRTIO_PORT_NAME [--log-port VIRTIO_PORT_NAME]"
+    (void)fprintf(stderr, "usage: socketcand_bridge --iface NAME --port VIRTIO_PORT_NAME [--log-port VIRTIO_PORT_NAME]"
                           " [--batch-end HEX_ID] -- PROGRAM ARGS...\n");
     return 3;
 }
@@ -676,7 +676,7 @@ static pid_t start_program(char **argv)
     const pid_t pid = fork();
     if (pid == 0) {
         (void)execvp(argv[0], argv);
-        (void)fprintf(stderr, "can_bridge: cannot run %s: %s\n", argv[0], strerror(errno));
+        (void)fprintf(stderr, "socketcand_bridge: cannot run %s: %s\n", argv[0], strerror(errno));
         _exit(127);
     }
     if (pid < 0) {
@@ -695,7 +695,8 @@ static int exit_code(int status)
 
 static double cpu_s(const struct rusage *ru)
 {
-    return (double)(ru->ru_utime.tv_sec + ru->ru_stime.tv_sec) + 1e-6 * (double)(ru->ru_utime.tv_usec + ru->ru_stime.tv_usec);
+    return (double)(ru->ru_utime.tv_sec + ru->ru_stime.tv_sec) +
+           1e-6 * (double)(ru->ru_utime.tv_usec + ru->ru_stime.tv_usec);
 }
 
 // After the host closed: stop PROGRAM, log the bus until it has gone. Returns its status.

@@ -8,15 +8,16 @@
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "vehicle_params.h"
 
 #ifndef GNC_NODE_ARENA_BYTES
 #define GNC_NODE_ARENA_BYTES (128U * 1024U)  ///< Two live nodes (42.5 kB each, 54 kB peak at init) + fallback margin.
 #endif
 
 static const double PWM_PERIOD_S = 0.5;
-// The valves' minimum on-time (vehicle data: 10 ms). Shorter commands would be dropped by the
-// valve drive itself, so the allocation must never plan them (its carry defers them instead).
-static const double MIN_ON_TIME_S = 0.010;
+// The valves' minimum on-time (the vehicle file). Shorter commands would be dropped by the valve
+// drive itself, so the allocation must never plan them (its carry defers them instead).
+static const double MIN_ON_TIME_S = GNC_VEHICLE_THRUSTER_MIN_ON_S;
 static const uint32_t NODE_MAGIC = 0x4E4F4445U;  // "NODE"
 static const uint32_t SDRE_ITER_MAX = 15U;       // GNC_STATUS.sdre_iter is 4 bits (ICD: saturates)
 
@@ -160,6 +161,9 @@ static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, gnc_mission_output_t
     if (node->mission_ok) {
         gnc_mission_input_t in;
         mission_input(m, &in);
+        // The force the previous cycle's on-times really make (zero before the first cycle).
+        gnc_v3_copy(node->realised_force_n, in.applied_force_body_n);
+        in.applied_force_valid = node->counters.cycles != 0U;
         gnc_mission_update(&node->cfg.mission, &node->mission, &in, mo);
         node->counters.attitude_invalid += mo->thrust_inhibited ? 1U : 0U;
     } else {
@@ -220,12 +224,10 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     gnc_alloc_output_t alloc;
     (void)gnc_alloc_run_carry(node->table, &node->cfg.alloc, wrench, &node->carry, &alloc);
     memcpy(o->on_ticks, alloc.on_ticks, sizeof o->on_ticks);
-    // The navigation must propagate with what the thrusters will do, not with what was asked.
+    // The navigation must propagate with what the thrusters will do, not with what was asked: the
+    // next cycle's mission input.
     gnc_alloc_realised(gnc_alloc_flight_geometry(), alloc.on_ticks, node->cfg.alloc.pwm_period_s,
                        node->realised_force_n, node->realised_torque_nm);
-    if (node->mission_ok) {
-        gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
-    }
     o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;
@@ -239,26 +241,6 @@ const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node)
 {
     GNC_ASSERT(node != NULL);
     return &node->cfg.alloc;
-}
-
-bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS])
-{
-    GNC_ASSERT((node != NULL) && (on_ticks != NULL));
-    if (!node->mission_ok || (node->counters.cycles == 0U)) {
-        return false;
-    }
-    const double period = node->cfg.alloc.pwm_period_s;
-    const double max_ticks = floor((period / GNC_ALLOC_TICK_S) + 1e-9);
-    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
-        if ((double)on_ticks[j] > max_ticks) {
-            return false;
-        }
-    }
-    gnc_alloc_realised(gnc_alloc_flight_geometry(), on_ticks, period, node->realised_force_n,
-                       node->realised_torque_nm);
-    gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
-    node->counters.applied_overrides++;
-    return true;
 }
 
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)

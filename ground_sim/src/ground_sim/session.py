@@ -11,19 +11,23 @@ so a lockstep HIL run gives the SIL run's telemetry bit for bit.
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ground_sim.alloc_experiment import ALLOCATION_LABELS, LpAllocator
+from ground_sim.canlog import LoggedSilLink
+from ground_sim.faults import FaultInjector
 from ground_sim.flight_process import CanDump, FlightProcess, VmFlight
 from ground_sim.icd import Icd, repo_root
-from ground_sim.link import Link, SilLink, SocketCanLink
+from ground_sim.link import Link, SocketCanLink
+from ground_sim.provenance import record_inputs
 from ground_sim.rundir import RunDir
-from ground_sim.runner import Runner, gnc_stats, write_summary
+from ground_sim.runner import Actuation, Runner, gnc_stats, write_summary
 from ground_sim.scenario import Scenario
 
 
@@ -39,7 +43,8 @@ class RunRequest:
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
-    alloc: str = "flight"     # "flight": the flight's LUT on-times; "optimal": the ground LP experiment (SIL)
+    actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
+    force: bool = False       # replace `out` if it is a previous run directory of this tool
 
 
 def build_dir() -> Path:
@@ -69,6 +74,8 @@ class HilSide:
                  log_path: Path, can_log: Path) -> None:
         native, why = native_vcan(channel)
         self.vm = not native
+        self.binary, self.channel, self.realtime = binary, channel, realtime
+        self.period_s, self.start_mode = period_s, start_mode
         self.candump: CanDump | None = None
         self.flight: FlightProcess
         self.info: dict[str, Any] = {}
@@ -107,6 +114,15 @@ class HilSide:
             self.kill()
             raise
 
+    def restart(self, log_path: Path) -> None:
+        """The flight_restart fault: gnc_flight stopped and started again (native vcan only)."""
+        if self.vm:
+            raise RuntimeError("the flight_restart fault needs a native vcan host: in the micro-VM the bridge "
+                               "starts the flight once per run")
+        self.flight.stop()
+        self.flight = FlightProcess(self.binary, self.channel, realtime=self.realtime, period_s=self.period_s,
+                                    log_path=log_path, start_mode=self.start_mode)
+
     def stop(self) -> dict[str, Any]:
         if self.vm:
             self.link.close()  # the bridge stops the flight when the host's bus closes
@@ -130,38 +146,45 @@ class HilSide:
 def execute(req: RunRequest) -> tuple[int, Path]:
     """Run one scenario; returns (exit status, final run directory)."""
     sc = req.scenario
-    rd = RunDir(req.out)
+    if req.actuation is not None and (req.mode != "sil" or req.realtime):
+        raise ValueError("an actuation strategy runs in lockstep SIL only (mode sil, no realtime)")
+    rd = RunDir(req.out, force=req.force)
+    record_inputs(rd, sc, (req.sil_lib or build_dir() / "lib" / "libgnc_sil.so") if req.mode == "sil"
+                  else (req.flight_bin or build_dir() / "bin" / "gnc_flight"))
     hil: HilSide | None = None
     link: Link
     extra: dict[str, Any] = {}
     wall0 = time.monotonic()
-    if req.alloc not in ALLOCATION_LABELS:
-        raise ValueError(f"alloc must be one of {', '.join(ALLOCATION_LABELS)}, got {req.alloc!r}")
-    if req.alloc != "flight" and (req.mode != "sil" or req.realtime):
-        raise ValueError("--alloc optimal is a SIL experiment (lockstep, --mode sil)")
-    allocator: LpAllocator | None = None
-    extra["allocation"] = ALLOCATION_LABELS[req.alloc]
+    extra["allocation"] = req.actuation.label if req.actuation is not None else "flight LUT"
     extra["control_period_s"] = sc.control_period_s
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        sil = SilLink(lib, sc.start_mode, sc.control_period_s)
+        sil = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"))
         link = sil
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
         extra["flight_period_s"] = sil.period_s
-        if req.alloc == "optimal":
-            from ground_sim.tables.thruster_lut import layout_from_vehicle
-            allocator = LpAllocator(layout_from_vehicle(str(sc.vehicle_path())), sil.period_s, sil.min_on_s)
+        restart: Callable[[], None] = sil.restart
+        if req.actuation is not None:
+            req.actuation.start(rd, sil.period_s, sil.min_on_s)
     else:
         hil = HilSide(req.flight_bin or build_dir() / "bin" / "gnc_flight", req.channel, realtime=req.realtime,
                       period_s=sc.control_period_s, start_mode=sc.start_mode, log_path=rd.file("flight.log"),
                       can_log=rd.file("can.log"))
         link, mode = hil.link, hil.mode
         extra.update(hil.info)
+        hil_side = hil
+
+        def restart_hil() -> None:  # flight_restart fault: gnc_flight stopped and started again
+            hil_side.restart(rd.file("flight-restarted.log"))
+        restart = restart_hil
     flight_summary: dict[str, Any] = {}
     try:
+        faults = sc.spec.faults if sc.spec is not None else []
+        if faults:  # on the ground's side of the link: the same in SIL and HIL
+            link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                        progress=req.progress, measure_sil_time=(req.mode == "sil"), allocator=allocator)
+                        progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
         if hil is not None:
             ready = hil.open()
             if req.realtime and hil.vm:
@@ -187,13 +210,15 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     if flight_summary.get("rejects"):
         frames["flight_rejected"] = flight_summary["rejects"]
     elif result.flight_rejects:
-        frames["flight_rejected"] = {k.removeprefix("rej_"): int(v) for k, v in result.flight_rejects.items()}
+        frames["flight_rejected"] = {k.removeprefix("rej_"): v for k, v in runner.flight_reject_totals.totals().items()}
+        if runner.flight_reject_totals.saturated():
+            frames["flight_rejected_at_least"] = [k.removeprefix("rej_") for k in runner.flight_reject_totals.saturated()]
     if flight_summary:
         extra["flight_process"] = flight_summary
         if "period_s" in flight_summary:
             extra["flight_period_s"] = flight_summary["period_s"]
-    if allocator is not None:
-        extra["allocation_experiment"] = allocator.summary(runner.world.vehicle.mass_kg)
+    if req.actuation is not None:
+        extra["allocation_experiment"] = req.actuation.finish(runner.world.vehicle.mass_kg)
     cycle_us = result.cycle_us
     if flight_summary.get("cycle_us"):
         extra["gnc_cycle_time_source"] = "flight process: CLOCK_MONOTONIC around each GNC cycle"
@@ -207,7 +232,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     result.deadline_misses = int(flight_summary.get("deadline_misses", result.deadline_misses))
     extra["ground_commands_sent"] = runner.world.commands_sent
     extra["status_timeouts"] = result.timeouts
+    extra["success"] = dataclasses.asdict(sc.success)
     extra["late_status"] = result.late_status
+    extra["faults"] = link.summary(runner.world.truth.impulse_ns) if isinstance(link, FaultInjector) else []
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)
     print(f"run directory: {final}")

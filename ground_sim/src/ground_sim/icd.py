@@ -28,7 +28,7 @@ from typing import Any
 import cantools
 import cantools.database
 
-from ground_sim.codec import Codec, crc8
+from ground_sim.codec import Codec, crc8  # noqa: F401  (re-exported)
 
 #: Frame-ID blocks of the two directions (ICD).
 GROUND_TO_FLIGHT = range(0x100, 0x200)

@@ -10,7 +10,6 @@ Scenarios shipped with the package live in ``ground_sim/scenarios/``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 from importlib import resources

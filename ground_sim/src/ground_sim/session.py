@@ -1,15 +1,17 @@
 """One run end to end: pick the transport, start the flight side, loop, write the run directory.
 
-HIL transport: a native vcan0 when this host has one (``hil-vcan``); otherwise
-the whole run is re-executed inside the QEMU micro-VM (``hil/vm/run.sh``),
-where vcan0 exists, and reports ``hil-vm``. The flight process and
-``candump -L`` run next to the simulator, on the same bus.
+HIL transport: a native vcan0 when this host has one (``hil-vcan``: the flight process and
+``candump -L`` run next to the simulator, on the same bus). Otherwise (``hil-vm``) the flight
+process and vcan0 are inside the QEMU micro-VM (``hil/vm/run.sh``) and the simulator stays here,
+native: the guest's CAN bridge (hil/vm/socketcand_bridge.c) carries the frames over virtio-serial in the
+socketcand protocol, python-can's ``socketcand`` interface is the host end, and the bridge writes
+the bus log. The simulator is the same code on the same host in SIL and in both HIL transports,
+so a lockstep HIL run gives the SIL run's telemetry bit for bit.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import os
 import subprocess
 import sys
 import time
@@ -20,8 +22,8 @@ from typing import Any
 
 from ground_sim.canlog import LoggedSilLink
 from ground_sim.faults import FaultInjector
-from ground_sim.flight_process import CanDump, FlightProcess, FlightProcessError
-from ground_sim.icd import repo_root
+from ground_sim.flight_process import CanDump, FlightProcess, VmFlight
+from ground_sim.icd import Icd, repo_root
 from ground_sim.link import Link, SocketCanLink
 from ground_sim.provenance import record_inputs
 from ground_sim.rundir import RunDir
@@ -36,9 +38,8 @@ class RunRequest:
     out: Path
     realtime: bool = False
     channel: str = "vcan0"
-    inside_vm: bool = False
     progress: bool = True
-    report: bool = True       # render report/ (skipped inside the VM: the host renders it, much faster)
+    report: bool = True       # render report/
     status_timeout_s: float = 5.0
     flight_bin: Path | None = None
     sil_lib: Path | None = None
@@ -57,15 +58,89 @@ def native_vcan(channel: str) -> tuple[bool, str]:
     return proc.returncode == 0, proc.stderr.strip()
 
 
-def run_in_vm(argv: list[str], out: Path) -> int:
-    """Re-run this very command inside the micro-VM (same paths via 9p); render the report here after."""
-    script = repo_root() / "hil" / "vm" / "run.sh"
-    cmd = [str(script), "--", str(Path(sys.executable).with_name("ground-sim")), *argv, "--inside-vm"]
-    print("ground-sim: no native vcan on this host; running inside the micro-VM", file=sys.stderr)
-    status = subprocess.call(cmd, cwd=os.getcwd())
-    if (out / "summary.json").exists() and status in (0, 1):
-        render_report(out)
-    return status
+class HilSide:
+    """The flight side of a HIL run and the ground's link to it, on whichever transport this host has.
+
+    Native vcan (``hil-vcan``): ``gnc_flight`` and ``candump -L`` here, python-can ``socketcan``.
+    No CAN in this kernel (``hil-vm``): ``gnc_flight`` in the micro-VM behind the guest's CAN bridge
+    (``VmFlight``), python-can ``socketcand``; the bridge writes ``can_log``. Start-up returns with
+    the flight side up; ``open()`` then opens the link (in the VM the flight starts only now: build
+    the ground first, so that in real time the flight's timer does not run ahead of the ground) and
+    waits for the flight to be ready. ``stop()`` ends the flight side in order and returns the
+    flight's summary; ``kill()`` ends it at once (any error on the host).
+    """
+
+    def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str,
+                 log_path: Path, can_log: Path) -> None:
+        native, why = native_vcan(channel)
+        self.vm = not native
+        self.binary, self.channel, self.realtime = binary, channel, realtime
+        self.period_s, self.start_mode = period_s, start_mode
+        self.candump: CanDump | None = None
+        self.flight: FlightProcess
+        self.info: dict[str, Any] = {}
+        if native:
+            self.mode = "hil-vcan"
+            self.candump = CanDump(channel, can_log)
+            try:
+                self.flight = FlightProcess(binary, channel, realtime=realtime, period_s=period_s,
+                                            log_path=log_path, start_mode=start_mode)
+                self.link = SocketCanLink(channel, self.mode)
+            except BaseException:
+                self.kill()
+                raise
+            self.info["transport"] = f"SocketCAN {channel}"
+            return
+        self.mode = "hil-vm"
+        print(f"ground-sim: no native {channel} on this host ({why}); the flight runs in the micro-VM",
+              file=sys.stderr)
+        t_boot = time.monotonic()
+        vm = VmFlight(binary, channel, realtime=realtime, period_s=period_s, log_path=log_path, can_log=can_log,
+                      start_mode=start_mode, batch_end_id=Icd().frame_id("GND_TICK"))
+        self.flight = vm
+        self.info["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
+        self.link = SocketCanLink(channel, self.mode, socketcand=vm.endpoint, connect=False)
+        self.info["transport"] = (f"SocketCAN {channel} in the micro-VM; python-can socketcand on "
+                                  f"{vm.endpoint[0]}:{vm.endpoint[1]} to the guest's CAN bridge")
+
+    def open(self) -> float:
+        """Open the link; until the flight is ready. Returns when it said so (time.monotonic())."""
+        try:
+            self.link.open()
+            if isinstance(self.flight, VmFlight):
+                return self.flight.wait_ready()
+            return self.flight.ready_at
+        except BaseException:
+            self.kill()
+            raise
+
+    def restart(self, log_path: Path) -> None:
+        """The flight_restart fault: gnc_flight stopped and started again (native vcan only)."""
+        if self.vm:
+            raise RuntimeError("the flight_restart fault needs a native vcan host: in the micro-VM the bridge "
+                               "starts the flight once per run")
+        self.flight.stop()
+        self.flight = FlightProcess(self.binary, self.channel, realtime=self.realtime, period_s=self.period_s,
+                                    log_path=log_path, start_mode=self.start_mode)
+
+    def stop(self) -> dict[str, Any]:
+        if self.vm:
+            self.link.close()  # the bridge stops the flight when the host's bus closes
+        summary = self.flight.stop()
+        if self.candump is not None:
+            self.candump.stop()
+        self.link.close()
+        return summary
+
+    def kill(self) -> None:
+        link = getattr(self, "link", None)
+        if link is not None:
+            link.close()
+        flight = getattr(self, "flight", None)
+        if flight is not None:
+            flight.kill()
+        if self.candump is not None:
+            self.candump.stop()
 
 
 def execute(req: RunRequest) -> tuple[int, Path]:
@@ -76,8 +151,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     rd = RunDir(req.out, force=req.force)
     record_inputs(rd, sc, (req.sil_lib or build_dir() / "lib" / "libgnc_sil.so") if req.mode == "sil"
                   else (req.flight_bin or build_dir() / "bin" / "gnc_flight"))
-    flight: FlightProcess | None = None
-    candump: CanDump | None = None
+    hil: HilSide | None = None
     link: Link
     extra: dict[str, Any] = {}
     wall0 = time.monotonic()
@@ -94,39 +168,41 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         if req.actuation is not None:
             req.actuation.start(rd, sil.period_s, sil.min_on_s)
     else:
-        mode = "hil-vm" if req.inside_vm else "hil-vcan"
-        binary = req.flight_bin or build_dir() / "bin" / "gnc_flight"
-        candump = CanDump(req.channel, rd.file("can.log"))
-        try:
-            flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                                   log_path=rd.file("flight.log"), start_mode=sc.start_mode)
-        except FlightProcessError:
-            candump.stop()
-            raise
-        link = SocketCanLink(req.channel, mode)
-        extra["transport"] = f"SocketCAN {req.channel}"
+        hil = HilSide(req.flight_bin or build_dir() / "bin" / "gnc_flight", req.channel, realtime=req.realtime,
+                      period_s=sc.control_period_s, start_mode=sc.start_mode, log_path=rd.file("flight.log"),
+                      can_log=rd.file("can.log"))
+        link, mode = hil.link, hil.mode
+        extra.update(hil.info)
+        hil_side = hil
 
         def restart_hil() -> None:  # flight_restart fault: gnc_flight stopped and started again
-            nonlocal flight
-            assert flight is not None
-            flight.stop()
-            flight = FlightProcess(binary, req.channel, realtime=req.realtime, period_s=sc.control_period_s,
-                                   log_path=rd.file("flight-restarted.log"), start_mode=sc.start_mode)
+            hil_side.restart(rd.file("flight-restarted.log"))
         restart = restart_hil
-    faults = sc.spec.faults if sc.spec is not None else []
-    if faults:  # on the ground's side of the link: the same in SIL and HIL
-        link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
-    runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                    progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
-    result = runner.run()
     flight_summary: dict[str, Any] = {}
-    if flight is not None:
-        died = not flight.alive()
-        flight_summary = flight.stop()
-        if died and result.outcome in ("completed",):
-            result.outcome, result.reason = "failed", f"flight process died (status {flight_summary.get('exit_status')})"
-    if candump is not None:
-        candump.stop()
+    try:
+        faults = sc.spec.faults if sc.spec is not None else []
+        if faults:  # on the ground's side of the link: the same in SIL and HIL
+            link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
+        runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
+                        progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
+        if hil is not None:
+            ready = hil.open()
+            if req.realtime and hil.vm:
+                _align_to_flight_clock(ready, sc.control_period_s)
+        loop0 = time.monotonic()
+        result = runner.run()
+        extra["loop_wall_s"] = round(time.monotonic() - loop0, 3)
+        if hil is not None:
+            died = not hil.flight.alive()
+            flight_summary = hil.stop()
+            status = flight_summary.get("exit_status")
+            if (died or status != 0) and result.outcome in ("completed",):
+                result.outcome, result.reason = "failed", f"flight process died (status {status})" if died else \
+                    f"flight side ended with status {status}"
+    except BaseException:
+        if hil is not None:  # any failure on this side ends the flight side (and the VM)
+            hil.kill()
+        raise
     link.close()
     tel_sha, _ = runner.close()
     rejects = dict(runner.icd.rejects.as_dict())
@@ -166,6 +242,21 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         render_report(final)
     outcome = _read_outcome(final)
     return (0 if outcome in ("berthed", "completed") else 1), final
+
+
+def _align_to_flight_clock(ready_at: float, period_s: float) -> None:
+    """Real time over the VM: start the ground's periods half a period off the flight's timer.
+
+    gnc_flight arms its timer (first expiry one period later) just before it prints "ready", and the
+    flight starts only once the host's bus is open, so the ground can place its sends in the middle of
+    the flight's periods: each flight cycle then sees exactly one tick, with half a period of margin
+    for the latency of either side.
+    """
+    start = ready_at + 0.5 * period_s
+    now = time.monotonic()
+    while start < now + 0.002:
+        start += period_s
+    time.sleep(start - now)
 
 
 def render_report(run_dir: Path) -> None:

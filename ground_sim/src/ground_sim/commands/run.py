@@ -49,7 +49,6 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--no-report", action="store_true", help="skip rendering report/ (campaign runs)")
     p.add_argument("--integrator", choices=("compiled", "scipy"), default=None,
                    help="truth DOP853: compiled (default) or scipy's (the cross-check, same bits)")
-    p.add_argument("--inside-vm", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=main)
 
 
@@ -106,19 +105,12 @@ def _main(args: argparse.Namespace, inputs: Path) -> int:
 
     # Imported here: the simulator stack is heavy, and `ground-sim --help` should not pay for it.
     from ground_sim.flight_process import FlightProcessError
-    from ground_sim.session import RunRequest, execute, native_vcan, run_in_vm
+    from ground_sim.session import RunRequest, execute
 
     out = Path(args.out)
     progress = not args.no_progress and sys.stderr.isatty()
-    if args.mode == "hil" and not args.inside_vm:
-        ok, why = native_vcan(args.channel)
-        if not ok:
-            print(f"ground-sim run: native {args.channel} unavailable ({why})", file=sys.stderr)
-            status = run_in_vm(sys.argv[1:], out)  # the same command line, inside the VM
-            _final_line(out)
-            return status
     req = RunRequest(scenario=sc, mode=args.mode, out=out, realtime=args.realtime, channel=args.channel,
-                     inside_vm=args.inside_vm, progress=progress, report=not (args.inside_vm or args.no_report),
+                     progress=progress, report=not args.no_report,
                      status_timeout_s=args.status_timeout, force=args.force)
     try:
         status, final = execute(req)
@@ -129,8 +121,7 @@ def _main(args: argparse.Namespace, inputs: Path) -> int:
     except (FlightProcessError, OSError) as exc:
         print(f"ground-sim run: {exc}", file=sys.stderr)
         return 1
-    if not args.inside_vm:
-        _final_line(final)
+    _final_line(final)
     return status
 
 

@@ -236,6 +236,18 @@ static int loop(const options_t *o, timing_t *t)
     return 0;
 }
 
+// The counter rejects split by cause and the frames the E2E window counted as lost, by frame ID;
+// closes the summary object.
+static void print_e2e_detail(const gnc_node_counters_t *c)
+{
+    (void)printf("\"counter_rejects\":{\"repeated\":%u,\"wrong_sequence\":%u},\"lost\":{\"total\":%u,\"by_id\":{",
+                 c->rej_counter_repeated, c->rej_counter_sequence, c->rx_lost_total);
+    for (unsigned i = 0U; i < GNC_RX_ICD_IDS; i++) {
+        (void)printf("%s\"0x%03X\":%u", (i == 0U) ? "" : ",", GNC_RX_FIRST_ID + i, c->rx_lost[i]);
+    }
+    (void)printf("}}}\n");
+}
+
 static void print_summary(const options_t *o, const timing_t *t, const char *why)
 {
     gnc_node_counters_t c;
@@ -247,7 +259,7 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  "\"extra_ticks\":%u,\"tx_errors\":%u,\"rx_errors\":%u,\"rx_nonstd\":%u,\"tx_nan\":%u,"
                  "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"eph_sets\":%u,"
                  "\"eph_partial_dropped\":%u,\"eph_repeats\":%u,\"commands\":%u,\"mission_unavailable\":%u,"
-                 "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u}}\n",
+                 "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u},",
                  o->realtime ? "realtime" : "lockstep", can_if.name, gnc_node_alloc_config(&node)->pwm_period_s, why, c.cycles, can_if.tx_frames,
                  can_if.rx_frames, c.rx_accepted, c.rx_ignored, c.rx_bad_value, c.rej_crc, c.rej_counter, c.rej_dlc,
                  c.rej_stale, c.rej_unknown_id, t->deadline_misses, t->overruns, t->long_cycles, c.missing_ticks,
@@ -256,6 +268,7 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  c.eph_partial_dropped, c.eph_repeats, c.commands, c.mission_unavailable, (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
                  (unsigned long long)gnc_cycle_stats_percentile(&stats, 99.0), (unsigned long long)stats.max_us,
                  stats.count);
+    print_e2e_detail(&c);
     (void)fflush(stdout);
 }
 

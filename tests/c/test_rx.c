@@ -262,6 +262,103 @@ static void test_ground_command_is_an_event(void)
     CHECK(m.command_new && m.command == 3U && m.command_seq == 44U && rx.commands == 3U);
 }
 
+// One cycle's frames with the sensor frame `drop` (index 0..5, or 6 for none) lost on the bus.
+static void feed_cycle_losing(gnc_rx_t *rx, ground_tx_t *g, uint32_t k, unsigned drop)
+{
+    gnc_frame_t f[6];
+    ground_sensors(g, RHO, VEL, QV, W, f);
+    for (unsigned i = 0U; i < 6U; i++) {
+        if (i != drop) {
+            CHECK(gnc_rx_frame(rx, &f[i]) == GNC_RX_ACCEPTED);
+        }
+    }
+    const gnc_frame_t t = ground_tick(g, k, 0.5 * k);
+    CHECK(gnc_rx_frame(rx, &t) == GNC_RX_TICK);
+}
+
+static void test_one_lost_frame_costs_exactly_one_frame(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    gnc_meas_t m;
+    feed_cycle(&rx, &g, 0U);
+    gnc_rx_snapshot(&rx, &m);
+    feed_cycle_losing(&rx, &g, 1U, 2U);  // SNS_VEL lost once
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.vel_valid && m.pos_valid && rx.rejects.stale == 1U);
+    feed_cycle(&rx, &g, 2U);  // the next SNS_VEL is accepted: the loss cost that frame only
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.vel_valid && rx.rejects.counter == 0U && rx.rejects.stale == 1U);
+    const uint32_t vel = GNC_ICD_SNS_VEL_FRAME_ID - GNC_RX_FIRST_ID;
+    CHECK(rx.lost[vel] == 1U && rx.lost_total == 1U);
+    // Two consecutive losses of another kind (delta 3 = the window) and one tick lost.
+    feed_cycle_losing(&rx, &g, 3U, 4U);
+    gnc_rx_snapshot(&rx, &m);
+    feed_cycle_losing(&rx, &g, 4U, 4U);
+    gnc_rx_snapshot(&rx, &m);
+    gnc_frame_t f[6];
+    ground_sensors(&g, RHO, VEL, QV, W, f);
+    (void)ground_tick(&g, 5U, 2.5);  // lost
+    for (unsigned i = 0U; i < 6U; i++) {
+        CHECK(gnc_rx_frame(&rx, &f[i]) == GNC_RX_ACCEPTED);
+    }
+    gnc_rx_snapshot(&rx, &m);
+    feed_cycle(&rx, &g, 6U);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.rate_valid && m.ticks == 1U && m.tick_cycle == 6U);
+    CHECK(rx.lost[GNC_ICD_SNS_RATE_FRAME_ID - GNC_RX_FIRST_ID] == 2U);
+    CHECK(rx.lost[GNC_ICD_GND_TICK_FRAME_ID - GNC_RX_FIRST_ID] == 1U);
+    CHECK(rx.lost_total == 4U && rx.rejects.counter == 0U);
+    CHECK(rx.accepted == 7U * 6U + 7U - 4U);
+}
+
+static void test_repeat_and_jump_beyond_window_then_resynchronise(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    CHECK(rx.max_delta == GNC_E2E_MAX_DELTA);
+    feed_cycle(&rx, &g, 0U);
+    const double v1[3] = {0.25, 0.0, 0.0};
+    const gnc_frame_t a = ground_vel(&g, v1);
+    CHECK(gnc_rx_frame(&rx, &a) == GNC_RX_ACCEPTED);
+    CHECK(gnc_rx_frame(&rx, &a) == GNC_RX_REJECTED);  // repeat
+    CHECK(rx.counter_repeated == 1U && rx.rejects.counter == 1U);
+    for (unsigned i = 0U; i < GNC_E2E_MAX_DELTA; i++) {
+        (void)ground_vel(&g, v1);  // max_delta frames lost: delta max_delta + 1
+    }
+    const double v2[3] = {-0.5, 0.0, 0.0};
+    const gnc_frame_t b = ground_vel(&g, v2);
+    CHECK(gnc_rx_frame(&rx, &b) == GNC_RX_REJECTED);  // beyond the window
+    CHECK(rx.counter_wrong_sequence == 1U && rx.rejects.counter == 2U);
+    CHECK_NEAR(rx.latest.vel_mps[0], 0.25, 1e-12);  // not stored
+    const double v3[3] = {0.125, 0.0, 0.0};
+    const gnc_frame_t c = ground_vel(&g, v3);
+    CHECK(gnc_rx_frame(&rx, &c) == GNC_RX_ACCEPTED);  // resynchronised on the rejected frame
+    CHECK_NEAR(rx.latest.vel_mps[0], 0.125, 1e-12);
+    CHECK(rx.lost_total == 0U);  // a jump beyond the window is not counted as lost frames
+}
+
+static void test_window_setting(void)
+{
+    gnc_rx_t rx;
+    gnc_rx_reset(&rx);
+    CHECK(!gnc_rx_set_max_delta(&rx, 0U) && !gnc_rx_set_max_delta(&rx, GNC_E2E_MAX_DELTA_LIMIT + 1U));
+    CHECK(rx.max_delta == GNC_E2E_MAX_DELTA);
+    CHECK(gnc_rx_set_max_delta(&rx, 1U) && rx.max_delta == 1U);
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    feed_cycle(&rx, &g, 0U);
+    feed_cycle_losing(&rx, &g, 1U, 0U);
+    gnc_frame_t f[6];
+    ground_sensors(&g, RHO, VEL, QV, W, f);
+    CHECK(gnc_rx_frame(&rx, &f[0]) == GNC_RX_REJECTED);  // window 1: a gap costs one more frame
+    CHECK(rx.counter_wrong_sequence == 1U && rx.lost_total == 0U);
+}
+
 void suite_rx(void)
 {
     RUN_TEST(test_ephemeris_set_assembly);
@@ -271,4 +368,7 @@ void suite_rx(void)
     RUN_TEST(test_each_reject_kind_is_counted_and_dropped);
     RUN_TEST(test_stale_frames_counted_once_per_kind_per_cycle);
     RUN_TEST(test_validity_flags_and_impossible_attitudes);
+    RUN_TEST(test_one_lost_frame_costs_exactly_one_frame);
+    RUN_TEST(test_repeat_and_jump_beyond_window_then_resynchronise);
+    RUN_TEST(test_window_setting);
 }

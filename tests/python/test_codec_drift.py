@@ -1,5 +1,6 @@
 """The checked-in C codec is exactly what cantools generates from the ICD, and the C CRC/E2E
-equals the ground side's (crccheck's CRC-8/SAE-J1850 and ground_sim.icd).
+equals the ground side's (crccheck's CRC-8/SAE-J1850 and ground_sim.icd), with the same
+counter window (the DBC's E2EMaxDeltaCounter equals the flight's GNC_E2E_MAX_DELTA).
 
 Regenerating writes a date into one comment line of each file; only that date is ignored
 (the cantools version on the same line is kept: it is pinned, and a new version is drift).
@@ -17,7 +18,7 @@ from pathlib import Path
 import pytest
 from crccheck.crc import Crc8SaeJ1850
 
-from ground_sim.icd import Icd, crc8
+from ground_sim.icd import MAX_DELTA_ATTRIBUTE, Icd, counter_verdict, crc8
 
 REPO = Path(__file__).resolve().parents[2]
 DBC = REPO / "icd" / "gnc_icd.dbc"
@@ -45,8 +46,16 @@ def test_generated_codec_has_not_drifted(tmp_path: Path) -> None:
 @pytest.fixture(scope="module")
 def c_e2e(tmp_path_factory: pytest.TempPathFactory) -> ctypes.CDLL:
     """The flight CRC and E2E sources, compiled with the flight warning flags into a test library."""
-    out = tmp_path_factory.mktemp("e2e") / "libe2e.so"
-    src = [REPO / "flight_sw" / "src" / "io" / f for f in ("crc8.c", "e2e.c")]
+    work = tmp_path_factory.mktemp("e2e")
+    out = work / "libe2e.so"
+    probe = work / "probe.c"  # the header's constants, as the flight build sees them
+    probe.write_text('#include <stddef.h>\n#include "gnc/e2e.h"\n'
+                     "unsigned probe_max_delta(void);\nunsigned probe_max_delta_limit(void);\n"
+                     "size_t probe_rx_size(void);\n"
+                     "unsigned probe_max_delta(void) { return GNC_E2E_MAX_DELTA; }\n"
+                     "unsigned probe_max_delta_limit(void) { return GNC_E2E_MAX_DELTA_LIMIT; }\n"
+                     "size_t probe_rx_size(void) { return sizeof(gnc_e2e_rx_t); }\n")
+    src = [REPO / "flight_sw" / "src" / "io" / f for f in ("crc8.c", "e2e.c")] + [probe]
     flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-O2", "-fPIC", "-shared",
              f"-I{REPO / 'flight_sw' / 'include'}"]
     subprocess.run(["gcc", *flags, "-o", str(out), *map(str, src)], check=True, capture_output=True, text=True)
@@ -57,6 +66,12 @@ def c_e2e(tmp_path_factory: pytest.TempPathFactory) -> ctypes.CDLL:
     lib.gnc_e2e_crc.argtypes = [ctypes.c_uint32, ctypes.c_char_p]
     lib.gnc_e2e_protect.restype = None
     lib.gnc_e2e_protect.argtypes = [ctypes.c_uint32, ctypes.c_char_p, ctypes.c_uint8]
+    lib.gnc_e2e_check.restype = ctypes.c_int
+    lib.gnc_e2e_check.argtypes = [ctypes.c_void_p, ctypes.c_uint8, ctypes.c_uint32, ctypes.c_char_p,
+                                  ctypes.POINTER(ctypes.c_uint8)]
+    lib.probe_max_delta.restype = ctypes.c_uint
+    lib.probe_max_delta_limit.restype = ctypes.c_uint
+    lib.probe_rx_size.restype = ctypes.c_size_t
     return lib
 
 
@@ -89,3 +104,35 @@ def test_ground_encoded_frames_pass_the_c_check(c_e2e: ctypes.CDLL) -> None:
     fid, data = icd.encode("SNS_RATE", {"rate_x": 0.01, "rate_y": -0.2, "rate_z": 1.0})  # rate_z saturates
     assert c_e2e.gnc_e2e_crc(fid, data) == data[7]
     assert icd.db.decode_message(fid, data)["rate_z"] == pytest.approx(0.327675)
+
+
+def test_flight_window_equals_the_dbc_attribute(c_e2e: ctypes.CDLL) -> None:
+    icd = Icd()
+    dbc_value = int(icd.db.dbc.attributes[MAX_DELTA_ATTRIBUTE].value)
+    assert c_e2e.probe_max_delta() == dbc_value == icd.max_delta, (
+        f"GNC_E2E_MAX_DELTA (flight_sw/include/gnc/e2e.h) = {c_e2e.probe_max_delta()} but the ICD's "
+        f"{MAX_DELTA_ATTRIBUTE} = {dbc_value}: set both to the same value")
+    limit = int(icd.db.dbc.attribute_definitions[MAX_DELTA_ATTRIBUTE].maximum)
+    assert c_e2e.probe_max_delta_limit() == limit
+
+
+# C verdicts (gnc_e2e_result_t) as the ground's.
+_C_VERDICT = {0: "ok", 1: "ok", 3: "repeated", 4: "wrong_sequence"}
+
+
+def test_flight_and_ground_counter_rules_agree(c_e2e: ctypes.CDLL) -> None:
+    rng = random.Random(15)
+    for max_delta in range(1, 8):
+        state = ctypes.create_string_buffer(int(c_e2e.probe_rx_size()))  # zeroed: the reset state
+        last: int | None = None
+        for _ in range(600):
+            ctr = rng.randrange(16) if rng.random() < 0.3 else ((last or 0) + rng.randint(0, 3)) & 0xF
+            data = bytearray(rng.randbytes(8))
+            buf = ctypes.create_string_buffer(bytes(data), 8)
+            c_e2e.gnc_e2e_protect(0x203, buf, ctr)
+            lost = ctypes.c_uint8(99)
+            got = c_e2e.gnc_e2e_check(state, max_delta, 0x203, buf, ctypes.byref(lost))
+            want, want_lost = counter_verdict(last, ctr, max_delta)
+            assert (_C_VERDICT[got], lost.value) == (want, want_lost), (max_delta, last, ctr)
+            if want != "repeated":
+                last = ctr

@@ -70,15 +70,6 @@ def test_each_reject_kind_is_counted_and_dropped() -> None:
     assert rx.rejects.total() == 4
 
 
-def test_counter_resynchronises_after_one_discontinuity() -> None:
-    tx, rx = Icd(), Icd()
-    frames = [tx.encode("GND_TICK", {"cycle": k, "sim_time": 0.5 * k}) for k in range(5)]
-    assert rx.check(*frames[0], block=GROUND_TO_FLIGHT) is not None
-    assert rx.check(*frames[2], block=GROUND_TO_FLIGHT) is None   # frame 1 lost
-    assert rx.check(*frames[3], block=GROUND_TO_FLIGHT) is not None
-    assert rx.rejects.counter == 1
-
-
 def test_bus_load_at_nominal_rate() -> None:
     load = bus_load(Icd())
     assert frame_bits_worst_case(8) == 135

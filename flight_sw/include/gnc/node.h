@@ -92,6 +92,10 @@ typedef struct {
     uint32_t commands;          ///< GND_CMD frames accepted.
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
     uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
+    uint32_t rej_counter_repeated;  ///< rej_counter split (gnc/rx.h): delta 0 ...
+    uint32_t rej_counter_sequence;  ///< ... and beyond the E2E window.
+    uint32_t rx_lost_total;         ///< Frames lost before accepted frames (E2E window), all IDs.
+    uint32_t rx_lost[GNC_RX_ICD_IDS];  ///< ... per ID, index ID - 0x100.
 } gnc_node_counters_t;
 
 /// The node. Set up by gnc_node_init; touch only through the functions below.

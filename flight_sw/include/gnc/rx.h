@@ -4,7 +4,11 @@
 /// Every frame is checked in this order and dropped on the first failure, counting the kind:
 ///   1. ID outside the ground->flight block 0x100..0x1FF: not ours, `ignored` (not a reject);
 ///   2. ID in the block but not in the ICD: `unknown_id`;  3. DLC != 8: `dlc`;
-///   4. CRC mismatch: `crc`;  5. counter != last+1 (mod 16): `counter` (then resynchronised).
+///   4. CRC mismatch: `crc`;  5. counter outside the window (gnc/e2e.h): `counter`, split in
+///      `counter_repeated` (delta 0) and `counter_wrong_sequence` (delta > max_delta, which
+///      resynchronises). A frame accepted after a jump of 2..max_delta adds delta - 1 to `lost[slot]`
+///      (slot = ID - 0x100, per frame kind) and to `lost_total`: lost frames are not rejects.
+/// The window is GNC_E2E_MAX_DELTA after reset; gnc_rx_set_max_delta changes it.
 /// An accepted frame is decoded with the generated codec and stored. A decoded value that
 /// cannot be a measurement (an attitude vector part with |v| > 1) is dropped and counted in
 /// `bad_value` (not an ICD reject kind).
@@ -105,9 +109,10 @@ typedef struct {
     uint8_t last_complete;   ///< Its id.
 } gnc_rx_eph_t;
 
-/// Receiver state. Reset with `gnc_rx_reset` (all-zero plus identity attitudes).
+/// Receiver state. Reset with `gnc_rx_reset` (all-zero plus identity attitudes, default window).
 typedef struct {
     gnc_e2e_rx_t e2e[GNC_RX_ICD_IDS];
+    uint8_t max_delta;                      ///< E2E counter window (gnc/e2e.h).
     gnc_meas_t latest;                      ///< Latest decoded values (validity not yet applied).
     bool fresh[GNC_RX_SENSOR_KINDS];        ///< Received since the previous snapshot.
     bool flag[GNC_RX_SENSOR_KINDS];         ///< Validity flags of the latest SNS_POS_Z (XY/Z share valid_pos).
@@ -116,6 +121,10 @@ typedef struct {
     uint32_t accepted;   ///< Accepted and stored.
     uint32_t ignored;    ///< Outside the block.
     uint32_t bad_value;  ///< Passed E2E but not a possible measurement.
+    uint32_t counter_repeated;        ///< Counter rejects with delta 0 (part of rejects.counter).
+    uint32_t counter_wrong_sequence;  ///< Counter rejects beyond the window (part of rejects.counter).
+    uint32_t lost[GNC_RX_ICD_IDS];    ///< Frames lost before an accepted frame, per ID (slot).
+    uint32_t lost_total;              ///< Sum of `lost`.
     gnc_rx_eph_t eph;
     uint32_t eph_sets;             ///< Complete new ephemeris sets.
     uint32_t eph_partial_dropped;  ///< Incomplete sets abandoned for a newer set id.
@@ -125,6 +134,8 @@ typedef struct {
 
 /// Resets the receiver (counters synchronise again on the next frame of each ID).
 void gnc_rx_reset(gnc_rx_t *rx);
+/// Sets the E2E counter window; false (nothing changed) outside 1..GNC_E2E_MAX_DELTA_LIMIT.
+bool gnc_rx_set_max_delta(gnc_rx_t *rx, uint8_t max_delta);
 /// Validates one frame and stores its content (see the file comment).
 gnc_rx_result_t gnc_rx_frame(gnc_rx_t *rx, const gnc_frame_t *frame);
 /// The measurements for the cycle that starts now; applies staleness and validity, then starts

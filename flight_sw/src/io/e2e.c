@@ -29,19 +29,34 @@ void gnc_e2e_protect(uint32_t id, uint8_t data[GNC_E2E_PAYLOAD], uint8_t counter
     data[7] = gnc_e2e_crc(id, data);
 }
 
-gnc_e2e_result_t gnc_e2e_check(gnc_e2e_rx_t *rx, uint32_t id, const uint8_t data[GNC_E2E_PAYLOAD])
+bool gnc_e2e_accepted(gnc_e2e_result_t result)
 {
-    GNC_ASSERT((rx != NULL) && (data != NULL));
+    return (result == GNC_E2E_OK) || (result == GNC_E2E_OK_SOME_LOST);
+}
+
+gnc_e2e_result_t gnc_e2e_check(gnc_e2e_rx_t *rx, uint8_t max_delta, uint32_t id,
+                               const uint8_t data[GNC_E2E_PAYLOAD], uint8_t *lost)
+{
+    GNC_ASSERT((rx != NULL) && (data != NULL) && (lost != NULL));
+    GNC_ASSERT((max_delta >= 1U) && (max_delta <= GNC_E2E_MAX_DELTA_LIMIT));
+    *lost = 0U;
     if (gnc_e2e_crc(id, data) != data[7]) {
         return GNC_E2E_BAD_CRC;
     }
     const uint8_t c = gnc_e2e_counter(data);
-    const uint8_t expected = (uint8_t)((rx->last + 1U) & 0x0FU);
-    const bool was_synced = rx->synced;
-    rx->last = c;
-    rx->synced = true;
-    if (was_synced && (c != expected)) {
-        return GNC_E2E_BAD_COUNTER;
+    if (!rx->synced) {
+        rx->last = c;
+        rx->synced = true;
+        return GNC_E2E_OK;
     }
-    return GNC_E2E_OK;
+    const uint8_t delta = (uint8_t)((uint8_t)(c - rx->last) & 0x0FU);
+    if (delta == 0U) {
+        return GNC_E2E_REPEATED;
+    }
+    rx->last = c;  // accepted, or out of the window: either way the new reference
+    if (delta > max_delta) {
+        return GNC_E2E_WRONG_SEQUENCE;
+    }
+    *lost = (uint8_t)(delta - 1U);
+    return (delta == 1U) ? GNC_E2E_OK : GNC_E2E_OK_SOME_LOST;
 }

@@ -17,8 +17,19 @@ void gnc_rx_reset(gnc_rx_t *rx)
 {
     GNC_ASSERT(rx != NULL);
     memset(rx, 0, sizeof *rx);
+    rx->max_delta = (uint8_t)GNC_E2E_MAX_DELTA;
     gnc_q_identity(rx->latest.q_c_l);
     gnc_q_identity(rx->latest.q_c_t);
+}
+
+bool gnc_rx_set_max_delta(gnc_rx_t *rx, uint8_t max_delta)
+{
+    GNC_ASSERT(rx != NULL);
+    if ((max_delta < 1U) || (max_delta > GNC_E2E_MAX_DELTA_LIMIT)) {
+        return false;
+    }
+    rx->max_delta = max_delta;
+    return true;
 }
 
 // Scalar part from the vector part (scalar >= 0 by the ICD); false if |v| > 1 beyond rounding.
@@ -228,6 +239,20 @@ static bool store(gnc_rx_t *rx, uint32_t id, const uint8_t *d)
     return ok;
 }
 
+static void count_e2e_reject(gnc_rx_t *rx, gnc_e2e_result_t e2e)
+{
+    if (e2e == GNC_E2E_BAD_CRC) {
+        rx->rejects.crc++;
+        return;
+    }
+    rx->rejects.counter++;
+    if (e2e == GNC_E2E_REPEATED) {
+        rx->counter_repeated++;
+    } else {
+        rx->counter_wrong_sequence++;
+    }
+}
+
 gnc_rx_result_t gnc_rx_frame(gnc_rx_t *rx, const gnc_frame_t *frame)
 {
     GNC_ASSERT((rx != NULL) && (frame != NULL));
@@ -246,15 +271,14 @@ gnc_rx_result_t gnc_rx_frame(gnc_rx_t *rx, const gnc_frame_t *frame)
         rx->rejects.dlc++;
         return GNC_RX_REJECTED;
     }
-    const gnc_e2e_result_t e2e = gnc_e2e_check(&rx->e2e[slot], id, frame->data);
-    if (e2e == GNC_E2E_BAD_CRC) {
-        rx->rejects.crc++;
+    uint8_t lost = 0U;
+    const gnc_e2e_result_t e2e = gnc_e2e_check(&rx->e2e[slot], rx->max_delta, id, frame->data, &lost);
+    if (!gnc_e2e_accepted(e2e)) {
+        count_e2e_reject(rx, e2e);
         return GNC_RX_REJECTED;
     }
-    if (e2e == GNC_E2E_BAD_COUNTER) {
-        rx->rejects.counter++;
-        return GNC_RX_REJECTED;
-    }
+    rx->lost[slot] += lost;
+    rx->lost_total += lost;
     if (!store(rx, id, frame->data)) {
         rx->bad_value++;
         return GNC_RX_REJECTED;

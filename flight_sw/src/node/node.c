@@ -274,6 +274,10 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
     out->rej_crc = node->rx.rejects.crc;
     out->rej_counter = node->rx.rejects.counter;
     out->rej_stale = node->rx.rejects.stale;
+    out->rej_counter_repeated = node->rx.counter_repeated;
+    out->rej_counter_sequence = node->rx.counter_wrong_sequence;
+    out->rx_lost_total = node->rx.lost_total;
+    memcpy(out->rx_lost, node->rx.lost, sizeof out->rx_lost);
     out->tx_frames = node->tx.frames;
     out->tx_nan = node->tx.nan;
     out->tx_saturated = node->tx.saturated;

@@ -4,7 +4,11 @@ The DBC file ``icd/gnc_icd.dbc`` defines every frame once. This module adds
 the end-to-end protection that the DBC describes but cantools does not apply:
 
 * bits 52..55 of every frame are a 4-bit rolling ``counter`` (+1 mod 16 per
-  frame of that ID; the first frame of an ID synchronises the receiver);
+  frame of that ID; the first frame of an ID synchronises the receiver). The
+  receiver accepts a counter delta of 1..``max_delta`` (the DBC's network
+  attribute ``E2EMaxDeltaCounter``), counting delta - 1 lost frames; delta 0 (a
+  repeat) is rejected; a delta beyond the window is rejected and the frame's
+  counter becomes the reference (the next frame in the window is accepted);
 * byte 7 is ``crc``: CRC-8/SAE-J1850 over the ID as two big-endian bytes
   followed by payload bytes 0..6.
 
@@ -29,6 +33,8 @@ from crccheck.crc import Crc8SaeJ1850
 GROUND_TO_FLIGHT = range(0x100, 0x200)
 FLIGHT_TO_GROUND = range(0x200, 0x300)
 REJECT_KINDS = ("crc", "counter", "dlc", "stale", "unknown_id")
+#: DBC network attribute: the largest accepted counter delta (both receivers use it).
+MAX_DELTA_ATTRIBUTE = "E2EMaxDeltaCounter"
 
 
 def repo_root() -> Path:
@@ -38,6 +44,34 @@ def repo_root() -> Path:
 
 def default_dbc_path() -> Path:
     return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "icd" / "gnc_icd.dbc"))
+
+
+def e2e_max_delta(db: cantools.database.can.Database) -> int:
+    """The E2E counter window of the ICD (attribute ``E2EMaxDeltaCounter``); ValueError if absent."""
+    dbc = db.dbc
+    attr = dbc.attributes.get(MAX_DELTA_ATTRIBUTE) if dbc is not None else None
+    if attr is None:
+        raise ValueError(f"ICD: network attribute {MAX_DELTA_ATTRIBUTE} missing")
+    value = int(attr.value)
+    if not 1 <= value <= 7:
+        raise ValueError(f"ICD: {MAX_DELTA_ATTRIBUTE} = {value}, expected 1..7 (below half the counter range)")
+    return value
+
+
+def counter_verdict(last: int | None, counter: int, max_delta: int) -> tuple[str, int]:
+    """The E2E counter rule: (verdict, frames lost) for ``counter`` after reference ``last``.
+
+    verdict is ``ok`` (accepted), ``repeated`` or ``wrong_sequence`` (rejected). After ``ok``
+    and after ``wrong_sequence`` the reference becomes ``counter``; after ``repeated`` it stays.
+    """
+    if last is None:
+        return "ok", 0
+    delta = (counter - last) & 0xF
+    if delta == 0:
+        return "repeated", 0
+    if delta > max_delta:
+        return "wrong_sequence", 0
+    return "ok", delta - 1
 
 
 def crc8(frame_id: int, data: bytes) -> int:
@@ -77,6 +111,11 @@ class Icd:
         self._tx_counter: dict[int, int] = {}
         self._rx_counter: dict[int, int] = {}
         self.rejects = RejectCounts()
+        self.max_delta = e2e_max_delta(db)
+        #: Frames lost before an accepted frame (inside the counter window), per frame ID.
+        self.lost: dict[int, int] = {}
+        self.counter_repeated = 0
+        self.counter_wrong_sequence = 0
 
     # -- transmit ---------------------------------------------------------------------------
     def frame_id(self, name: str) -> int:
@@ -130,17 +169,28 @@ class Icd:
             self.rejects.crc += 1
             return None
         ctr = (data[6] >> 4) & 0xF
-        last = self._rx_counter.get(frame_id)
-        self._rx_counter[frame_id] = ctr  # resynchronise: one discontinuity costs one frame
-        if last is not None and ctr != ((last + 1) & 0xF):
+        verdict, lost = counter_verdict(self._rx_counter.get(frame_id), ctr, self.max_delta)
+        if verdict == "repeated":
             self.rejects.counter += 1
+            self.counter_repeated += 1
             return None
+        self._rx_counter[frame_id] = ctr
+        if verdict == "wrong_sequence":
+            self.rejects.counter += 1
+            self.counter_wrong_sequence += 1
+            return None
+        if lost:
+            self.lost[frame_id] = self.lost.get(frame_id, 0) + lost
         decoded = msg.decode(bytes(data), decode_choices=False, scaling=True)
         assert isinstance(decoded, dict)
         return {k: v for k, v in decoded.items() if k not in ("counter", "crc")}
 
     def name_of(self, frame_id: int) -> str:
         return str(self.db.get_message_by_frame_id(frame_id).name)
+
+    def lost_by_name(self) -> dict[str, int]:
+        """Frames lost inside the counter window so far, by frame name (only frames with losses)."""
+        return {self.name_of(fid): n for fid, n in sorted(self.lost.items())}
 
 
 @dataclass

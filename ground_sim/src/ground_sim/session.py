@@ -115,7 +115,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     link.close()
     tel_sha, _ = runner.close()
     rejects = dict(runner.icd.rejects.as_dict())
-    frames = {"tx": link.tx, "rx": link.rx, "rejected": rejects}
+    frames = {"tx": link.tx, "rx": link.rx, "rejected": rejects, "lost": runner.icd.lost_by_name()}
     if flight_summary.get("rejects"):
         frames["flight_rejected"] = flight_summary["rejects"]
     elif result.flight_rejects:

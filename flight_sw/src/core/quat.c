@@ -69,20 +69,19 @@ double gnc_q_angle(const double q[4])
 
 void gnc_q_to_dcm(const double q[4], gnc_mat3_t *dcm)
 {
-    double(*r)[3] = dcm->m;
     const double w = q[0];
     const double x = q[1];
     const double y = q[2];
     const double z = q[3];
-    r[0][0] = 1.0 - (2.0 * ((y * y) + (z * z)));
-    r[0][1] = 2.0 * ((x * y) + (w * z));
-    r[0][2] = 2.0 * ((x * z) - (w * y));
-    r[1][0] = 2.0 * ((x * y) - (w * z));
-    r[1][1] = 1.0 - (2.0 * ((x * x) + (z * z)));
-    r[1][2] = 2.0 * ((y * z) + (w * x));
-    r[2][0] = 2.0 * ((x * z) + (w * y));
-    r[2][1] = 2.0 * ((y * z) - (w * x));
-    r[2][2] = 1.0 - (2.0 * ((x * x) + (y * y)));
+    dcm->m[0][0] = 1.0 - (2.0 * ((y * y) + (z * z)));
+    dcm->m[0][1] = 2.0 * ((x * y) + (w * z));
+    dcm->m[0][2] = 2.0 * ((x * z) - (w * y));
+    dcm->m[1][0] = 2.0 * ((x * y) - (w * z));
+    dcm->m[1][1] = 1.0 - (2.0 * ((x * x) + (z * z)));
+    dcm->m[1][2] = 2.0 * ((y * z) + (w * x));
+    dcm->m[2][0] = 2.0 * ((x * z) + (w * y));
+    dcm->m[2][1] = 2.0 * ((y * z) - (w * x));
+    dcm->m[2][2] = 1.0 - (2.0 * ((x * x) + (y * y)));
 }
 
 void gnc_q_from_dcm(const gnc_mat3_t *dcm, double out[4])

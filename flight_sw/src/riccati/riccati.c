@@ -758,7 +758,7 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
                                const double *r, const double *x0, double *x, double *k,
                                riccati_result_t *result)
 {
-    riccati_result_t local;
+    riccati_result_t local = {0};  // zeroed again below through res; initialised here for the analysers
     riccati_result_t *res = (result != NULL) ? result : &local;
     (void)memset(res, 0, sizeof(*res));
     res->status = RICCATI_NOT_RUN;

@@ -17,14 +17,14 @@ int main(void);
 void initialise_monitor_handles(void);  // newlib librdimon: stdio over semihosting
 void fault_report(const uint32_t *frame, uint32_t exc_return);
 
-// Symbols of mps2_an500.ld.
-extern uint32_t __data_load;
-extern uint32_t __data_start;
-extern uint32_t __data_end;
-extern uint32_t __bss_start__;
-extern uint32_t __bss_end__;
-extern uint32_t __stack_limit;
-extern uint32_t __stack_top;
+// Symbols of mps2_an500.ld, as arrays of unknown size: each marks where a region starts or ends.
+extern uint32_t __data_load[];
+extern uint32_t __data_start[];
+extern uint32_t __data_end[];
+extern uint32_t __bss_start__[];
+extern uint32_t __bss_end__[];
+extern uint32_t __stack_limit[];
+extern uint32_t __stack_top[];
 
 // System control block registers (ARMv7-M Architecture Reference Manual, B3.2).
 #define REG32(addr) (*(volatile uint32_t *)(addr))
@@ -50,7 +50,7 @@ typedef union {
 
 // The 16 system vectors; no device interrupt is ever enabled by the tests.
 __attribute__((section(".vectors"), used)) static const vector_entry vector_table[16] = {
-    {.stack = &__stack_top},
+    {.stack = __stack_top},
     {.handler = reset_handler},
     {.handler = fault_handler},  // NMI
     {.handler = fault_handler},  // HardFault
@@ -68,34 +68,47 @@ __attribute__((section(".vectors"), used)) static const vector_entry vector_tabl
     {.handler = fault_handler},  // SysTick
 };
 
-/// Fills the unused part of the stack (below the current frame) with a pattern.
+// Words from linker symbol `from` up to `to`. The symbols are distinct objects to C, so their
+// addresses are compared as integers, never as pointers (comparing pointers to different objects
+// is undefined behaviour).
+static size_t words_between(const uint32_t *from, const uint32_t *to)
+{
+    const uintptr_t a = (uintptr_t)from;
+    const uintptr_t b = (uintptr_t)to;
+    return (b > a) ? (size_t)((b - a) / sizeof(uint32_t)) : 0U;
+}
+
+/// Fills the unused part of the stack (below the current frame, less 16 words) with a pattern.
 static void stack_paint(void)
 {
     uint32_t *sp = NULL;
     __asm__ __volatile__("mov %0, sp" : "=r"(sp));
-    for (uint32_t *p = &__stack_limit; p < sp - 16; p++) {
-        *p = STACK_PAINT;
+    const size_t n = words_between(__stack_limit, sp);
+    for (size_t i = 0U; (i + 16U) < n; i++) {
+        __stack_limit[i] = STACK_PAINT;
     }
 }
 
 /// Bytes of stack ever used: from the top down to the lowest overwritten word.
 static uint32_t stack_high_water(void)
 {
-    const uint32_t *p = &__stack_limit;
-    while ((p < &__stack_top) && (*p == STACK_PAINT)) {
-        p++;
+    const size_t n = words_between(__stack_limit, __stack_top);
+    size_t i = 0U;
+    while ((i < n) && (__stack_limit[i] == STACK_PAINT)) {
+        i++;
     }
-    return (uint32_t)((uintptr_t)&__stack_top - (uintptr_t)p);
+    return (uint32_t)((n - i) * sizeof(uint32_t));
 }
 
 static void memory_init(void)
 {
-    const uint32_t *src = &__data_load;
-    for (uint32_t *dst = &__data_start; dst < &__data_end; dst++) {
-        *dst = *src++;
+    const size_t n_data = words_between(__data_start, __data_end);
+    for (size_t i = 0U; i < n_data; i++) {
+        __data_start[i] = __data_load[i];
     }
-    for (uint32_t *dst = &__bss_start__; dst < &__bss_end__; dst++) {
-        *dst = 0U;
+    const size_t n_bss = words_between(__bss_start__, __bss_end__);
+    for (size_t i = 0U; i < n_bss; i++) {
+        __bss_start__[i] = 0U;
     }
 }
 
@@ -110,7 +123,7 @@ __attribute__((noinline, noreturn)) static void run_main(void)
     const int rc = main();
     printf("baremetal: stack high-water %lu of %lu bytes, heap %lu bytes, main returned %d\n",
            (unsigned long)stack_high_water(),
-           (unsigned long)((uintptr_t)&__stack_top - (uintptr_t)&__stack_limit),
+           (unsigned long)((uintptr_t)__stack_top - (uintptr_t)__stack_limit),
            (unsigned long)baremetal_heap_bytes(), rc);
     (void)fflush(stdout);
     semihost_exit((rc >= 0 && rc <= 255) ? (uint32_t)rc : 255U);

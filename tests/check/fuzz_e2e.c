@@ -368,7 +368,7 @@ int main(int argc, char **argv)
 {
     uint64_t seed = 20260101U;
     uint64_t frames = 1000000U;
-    uint64_t node_frames = 50000U;
+    uint64_t node_frames = 1000000U;
     for (int i = 1; i < argc; i++) {
         uint64_t *dst = NULL;
         if (strcmp(argv[i], "--seed") == 0) {

@@ -2,7 +2,7 @@
 """Summarise a cppcheck MISRA C:2012 addon report (``make misra``; informative, never fails).
 
 Counts the findings per rule and checks each reported rule against the deviation table of
-docs/analysis.md (rows ``| <rule> | ...``), naming the rules that have no documented deviation.
+docs/analysis.md (rows ``| <rule>[, <rule>...] | ...``), naming the rules that have no documented deviation.
 Usage: misra_summary.py REPORT
 """
 
@@ -14,7 +14,7 @@ from collections import Counter
 from pathlib import Path
 
 FINDING = re.compile(r"\[misra-c2012-(\d+\.\d+)\]")
-DEVIATION_ROW = re.compile(r"^\|\s*(\d+\.\d+)\s*\|", re.MULTILINE)
+DEVIATION_ROW = re.compile(r"^\|\s*(\d+\.\d+(?:\s*,\s*\d+\.\d+)*)\s*\|", re.MULTILINE)
 DOC = Path(__file__).resolve().parents[2] / "docs" / "analysis.md"
 
 
@@ -34,7 +34,8 @@ def main(argv: list[str]) -> int:
         print(f"misra: cannot read {report}: {exc}", file=sys.stderr)
         return 0
     counts = Counter(FINDING.findall(text))
-    documented = set(DEVIATION_ROW.findall(DOC.read_text())) if DOC.exists() else set()
+    rows = DEVIATION_ROW.findall(DOC.read_text()) if DOC.exists() else []
+    documented = {rule.strip() for row in rows for rule in row.split(",")}
     total = sum(counts.values())
     print(f"misra: {total} findings of {len(counts)} MISRA C:2012 rules in {report} (informative)")
     for rule in sorted(counts, key=rule_key):

@@ -98,6 +98,6 @@ def test_changing_the_attribute_changes_the_ground_window(tmp_path: Path) -> Non
 def test_missing_or_bad_attribute_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="E2EMaxDeltaCounter missing"):
         Icd(_dbc_with(tmp_path, (r'(BA_DEF_|BA_DEF_DEF_|BA_) "E2EMaxDeltaCounter"[^\n]*\n', "")))
-    with pytest.raises(ValueError, match="expected 1..7"):
+    with pytest.raises(ValueError, match="E2EMaxDeltaCounter = 9, expected 1..7"):
         Icd(_dbc_with(tmp_path, (r'"E2EMaxDeltaCounter" INT 1 7;', '"E2EMaxDeltaCounter" INT 1 15;'),
                       (r'BA_ "E2EMaxDeltaCounter" \d+;', 'BA_ "E2EMaxDeltaCounter" 9;')))

@@ -35,6 +35,7 @@ FLIGHT_TO_GROUND = range(0x200, 0x300)
 REJECT_KINDS = ("crc", "counter", "dlc", "stale", "unknown_id")
 #: DBC network attribute: the largest accepted counter delta (both receivers use it).
 MAX_DELTA_ATTRIBUTE = "E2EMaxDeltaCounter"
+COUNTER_MODULUS = 16  # the 4-bit rolling counter
 
 
 def repo_root() -> Path:
@@ -53,8 +54,10 @@ def e2e_max_delta(db: cantools.database.can.Database) -> int:
     if attr is None:
         raise ValueError(f"ICD: network attribute {MAX_DELTA_ATTRIBUTE} missing")
     value = int(attr.value)
-    if not 1 <= value <= 7:
-        raise ValueError(f"ICD: {MAX_DELTA_ATTRIBUTE} = {value}, expected 1..7 (below half the counter range)")
+    # Below half the 4-bit counter's range, so that an old frame is never taken for a newer one.
+    lo, hi = 1, min(COUNTER_MODULUS // 2 - 1, int(attr.definition.maximum))
+    if not lo <= value <= hi:
+        raise ValueError(f"ICD: {MAX_DELTA_ATTRIBUTE} = {value}, expected {lo}..{hi}")
     return value
 
 
@@ -66,7 +69,7 @@ def counter_verdict(last: int | None, counter: int, max_delta: int) -> tuple[str
     """
     if last is None:
         return "ok", 0
-    delta = (counter - last) & 0xF
+    delta = (counter - last) % COUNTER_MODULUS
     if delta == 0:
         return "repeated", 0
     if delta > max_delta:

@@ -1,6 +1,6 @@
 # Top-level entry points (see README.md). Every target does its own set-up.
 #   make                      build the host flight binaries into build/host/
-#   make test                 the whole suite: C unit tests (host and every target), pytest, HIL smoke, make check
+#   make test                 the whole suite: C unit tests (host and every target), pytest, HIL smoke, make check, make misra
 #   make check                cppcheck, unit tests and a SIL run under ASan+UBSan, E2E fuzz (docs/analysis.md)
 #   make demo                 a short HIL scenario end to end; prints the report path
 #   make hil SCENARIO=name [RUN_DIR=dir] [REALTIME=1]
@@ -27,7 +27,7 @@ include tests/check/check.mk
 all: setup flight
 
 ifeq ($(TARGET),host)
-test: setup flight check test-c test-py test-cross test-hil
+test: setup flight check misra test-c test-py test-cross test-hil
 else
 test: setup flight test-c
 endif

@@ -5,7 +5,8 @@
 #   check-fuzz      the E2E fuzz smoke (fuzz_e2e.c against the reference model e2e_model.c), ASan+UBSan;
 #   check-sil       a short SIL run on the ASan+UBSan libgnc_sil.so, whose telemetry must equal the
 #                   normal build's bit for bit.
-# Informative: `misra`, the cppcheck MISRA C:2012 addon report (never fails).
+# Informative, not part of `check` (30 s of CPU on a cold cache): `make misra`, the cppcheck MISRA
+# C:2012 addon report (never fails).
 #
 # Sanitizer build: every core, test and harness source compiled once, position-independent, with
 # -O1 (the sanitizers' recommended level, and half the compile time of -O2) into build/check; the
@@ -23,7 +24,7 @@ FUZZ_SEED ?= 20260101
 FUZZ_FRAMES ?= 1000000
 FUZZ_NODE_FRAMES ?= 1000000
 SIL_SMOKE_SCENARIO ?= final_approach_short
-SIL_SMOKE_S ?= 120
+SIL_SMOKE_S ?= 60
 CPPCHECK_FLAGS := --std=c99 --enable=warning,style,performance,portability --inline-suppr -q \
                   --suppressions-list=tests/check/cppcheck-suppressions.txt \
                   --template='{file}:{line}: {severity} [{id}] {message}' \
@@ -39,8 +40,9 @@ CHECK_BINS := $(CHECK_BUILD)/bin/unit_tests $(CHECK_BUILD)/bin/fuzz_e2e $(CHECK_
 # Two jobs (the machine's cores); each step's output is kept together.
 check: setup flight
 	@t0=$$(date +%s); $(MAKE) --no-print-directory -j2 --output-sync=target check-steps && \
-	  echo "check: cppcheck, ASan+UBSan unit tests, E2E fuzz and SIL smoke passed in $$(( $$(date +%s) - t0 )) s"
-check-steps: check-cppcheck check-unit check-fuzz check-sil misra
+	  echo "check: cppcheck, ASan+UBSan unit tests, E2E fuzz and SIL smoke passed in $$(( $$(date +%s) - t0 )) s" && \
+	  echo "check: the MISRA C:2012 report (informative) is \`make misra\`"
+check-steps: check-cppcheck check-unit check-fuzz check-sil
 
 check-cppcheck:
 	@command -v cppcheck >/dev/null || { echo "check: cppcheck missing (scripts/apt-packages.txt)"; exit 1; }

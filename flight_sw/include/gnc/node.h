@@ -20,8 +20,8 @@
 /// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
 /// mode manager, guidance, SDRE in FINAL, attitude PID) -> body force and torque -> LUT allocation
 /// with error feedback of sub-minimum pulses (gnc/alloc.h, gnc_alloc_run_carry) -> the force those
-/// on-times really make goes back to the mission for the next navigation step
-/// (gnc_mission_set_applied_force) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
+/// on-times really make (gnc_alloc_realised) is kept for the next cycle's mission input
+/// (gnc_mission_input_t.applied_force_body_n) -> frames (gnc/tx.h): GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
 /// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY/_Z/_VEL/_SIG, GNC_STATUS.
 ///
 /// Memory. The struct is public so C callers can allocate it statically; Python allocates
@@ -91,7 +91,6 @@ typedef struct {
     uint32_t eph_repeats;       ///< Complete sets repeating the previous set id (not used again).
     uint32_t commands;          ///< GND_CMD frames accepted.
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
-    uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
     uint32_t rej_counter_repeated;  ///< rej_counter split (gnc/rx.h): delta 0 ...
     uint32_t rej_counter_sequence;  ///< ... and beyond the E2E window.
     uint32_t rx_lost_total;         ///< Frames lost before accepted frames (E2E window), all IDs.
@@ -110,7 +109,7 @@ typedef struct {
     gnc_tx_outputs_t out;         ///< The latest cycle's outputs.
     gnc_mission_output_t mission_out;  ///< The latest cycle's mission outputs.
     gnc_alloc_carry_t carry;      ///< Sub-minimum impulse owed per thruster (gnc_alloc_run_carry).
-    double realised_force_n[3];   ///< Body force the latest on-times make (fed to the next nav cycle) [N].
+    double realised_force_n[3];   ///< Body force the latest on-times make (the next cycle's mission input) [N].
     double realised_torque_nm[3]; ///< Body torque the latest on-times make [N m].
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
@@ -172,16 +171,6 @@ void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t de
 
 /// The allocation config the node runs with (PWM period = control period, minimum on-time).
 const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);
-
-/// SIL allocation experiment only (ground_sim `--alloc optimal`): the ground replaced the on-times
-/// of the latest cycle by its own (e.g. a per-cycle LP). Call after gnc_node_cycle and before the
-/// next receive/cycle: the node recomputes the realised body force and torque from `on_ticks`
-/// (gnc_alloc_realised, in GNC_ALLOC_TICK_S) and hands that force to the next navigation step
-/// (gnc_mission_set_applied_force), so the filter propagates with what the truth really gets. The
-/// frames already sent (GNC_THR_*) and the LUT's sub-minimum carry are not changed. Returns false
-/// (nothing changed) before the first cycle, without a mission, or if an on-time exceeds the PWM
-/// period; counted in `applied_overrides` when accepted. Never called by the flight process.
-bool gnc_node_set_applied_on_times(gnc_node_t *node, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS]);
 
 /// Copies the counters.
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out);

@@ -19,12 +19,14 @@ from typing import Protocol
 
 import can
 
+from ground_sim.icd import MODES
+
 Frame = tuple[int, bytes]
 
 #: Frames from the flight side: IDs 0x200..0x2FF (kernel filter on the ground's socket).
 FLIGHT_FILTER = [{"can_id": 0x200, "can_mask": 0x700, "extended": False}]
 GNC_RX_TICK = 1  # gnc_rx_result_t (flight_sw/include/gnc/rx.h): a valid tick, a cycle is due
-START_MODES = {"init": 0, "final": 4}  # GNC_STATUS.mode values the node can start in
+START_MODES = {"init": MODES["INIT"], "final": MODES["FINAL"]}  # GNC_STATUS.mode values the node can start in
 
 
 class Link(Protocol):
@@ -76,7 +78,6 @@ class _GncAllocConfig(ctypes.Structure):
     _fields_ = [("pwm_period_s", ctypes.c_double), ("min_on_s", ctypes.c_double)]
 
 
-THRUSTERS = 16
 
 
 class SilLink:
@@ -110,14 +111,13 @@ class SilLink:
         lib.gnc_node_cycle.argtypes = [ctypes.c_void_p, ctypes.POINTER(_GncFrame), ctypes.c_size_t]
         lib.gnc_node_alloc_config.restype = ctypes.POINTER(_GncAllocConfig)
         lib.gnc_node_alloc_config.argtypes = [ctypes.c_void_p]
-        lib.gnc_node_set_applied_on_times.restype = ctypes.c_bool
-        lib.gnc_node_set_applied_on_times.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_uint16)]
         self._lib = lib
         self._node = ctypes.create_string_buffer(int(lib.gnc_node_sizeof()))
         cfg = ctypes.create_string_buffer(int(lib.gnc_node_config_sizeof()))
         if not lib.gnc_node_default_config_period(cfg, float(period_s)):
             raise RuntimeError(f"{library}: no node configuration for a control period of {period_s!r} s "
                                "(gnc_node_default_config_period: 0.05 s .. 1 s)")
+        self._cfg, self._start_mode = cfg, START_MODES[start_mode]   # kept for restart()
         if not lib.gnc_node_init(self._node, cfg):
             raise RuntimeError(f"{library}: gnc_node_init rejected its configuration (period {period_s!r} s)")
         alloc = lib.gnc_node_alloc_config(self._node).contents
@@ -131,6 +131,13 @@ class SilLink:
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
 
+    def restart(self) -> None:
+        """Re-initialise the node as at start (a flight restart: fault injection); pending output is lost."""
+        if not (self._lib.gnc_node_init(self._node, self._cfg)
+                and self._lib.gnc_node_set_start_mode(self._node, self._start_mode)):
+            raise RuntimeError("gnc_node_init refused to re-initialise the node")
+        self._queue.clear()
+
     def send(self, frames: Sequence[Frame]) -> None:
         for fid, data in frames:
             f = _GncFrame(fid, len(data), (ctypes.c_uint8 * 8)(*data.ljust(8, b"\0")[:8]))
@@ -141,16 +148,6 @@ class SilLink:
                 for i in range(n):
                     o = self._out[i]
                     self._queue.append((int(o.id), bytes(o.data[: o.dlc])))
-
-    def set_applied_on_times(self, ticks: Sequence[int]) -> None:
-        """Allocation experiment: the truth flies these on-times [0.125 ms ticks] instead of the flight's.
-
-        Call after the cycle ran and before the next tick; the node's navigation then propagates with the
-        force they make (gnc_node_set_applied_on_times). Raises if the node refuses them.
-        """
-        arr = (ctypes.c_uint16 * THRUSTERS)(*(int(t) for t in ticks))
-        if len(ticks) != THRUSTERS or not self._lib.gnc_node_set_applied_on_times(self._node, arr):
-            raise RuntimeError(f"gnc_node_set_applied_on_times refused {list(ticks)}")
 
     def recv(self, timeout_s: float) -> Frame | None:
         if not self._queue:

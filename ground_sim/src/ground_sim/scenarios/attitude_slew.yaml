@@ -1,9 +1,9 @@
 # Attitude slew: the chaser holds at HP2 of [B21] §7 (2.2 km, the medium range where [B21] §6.2 points
 # the camera at the target; at HP3 the close-range relative attitude applies) with its camera axis
 # 30 deg off the line of sight; the flight code's quaternion PID points it at the target.
-# Passes when the final pointing error is below 0.5 deg (issue 2 acceptance).
+# Passes when the final pointing error is below 0.5 deg.
 name: attitude_slew
-description: 30 deg initial pointing error at the HP2 hold (2.2 km, NAC band) converges by target-pointing PID
+description: camera axis 30 deg off the target at the 2.2 km hold; the attitude controller points it at the target, non-ideal sensors and thrusters
 seed: 2
 duration_s: 150.0          # 300 control cycles
 control_period_s: 0.5      # PWM period (2 Hz), [B21] §5.2
@@ -19,7 +19,6 @@ truth:
     # q_c/l = q_d/l (x) q_err, scalar first
     q_cl: [0.68381552, -0.05425958, 0.25733393, 0.68061111]
     w_cl_rps: [0.0, 0.0, 0.0]
-sensors: {}
 success:
   kind: attitude
   att_err_deg: 0.5

@@ -82,7 +82,7 @@ def _dbc_with(tmp_path: Path, *replacements: tuple[str, str]) -> Path:
     for pattern, repl in replacements:
         text, n = re.subn(pattern, repl, text)
         assert n >= 1, pattern
-    out = tmp_path / "icd.dbc"
+    out = tmp_path / f"icd{len(list(tmp_path.glob('icd*.dbc')))}.dbc"  # a new path: the ICD loader caches by path
     out.write_text(text)
     return out
 

@@ -154,7 +154,7 @@ class Icd:
         self._tx_counter: dict[int, int] = {}
         self._rx_counter: dict[int, int] = {}
         self.rejects = RejectCounts()
-        self.max_delta = e2e_max_delta(db)
+        self.max_delta = e2e_max_delta(self.db)
         #: Frames lost before an accepted frame (inside the counter window), per frame ID.
         self.lost: dict[int, int] = {}
         self.counter_repeated = 0

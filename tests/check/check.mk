@@ -57,7 +57,7 @@ check-fuzz: $(CHECK_BUILD)/bin/fuzz_e2e
 	$(SAN_ENV) $< --seed $(FUZZ_SEED) --frames $(FUZZ_FRAMES) --node-frames $(FUZZ_NODE_FRAMES)
 
 check-sil: $(SIL_LIB) $(CHECK_BUILD)/lib/libgnc_sil.so
-	@rm -rf $(CHECK_BUILD)/sil_ref $(CHECK_BUILD)/sil_smoke
+	@rm -rf $(CHECK_BUILD)/sil_ref $(CHECK_BUILD)/sil_ref.partial $(CHECK_BUILD)/sil_smoke $(CHECK_BUILD)/sil_smoke.partial
 	$(VENV)/bin/ground-sim run --scenario $(SIL_SMOKE_SCENARIO) --mode sil --duration $(SIL_SMOKE_S) \
 	  --out $(CHECK_BUILD)/sil_ref --no-progress > $(CHECK_BUILD)/sil_ref.log 2>&1 || test -f $(CHECK_BUILD)/sil_ref/summary.json
 	LD_PRELOAD="$(SAN_PRELOAD)" $(SIL_SAN_ENV) $(PY) tests/check/sil_smoke.py --lib $(CHECK_BUILD)/lib/libgnc_sil.so \

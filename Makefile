@@ -1,7 +1,10 @@
 # Top-level entry points (see README.md and `make help`). Every target does its own set-up.
 # Lines starting with "##" are the help text.
 ##   make                       build the host flight binaries into build/host/
-##   make test                  the whole suite: C unit tests (host and every target), pytest, HIL in the VM
+##   make test                  the whole suite: C unit tests (host and every target), pytest, HIL in the VM,
+##                              make check and make misra
+##   make check                 cppcheck, unit tests and a SIL run under ASan+UBSan, E2E fuzz (docs/analysis.md)
+##   make misra                 the MISRA C:2012 addon report, informative (docs/analysis.md)
 ##   make demo                  a short HIL scenario end to end; prints the outcome and the report path
 ##   make sil SCENARIO=name [RUN_DIR=dir]             one run with the flight code in-process
 ##   make hil SCENARIO=name [RUN_DIR=dir] [REALTIME=1] one run over SocketCAN (the micro-VM if no vcan)
@@ -25,11 +28,12 @@ setup:
 	@./scripts/setup.sh
 
 include flight_sw/flight.mk
+include tests/check/check.mk
 
 all: setup flight
 
 ifeq ($(TARGET),host)
-test: setup flight test-c test-py test-cross test-hil
+test: setup flight check misra test-c test-py test-cross test-hil
 else
 test: setup flight test-c
 endif

@@ -145,8 +145,8 @@ def test_thruster_faults_force_the_valves(tmp_path: Path,
 def test_tick_stop_runs_no_cycle_and_is_no_timeout(tmp_path: Path) -> None:
     s, rows = run(tmp_path, write(tmp_path, "attitude_slew", [{"type": "tick_stop", **WINDOW}]), "r")
     assert s["faults"][0]["applied"]["ticks_withheld"] == WINDOW_CYCLES
-    # The flight's receiver resynchronises its counter on the gap and rejects the first tick after it:
-    # at most that one cycle is a timeout (the E2E counter window of the flight FDIR removes it).
+    # Four withheld ticks are a counter jump of 5, beyond the E2E window (3): the flight rejects the first
+    # tick after the gap and resynchronises on it, so at most that one cycle is a timeout.
     assert s["status_timeouts"] <= 1 and s["cycles"] == 10
     stopped = [r for r in rows if r["fault_mask"] == "1"]
     assert len(stopped) == WINDOW_CYCLES

@@ -861,6 +861,9 @@ static bool sign_solve_x(riccati_solver_t *s)
             rr[i * n + j] = -(w[i * n2 + j] + ((i == j) ? 1.0 : 0.0));
         }
     }
+    // |R(0,0)| of the first column's step, kept across iterations for the later columns' rank test
+    // (cppcheck's variableScope would move it into the loop: a listed deviation, docs/analysis.md).
+    // cppcheck-suppress variableScope
     double r00 = 0.0;
     for (size_t k = 0U; k < n; k++) {
         double nrm = 0.0;
@@ -1192,7 +1195,7 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
                                const double *r, const double *x0, double *x, double *k,
                                riccati_result_t *result)
 {
-    riccati_result_t local;
+    riccati_result_t local = {0};  // zeroed again below through res; initialised here for the analysers
     riccati_result_t *res = (result != NULL) ? result : &local;
     (void)memset(res, 0, sizeof(*res));
     res->status = RICCATI_NOT_RUN;

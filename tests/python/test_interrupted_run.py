@@ -1,8 +1,7 @@
-"""An interrupted run never leaves a summary that looks complete (SIL, no bus needed)."""
+"""An interrupted run leaves no summary: its unfinished directory keeps the telemetry and says why (SIL)."""
 
 from __future__ import annotations
 
-import json
 import signal
 import subprocess
 import sys
@@ -38,17 +37,27 @@ def _wait_for_rows(partial: Path, rows: int, timeout_s: float = 60.0) -> None:
     raise AssertionError("run did not produce telemetry")
 
 
-def test_sigint_finishes_as_failed_and_keeps_telemetry(tmp_path: Path) -> None:
+def _interrupted(tmp_path: Path, sig: signal.Signals) -> None:
     out = tmp_path / "run"
     proc = _start(out)
     _wait_for_rows(tmp_path / "run.partial", 10)
-    proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=60)
-    assert proc.returncode == 1
-    s = json.loads((out / "summary.json").read_text())
-    assert s["outcome"] == "failed" and s["reason"] == "interrupted"
-    assert 10 <= s["cycles"] < RUN_CYCLES
-    assert (out / "telemetry.csv").read_text().count("\n") == s["cycles"] + 1
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-2000:]
+    assert "interrupted" in err
+    partial = tmp_path / "run.partial"
+    assert not out.exists() and not (partial / "summary.json").exists()  # never a summary that looks complete
+    assert "interrupted" in (partial / "failure.txt").read_text()
+    rows = (partial / "telemetry.csv").read_text().count("\n")
+    assert 10 < rows < RUN_CYCLES + 1  # what was recorded is kept (header + rows)
+
+
+def test_sigint_leaves_the_partial_run_with_failure_txt_and_no_summary(tmp_path: Path) -> None:
+    _interrupted(tmp_path, signal.SIGINT)
+
+
+def test_sigterm_is_handled_like_sigint(tmp_path: Path) -> None:
+    _interrupted(tmp_path, signal.SIGTERM)
 
 
 def test_sigkill_leaves_no_summary_and_no_final_folder(tmp_path: Path) -> None:

@@ -179,6 +179,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             hil_side.restart(rd.file("flight-restarted.log"))
         restart = restart_hil
     flight_summary: dict[str, Any] = {}
+    runner: Runner | None = None
     try:
         faults = sc.spec.faults if sc.spec is not None else []
         if faults:  # on the ground's side of the link: the same in SIL and HIL
@@ -192,6 +193,8 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         loop0 = time.monotonic()
         result = runner.run()
         extra["loop_wall_s"] = round(time.monotonic() - loop0, 3)
+        if result.reason == "interrupted":
+            raise KeyboardInterrupt  # a signal is not an outcome: keep what was recorded, say why, no summary
         if hil is not None:
             died = not hil.flight.alive()
             flight_summary = hil.stop()
@@ -199,10 +202,14 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             if (died or status != 0) and result.outcome in ("completed",):
                 result.outcome, result.reason = "failed", f"flight process died (status {status})" if died else \
                     f"flight side ended with status {status}"
-    except BaseException:
+    except BaseException as exc:
         if hil is not None:  # any failure on this side ends the flight side (and the VM)
             hil.kill()
+        if runner is not None:
+            runner.close()  # flush the telemetry recorded so far
+        _write_failure(rd, exc)
         raise
+    assert runner is not None
     link.close()
     tel_sha, _ = runner.close()
     rejects = dict(runner.icd.rejects.as_dict())
@@ -242,6 +249,16 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         render_report(final)
     outcome = _read_outcome(final)
     return (0 if outcome in ("berthed", "completed") else 1), final
+
+
+def _write_failure(rd: RunDir, exc: BaseException) -> None:
+    """``failure.txt`` in the unfinished run directory: why there is no summary."""
+    why = "interrupted by a signal" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
+    try:
+        rd.write_text("failure.txt", f"run not finished: {why}\n"
+                                     "no summary.json; telemetry.csv and can.log hold the run up to here\n")
+    except OSError:
+        pass  # the directory itself is gone or unwritable: nothing more to say
 
 
 def _align_to_flight_clock(ready_at: float, period_s: float) -> None:

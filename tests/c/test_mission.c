@@ -306,21 +306,17 @@ static void test_sensor_loss_paths(void)
     sim_measure(&s, &in);
     in.att_fresh = false;
     in.rate_fresh = false;
-    for (unsigned k = 0U; k < 6U; k++) {  // 3 s without attitude: beyond att_hold_s
+    // Attitude and rate age; within att_hold_s the last good ones are used.
+    unsigned k = 0U;
+    while ((k < 12U) && (out.mode == (uint8_t)GNC_MODE_HOLD)) {
         gnc_mission_update(&cfg, &st, &in, &out);
         in.t_s += DT;
+        k++;
     }
-    CHECK(out.thrust_inhibited && gnc_v3_norm(out.force_body_n) == 0.0 && out.mode == (uint8_t)GNC_MODE_HOLD);
-    for (unsigned k = 0U; k < 6U; k++) {  // attitude unusable since 2 s: SAFE 5 s later
-        gnc_mission_update(&cfg, &st, &in, &out);
-        in.t_s += DT;
-    }
-    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD);
-    for (unsigned k = 0U; k < 6U; k++) {
-        gnc_mission_update(&cfg, &st, &in, &out);
-        in.t_s += DT;
-    }
+    // Stale beyond att_hold_s (2 s = 4 cycles): that very cycle commands nothing and goes to SAFE (STOP).
+    CHECK(k == 5U);
     CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
+    CHECK(out.thrust_inhibited && gnc_v3_norm(out.force_body_n) == 0.0 && gnc_v3_norm(out.torque_body_nm) == 0.0);
 }
 
 // Ground commands: ABORT in the glideslope retreats along -V-bar; a stale ephemeris in FINAL is a

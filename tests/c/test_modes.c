@@ -188,12 +188,13 @@ static void test_sensor_loss(void)
     step();
     step();
     CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SENSOR_LOSS && out.safe_action == GNC_SAFE_STOP);
+    // a stale attitude or rate: SAFE in the same cycle, and STOP even where a retreat would apply
     start_hold(1U);
     in.att_usable = false;
-    for (unsigned k = 0U; k < 22U; k++) {
-        step();
-    }
-    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SENSOR_LOSS);
+    step();
+    CHECK(out.mode == GNC_MODE_SAFE && out.entered && out.reason == GNC_REASON_SENSOR_LOSS &&
+          out.safe_action == GNC_SAFE_STOP);
+    CHECK(gnc_modes_safe_action(&cfg, true, in.rho_m) == GNC_SAFE_RETREAT);
     // an intermittent loss restarts the clock
     start_hold(1U);
     for (unsigned k = 0U; k < 60U; k++) {

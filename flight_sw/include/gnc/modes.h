@@ -9,7 +9,8 @@
 /// Transitions (first matching rule wins; "active" = HOLD, TRANSFER, GLIDESLOPE, FINAL):
 ///   any but SAFE:   ABORT                                -> SAFE (GROUND_ABORT)
 ///   active:         estimate lost > sensor_loss_s         -> SAFE (SENSOR_LOSS)
-///                   attitude lost > sensor_loss_s         -> SAFE (SENSOR_LOSS)
+///                   attitude or rate stale (att_usable false) -> SAFE (SENSOR_LOSS) at once, action STOP:
+///                   without a known attitude no torque or thrust can be formed (docs/fdir.md)
 ///                   bad input in bad_input_cycles cycles in a row -> SAFE (BAD_INPUT)
 ///   FINAL:          SDRE fault (no usable gain)           -> SAFE (SOLVER)
 ///   GLIDESLOPE, FINAL: cone violated cone_cycles in a row -> SAFE (CONE)
@@ -148,7 +149,6 @@ typedef struct {
     uint32_t bad_streak;
     uint32_t cone_streak;
     double nav_bad_since_s;       ///< time the estimate became unusable (NaN while usable)
-    double att_bad_since_s;
     bool start_final;             ///< INIT leaves to FINAL instead of HOLD (gnc_modes_set_start)
     gnc_modes_counters_t counters;
 } gnc_modes_state_t;

@@ -15,6 +15,12 @@
 /// inputs; the node counts cycles that saw no tick (`missing_ticks`) or more than one (`extra_ticks`).
 /// The node never reads a clock: time comes from the tick, and the platform hands over its own
 /// timing with gnc_node_set_timing (sent in GNC_TLM_TIMING). Same frames in, same bytes out.
+/// Own time: every gnc_node_cycle call is one elapsed period of the node (the platform calls it
+/// once per period, tick or not). The mission's time is the latest tick's time plus the periods
+/// run since that tick (`untimed_periods`, sent in GNC_VALVE), so without ticks every input ages:
+/// the attitude and rate older than the mission's att_hold_s are stale in every mode, the cycle
+/// commands no torque and no thrust and the mode manager goes to SAFE (STOP) -- docs/fdir.md.
+/// In lockstep every cycle has its tick and own time is the tick's time.
 ///
 /// Each cycle: the receiver's snapshot (gnc/rx.h: sensors with validity and freshness, the latest
 /// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
@@ -92,6 +98,7 @@ typedef struct {
     uint32_t commands;          ///< GND_CMD frames accepted.
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
     uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
+    uint32_t untimed_max;       ///< Longest run of own periods without a tick (real time; 0 in lockstep).
 } gnc_node_counters_t;
 
 /// The node. Set up by gnc_node_init; touch only through the functions below.
@@ -110,6 +117,7 @@ typedef struct {
     double realised_torque_nm[3]; ///< Body torque the latest on-times make [N m].
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
+    uint32_t untimed_periods;     ///< Own periods run since the latest tick (0 while every cycle has one).
     gnc_node_counters_t counters;
     gnc_mission_state_t mission;  ///< Last: kept across a re-init so that its solver is released.
 } gnc_node_t;

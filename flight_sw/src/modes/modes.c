@@ -35,7 +35,6 @@ void gnc_modes_reset(gnc_modes_state_t *st)
     st->mode = GNC_MODE_INIT;
     st->reason = GNC_REASON_NONE;
     st->nav_bad_since_s = NAN;
-    st->att_bad_since_s = NAN;
 }
 
 bool gnc_modes_set_start(gnc_modes_state_t *st, gnc_mode_t start)
@@ -98,9 +97,10 @@ static uint8_t take_command(gnc_modes_state_t *st, const gnc_modes_input_t *in)
 
 // A fault that sends an active mode to SAFE, or GNC_REASON_NONE.
 static gnc_reason_t fault_reason(const gnc_modes_config_t *cfg, const gnc_modes_state_t *st,
-                                 const gnc_modes_input_t *in, double nav_bad_s, double att_bad_s)
+                                 const gnc_modes_input_t *in, double nav_bad_s)
 {
-    if ((nav_bad_s > cfg->sensor_loss_s) || (att_bad_s > cfg->sensor_loss_s)) {
+    // A stale attitude or rate leaves nothing to form a torque or a force with: SAFE at once.
+    if ((nav_bad_s > cfg->sensor_loss_s) || !in->att_usable) {
         return GNC_REASON_SENSOR_LOSS;
     }
     if (st->bad_streak >= cfg->bad_input_cycles) {
@@ -225,7 +225,6 @@ void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, cons
     const uint8_t cmd = take_command(st, in);
     const double t = isfinite(in->t_s) ? in->t_s : 0.0;
     const double nav_bad_s = bad_for(&st->nav_bad_since_s, in->nav_usable, t);
-    const double att_bad_s = bad_for(&st->att_bad_since_s, in->att_usable, t);
     st->cone_streak = in->cone_violated ? (st->cone_streak + 1U) : 0U;
     const bool unknown_cmd = cmd > (uint8_t)GNC_CMD_ABORT;
     gnc_reason_t reason = GNC_REASON_NONE;
@@ -240,12 +239,12 @@ void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, cons
     // Bad input (including a rejected command) counted before the fault check of this cycle.
     st->bad_streak = (in->bad_input || d.rejected) ? (st->bad_streak + 1U) : 0U;
     if ((reason == GNC_REASON_NONE) && is_active(st->mode)) {
-        reason = fault_reason(cfg, st, in, nav_bad_s, att_bad_s);
+        reason = fault_reason(cfg, st, in, nav_bad_s);
     }
     if (reason != GNC_REASON_NONE) {
         st->reason = reason;
         st->counters.safe_entries[reason]++;
-        st->safe_action = gnc_modes_safe_action(cfg, in->nav_usable, in->rho_m);
+        st->safe_action = in->att_usable ? gnc_modes_safe_action(cfg, in->nav_usable, in->rho_m) : GNC_SAFE_STOP;
         enter(st, GNC_MODE_SAFE, out);
     } else {
         enter(st, d.mode, out);

@@ -126,11 +126,19 @@ void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t de
     node->platform_deadline_misses = deadline_misses;
 }
 
+// The node's own time: the latest tick's time plus the periods this node has run since that tick
+// (0 in lockstep, where every cycle has its tick). In real time without ticks it keeps advancing,
+// so every age the mission measures (attitude, rate, ephemeris, estimate) keeps growing.
+static double own_time_s(const gnc_node_t *node, const gnc_meas_t *m)
+{
+    return m->tick_time_s + ((double)node->untimed_periods * node->cfg.alloc.pwm_period_s);
+}
+
 // The receiver's snapshot as the mission's input (same units and frames; validity includes freshness).
-static void mission_input(const gnc_meas_t *m, gnc_mission_input_t *in)
+static void mission_input(const gnc_meas_t *m, double t_s, gnc_mission_input_t *in)
 {
     memset(in, 0, sizeof *in);
-    in->t_s = m->tick_time_s;
+    in->t_s = t_s;
     gnc_v3_copy(m->pos_m, in->rel.rho_m);
     gnc_v3_copy(m->vel_mps, in->rel.rho_dot_mps);
     in->rel.suite = m->suite;
@@ -159,7 +167,7 @@ static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, gnc_mission_output_t
 {
     if (node->mission_ok) {
         gnc_mission_input_t in;
-        mission_input(m, &in);
+        mission_input(m, own_time_s(node, m), &in);
         gnc_mission_update(&node->cfg.mission, &node->mission, &in, mo);
         node->counters.attitude_invalid += mo->thrust_inhibited ? 1U : 0U;
     } else {
@@ -175,8 +183,13 @@ static void count_ticks(gnc_node_t *node, uint32_t ticks)
 {
     if (ticks == 0U) {
         node->counters.missing_ticks++;
+        node->untimed_periods += (node->untimed_periods < UINT32_MAX) ? 1U : 0U;
     } else {
         node->counters.extra_ticks += ticks - 1U;
+        node->untimed_periods = 0U;
+    }
+    if (node->untimed_periods > node->counters.untimed_max) {
+        node->counters.untimed_max = node->untimed_periods;
     }
 }
 

@@ -295,9 +295,18 @@ static void test_sensor_loss_paths(void)
         gnc_mission_update(&cfg, &st, &in, &out);
         sim_advance(&s, &out);
     }
+    // SAFE without measurements: the CAM from the last good estimate propagated, never a coast.
     CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
-    CHECK(gnc_v3_norm(out.force_body_n) == 0.0 && gnc_v3_norm(out.torque_body_nm) == 0.0);
     CHECK(out.nav_status == (uint8_t)GNC_NAV_STALE);
+    CHECK(st.modes.safe_action == GNC_SAFE_CAM && st.cam.valid && st.cam.proven && st.counters.cam_planned == 1U);
+    const double r_cam = gnc_v3_norm(s.x);
+    for (unsigned k = 0U; k < 120U; k++) {  // one more minute of outage: the range opens
+        sim_measure(&s, &in);
+        in.rel.pos_fresh = in.rel.vel_fresh = false;
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(gnc_v3_norm(s.x) > r_cam + 4.0 && out.mode == (uint8_t)GNC_MODE_SAFE);
 
     reset_ok(&st);
     sim_start(&s, cfg.guid.hp_m[3], 1000.0);
@@ -439,6 +448,108 @@ static void test_reset_and_config(void)
     CHECK(!gnc_mission_config_ok(&bad));
 }
 
+static void ground_command(gnc_mission_input_t *in, uint8_t command, uint8_t seq)
+{
+    in->command = command;
+    in->command_seq = seq;
+    in->command_fresh = true;
+}
+
+// A relative-navigation outage in the final approach (ISL/NAC/WAC frames all missing for
+// `outage_s`): SAFE plans the CAM from the last good estimate propagated and retreats along the
+// approach axis -- never a coast into the target -- then holds beyond the CAM hold range; with the
+// sensors back, a ground HOLD then GO resumes from there (HP3, the glideslope, FINAL) to berthing.
+static void final_outage_and_recovery(double outage_s)
+{
+    gnc_mission_config_default(&cfg);  // the full plan: HP3 at 100 m on -V-bar
+    reset_ok(&st);
+    CHECK(gnc_mission_set_start_mode(&st, (uint8_t)GNC_MODE_FINAL));
+    sim_t s;
+    const double handover[3] = {-10.0, 0.0, 0.0};
+    sim_start(&s, handover, gnc_gls_hp3_hp4.leg_epoch_s + gnc_gls_hp3_hp4.duration_s);
+    gnc_mission_input_t in;
+    gnc_mission_output_t out;
+    for (unsigned k = 0U; k < 4000U; k++) {  // the SDRE approach, to 6 m from the target centre
+        sim_measure(&s, &in);
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+        if ((out.mode == (uint8_t)GNC_MODE_FINAL) && (gnc_v3_norm(s.x) < 6.0)) {
+            break;
+        }
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_FINAL && gnc_v3_norm(s.x) < 6.0);
+    // Without a CAM the drift from here would reach the target: the check itself says so.
+    gnc_cam_input_t ci;
+    (void)memset(&ci, 0, sizeof(ci));
+    (void)memcpy(ci.x, s.x, sizeof(ci.x));
+    mh_a(s.t, ci.a);
+    ci.keepout_m = cfg.modes.keepout_m;
+    bool coast_passes = true;
+    (void)gnc_cam_clearance(&cfg.cam, &ci, &s.x[3], &coast_passes, NULL);
+    CHECK(!coast_passes);
+    double r_min = INFINITY;
+    bool safe_seen = false;
+    const unsigned outage = (unsigned)(outage_s / DT);
+    for (unsigned j = 0U; j < outage + 600U; j++) {  // the outage, then 5 minutes with sensors
+        sim_measure(&s, &in);
+        if (j < outage) {
+            in.rel.pos_fresh = in.rel.vel_fresh = in.tgt_att_fresh = false;
+        }
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+        r_min = fmin(r_min, gnc_v3_norm(s.x));
+        safe_seen = safe_seen || (out.mode == (uint8_t)GNC_MODE_SAFE);
+    }
+    CHECK(safe_seen && out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
+    // back along -V-bar (the approach axis), at the slowest speed the 24 h check accepts
+    CHECK(st.modes.safe_action == GNC_SAFE_CAM && st.cam.proven && (st.cam.candidate % GNC_CAM_DIRECTIONS) == 0U);
+    CHECK(r_min > 4.5);  // never nearer than the approach had already come (contact: 2.9 m)
+    CHECK(gnc_v3_norm(s.x) > 20.0 && s.x[3] < 0.0);  // opening
+    for (unsigned j = 0U; (j < 4000U) && !st.guid_prev.cam_holding; j++) {  // coast out to the hold range
+        sim_measure(&s, &in);
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(st.guid_prev.cam_holding && gnc_v3_norm(s.x) >= cfg.cam.hold_range_m);
+    for (unsigned j = 0U; j < 600U; j++) {  // holding there: the velocity is nulled
+        sim_measure(&s, &in);
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && gnc_v3_norm(&s.x[3]) < 0.01);
+    // Recovery: ground HOLD (hold in place), then GO (resume toward HP3), GO again at HP3.
+    sim_measure(&s, &in);
+    ground_command(&in, (uint8_t)GNC_CMD_HOLD, 1U);
+    gnc_mission_update(&cfg, &st, &in, &out);
+    sim_advance(&s, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD);
+    sim_measure(&s, &in);
+    ground_command(&in, (uint8_t)GNC_CMD_GO, 2U);
+    gnc_mission_update(&cfg, &st, &in, &out);
+    sim_advance(&s, &out);
+    CHECK(out.mode == (uint8_t)GNC_MODE_HOLD && st.modes.hold_kind == GNC_HOLD_RESUME && out.hp_index == 3U);
+    uint8_t seq = 3U;
+    unsigned j = 0U;
+    for (; (j < 8000U) && (out.mode == (uint8_t)GNC_MODE_HOLD); j++) {
+        sim_measure(&s, &in);
+        if (st.guid_prev.at_hp_arrived && st.guid_prev.nav_ready && ((j % 20U) == 0U)) {
+            ground_command(&in, (uint8_t)GNC_CMD_GO, seq++);
+        }
+        gnc_mission_update(&cfg, &st, &in, &out);
+        sim_advance(&s, &out);
+    }
+    CHECK(out.mode == (uint8_t)GNC_MODE_GLIDESLOPE);  // the approach starts again from HP3
+    printf("mission: %.0f s outage at 6 m in FINAL: CAM dv %.3f m/s, clearance %.1f m, closest %.2f m; "
+           "held at %.0f m, HOLD + GO: at HP3 and on the glideslope %.0f s later\n",
+           outage_s, gnc_v3_norm(st.cam.dv_mps), st.cam.clearance_m, r_min, cfg.cam.hold_range_m, (double)j * DT);
+}
+
+static void test_final_outage_cam_and_recovery(void)
+{
+    final_outage_and_recovery(30.0);
+    final_outage_and_recovery(60.0);
+}
+
 void suite_mission(void)
 {
     RUN_TEST(test_reset_and_config);
@@ -447,4 +558,5 @@ void suite_mission(void)
     RUN_TEST(test_sensor_loss_paths);
     RUN_TEST(test_commands_and_solver_fault);
     RUN_TEST(test_far_hold_with_isl_noise);
+    RUN_TEST(test_final_outage_cam_and_recovery);
 }

@@ -19,6 +19,7 @@ static void healthy(double t)
     (void)memset(&in, 0, sizeof(in));
     in.t_s = t;
     in.nav_usable = true;
+    in.have_estimate = true;
     in.att_usable = true;
     in.at_hp_arrived = true;
     in.nav_ready = true;
@@ -154,7 +155,7 @@ static void test_ground_abort_and_safe_action(void)
     start_hold(3U);
     in.rho_m[0] = -100.0;
     command((uint8_t)GNC_CMD_ABORT);
-    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_GROUND_ABORT && out.safe_action == GNC_SAFE_RETREAT);
+    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_GROUND_ABORT && out.safe_action == GNC_SAFE_CAM);
     command((uint8_t)GNC_CMD_ABORT);  // already safe: nothing, not an error
     CHECK(out.mode == GNC_MODE_SAFE && !out.command_rejected);
     command((uint8_t)GNC_CMD_GO);  // GO in SAFE: rejected
@@ -165,7 +166,8 @@ static void test_ground_abort_and_safe_action(void)
     in.nav_usable = true;
     command((uint8_t)GNC_CMD_HOLD);
     CHECK(out.mode == GNC_MODE_HOLD && out.hold_kind == GNC_HOLD_IN_PLACE && out.reason == GNC_REASON_GROUND_ABORT);
-    // The SAFE action rule.
+    CHECK(gnc_modes_counters(&st).cam_entries == 1U);
+    // The SAFE action rule of the earlier -V-bar retreat (no longer chosen by the manager).
     const double far[3] = {-5000.0, 0.0, 0.0};
     const double close[3] = {-5.5, 0.0, 0.0};
     const double ahead[3] = {30.0, 0.0, 0.0};
@@ -187,7 +189,8 @@ static void test_sensor_loss(void)
     CHECK(out.mode == GNC_MODE_HOLD);
     step();
     step();
-    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SENSOR_LOSS && out.safe_action == GNC_SAFE_STOP);
+    // the estimate still exists (propagated): the CAM, not a coast
+    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SENSOR_LOSS && out.safe_action == GNC_SAFE_CAM);
     // a stale attitude or rate: SAFE in the same cycle, and STOP even where a retreat would apply
     start_hold(1U);
     in.att_usable = false;
@@ -202,6 +205,40 @@ static void test_sensor_loss(void)
         step();
     }
     CHECK(out.mode == GNC_MODE_HOLD);
+}
+
+// SAFE action: STOP without an attitude or without any estimate; a SAFE that began with STOP takes
+// the CAM as soon as both are there (once), and recovers by a ground HOLD then GO.
+static void test_safe_stop_then_cam(void)
+{
+    start_hold(3U);
+    in.att_usable = false;
+    step();
+    CHECK(out.mode == GNC_MODE_SAFE && out.safe_action == GNC_SAFE_STOP && !out.action_changed);
+    step();
+    CHECK(out.safe_action == GNC_SAFE_STOP && !out.action_changed);
+    in.att_usable = true;
+    step();
+    CHECK(out.mode == GNC_MODE_SAFE && out.safe_action == GNC_SAFE_CAM && out.action_changed && !out.entered);
+    step();
+    CHECK(out.safe_action == GNC_SAFE_CAM && !out.action_changed);
+    CHECK(gnc_modes_counters(&st).cam_entries == 1U && gnc_modes_counters(&st).safe_stops == 1U);
+    command((uint8_t)GNC_CMD_GO);  // GO in SAFE: rejected, the ground must HOLD first
+    CHECK(out.mode == GNC_MODE_SAFE && out.command_rejected);
+    command((uint8_t)GNC_CMD_HOLD);
+    CHECK(out.mode == GNC_MODE_HOLD && out.hold_kind == GNC_HOLD_IN_PLACE);
+    in.at_hp_arrived = false;
+    in.off_hp_hold = true;
+    command((uint8_t)GNC_CMD_GO);  // holding off a hold point: GO resumes toward the next one
+    CHECK(out.mode == GNC_MODE_HOLD && out.hold_kind == GNC_HOLD_RESUME && !out.command_rejected);
+    // No estimate at all (never navigated): STOP, and it stays STOP while there is none.
+    start_hold(3U);
+    in.nav_usable = false;
+    in.have_estimate = false;
+    command((uint8_t)GNC_CMD_ABORT);
+    CHECK(out.mode == GNC_MODE_SAFE && out.safe_action == GNC_SAFE_STOP);
+    step();
+    CHECK(out.safe_action == GNC_SAFE_STOP);
 }
 
 static void test_bad_input(void)
@@ -246,7 +283,7 @@ static void test_solver_fault(void)
     in.sdre_fault = true;
     in.rho_m[0] = -8.0;
     step();
-    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SOLVER && out.safe_action == GNC_SAFE_RETREAT);
+    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_SOLVER && out.safe_action == GNC_SAFE_CAM);
 }
 
 static void test_cone_violation(void)
@@ -261,13 +298,13 @@ static void test_cone_violation(void)
     command((uint8_t)GNC_CMD_GO);
     CHECK(out.mode == GNC_MODE_GLIDESLOPE);
     in.cone_violated = true;
-    in.rho_m[0] = -4.0;  // inside keep-out + margin: stop, do not thrust
+    in.rho_m[0] = -4.0;  // inside the keep-out (in the corridor): the CAM leaves it along the approach axis
     for (unsigned k = 0U; k < 3U; k++) {
         step();
     }
     CHECK(out.mode == GNC_MODE_GLIDESLOPE);
     step();
-    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_CONE && out.safe_action == GNC_SAFE_STOP);
+    CHECK(out.mode == GNC_MODE_SAFE && out.reason == GNC_REASON_CONE && out.safe_action == GNC_SAFE_CAM);
     // ground abort from FINAL, and from INIT
     start_hold(3U);
     command((uint8_t)GNC_CMD_GO);
@@ -279,6 +316,7 @@ static void test_cone_violation(void)
     gnc_modes_reset(&st);
     healthy(0.0);
     in.nav_usable = false;
+    in.have_estimate = false;
     command((uint8_t)GNC_CMD_ABORT);
     CHECK(out.mode == GNC_MODE_SAFE && out.safe_action == GNC_SAFE_STOP);
 }
@@ -291,6 +329,7 @@ void suite_modes(void)
     RUN_TEST(test_auto_sequence);
     RUN_TEST(test_ground_abort_and_safe_action);
     RUN_TEST(test_sensor_loss);
+    RUN_TEST(test_safe_stop_then_cam);
     RUN_TEST(test_bad_input);
     RUN_TEST(test_solver_fault);
     RUN_TEST(test_cone_violation);

@@ -40,6 +40,10 @@
 ///   FINAL           no command here (SDRE); berthed when |rho - berth_l| <= berth_pos_tol_m and
 ///                   |rho_dot| <= berth_vel_tol_mps.
 ///   SAFE RETREAT    one burn dv = (-retreat_speed, 0, 0) - rho_dot at entry, then coast.
+///   SAFE CAM        the burn cam_dv_mps planned by the mission (gnc/cam.h) at entry (or when the
+///                   action changes to CAM), flown like an impulse; then coast on the passively safe
+///                   drift until the estimate is usable and the range is at least cam_hold_range_m,
+///                   where station keeping (the HOLD law) holds that point until the ground acts.
 ///   SAFE STOP, INIT, BERTHED: no command.
 /// A leg started after its planned epoch flies with the planned transition data (the error grows
 /// with the delay; counted as a late start).
@@ -91,6 +95,8 @@ typedef struct {
     double x[6];                ///< estimate [rho m, rho_dot m/s], LVLH
     double sigma[6];            ///< its 1-sigma per component (sqrt of the covariance diagonal) [m, m/s]
     bool nav_usable;            ///< false: no command is computed (0)
+    double cam_dv_mps[3];       ///< SAFE CAM: the planned burn, LVLH [m/s] (used when the action starts)
+    double cam_hold_range_m;    ///< SAFE CAM: hold at the first usable estimate beyond this range [m]
     double berth_l_m[3];        ///< FINAL: this cycle's berthing point, LVLH [m] (berth_rho_m turned with
                                 ///< the estimated target attitude, gnc/mission.h)
 } gnc_guid_input_t;
@@ -108,6 +114,7 @@ typedef struct {
     bool leg_complete;
     bool plan_complete;
     bool berthed;
+    bool cam_holding;           ///< SAFE CAM: holding at the point reached after the burn
     double arrival_error_m;     ///< |rho - target| in HOLD, or at the last arrival [m]
 } gnc_guid_output_t;
 
@@ -127,6 +134,7 @@ typedef struct {
     uint32_t hp;
     uint32_t resume_hp;
     bool on_hp;
+    bool cam_holding;            ///< SAFE CAM: the burn is done and the hold point taken
     double target[3];
     double t_hold_start_s;
     double t0_s;                 ///< leg or plan start [s]

@@ -21,8 +21,12 @@
 ///   5. guidance (the translational acceleration, LVLH) or, in FINAL, the SDRE (acceleration and
 ///      torque, regulating to the berthing point and to the desired attitude q_d/l = q_t/l (x)
 ///      q_d/t(HP4), its rate the target's);
+///   4b. on a SAFE entry with the CAM action (or a change to it), the CAM is planned (gnc/cam.h) from
+///      the estimate and its covariance -- without measurements the last good estimate propagated --
+///      with the ELERM of the current ephemeris, the keep-out radius of the mode manager, and handed
+///      to the guidance;
 ///   6. outside FINAL the torque comes from the attitude PID (HOLD, TRANSFER, GLIDESLOPE, SAFE
-///      retreat) with the [B21] §6.2 reference scheduled on the estimated range: the user profile
+///      retreat and CAM) with the [B21] §6.2 reference scheduled on the estimated range: the user profile
 ///      (att_profile_euler_rad of the current hold point) far, target pointing medium, the user
 ///      relative attitude (att_relative_q of the hold point) close; SAFE stop, INIT and BERTHED
 ///      command nothing;
@@ -41,6 +45,7 @@
 #include <stdint.h>
 
 #include "gnc/attitude.h"
+#include "gnc/cam.h"
 #include "gnc/guidance.h"
 #include "gnc/modes.h"
 #include "gnc/nav.h"
@@ -55,6 +60,8 @@ typedef struct {
     sdre_config_t sdre;
     gnc_attitude_config_t att;
     gnc_target_att_config_t tgt_att;
+    gnc_cam_config_t cam;           ///< SAFE's collision avoidance manoeuvre (speeds and acceleration
+                                    ///< set from the guidance's by the defaults)
     /// Far-range user attitude profile ([B21] §6.2): 3-2-1 Euler angles [phi, theta, psi] of q_d/l
     /// per hold point (the one the chaser holds at or flies to) [rad].
     double att_profile_euler_rad[GNC_HP_COUNT][3];
@@ -129,6 +136,8 @@ typedef struct {
     uint32_t nonfinite_outputs;     ///< outputs replaced by zero (must stay 0)
     uint32_t cone_violations;       ///< cycles with l(x) > margin
     uint32_t force_limited;         ///< cycles with the force scaled to the axis limit
+    uint32_t cam_planned;           ///< collision avoidance manoeuvres planned (gnc/cam.h)
+    uint32_t cam_unproven;          ///< ... of which no candidate passed the passive-safety check
 } gnc_mission_counters_t;
 
 /// State; private. Large (SDRE and Riccati solver): static storage.
@@ -156,6 +165,7 @@ typedef struct {
     bool have_rate;
     uint8_t mode_prev;
     uint32_t berth_dwell;           ///< consecutive FINAL cycles inside the berthing conditions
+    gnc_cam_output_t cam;           ///< the latest CAM plan
     gnc_mission_counters_t counters;
 } gnc_mission_state_t;
 

@@ -30,12 +30,14 @@
 /// rejected, counted and count as bad input. A command is acted on once: a repeated sequence
 /// number is ignored (the frame is an event that may be resent).
 ///
-/// SAFE action, chosen on entry (collision avoidance):
-///   RETREAT (a burn to v_retreat along -V-bar, then coast) if the estimate is usable, the chaser is
-///   on the -V-bar side (rho_x <= 0, so -V-bar opens the range), its range is at least
-///   keepout_m + retreat_margin_m (thrusting nearer risks plume impingement and contact) and at most
-///   retreat_max_range_m (beyond, the hold points and transfers are passively safe);
-///   otherwise STOP (no thrust and no torque).
+/// SAFE action, chosen on entry (collision avoidance; SAFE never coasts toward the target):
+///   CAM if the attitude and rate are usable and an estimate exists (fused or, without
+///   measurements, the last good one propagated with its covariance): the mission plans the
+///   passively safe burn (gnc/cam.h), the guidance flies it, then holds beyond the CAM hold range;
+///   otherwise STOP (no thrust and no torque: without an attitude nothing can be commanded).
+///   A SAFE that began with STOP switches to CAM as soon as both are there (`action_changed`).
+///   gnc_modes_safe_action() is the earlier -V-bar retreat rule (RETREAT: estimate usable, rho_x <= 0,
+///   range in [keepout_m + retreat_margin_m, retreat_max_range_m]); the manager no longer uses it.
 #ifndef GNC_MODES_H
 #define GNC_MODES_H
 
@@ -82,7 +84,8 @@ typedef enum {
 /// SAFE action.
 typedef enum {
     GNC_SAFE_STOP = 0,
-    GNC_SAFE_RETREAT = 1
+    GNC_SAFE_RETREAT = 1,
+    GNC_SAFE_CAM = 2      ///< collision avoidance manoeuvre (gnc/cam.h), then a hold
 } gnc_safe_action_t;
 
 /// Configuration. SI units.
@@ -103,6 +106,7 @@ typedef struct {
     uint8_t command_seq;      ///< GND_CMD.seq
     bool command_fresh;       ///< a GND_CMD frame arrived this cycle
     bool nav_usable;          ///< the estimate exists and is not stale
+    bool have_estimate;       ///< an estimate exists, fused or propagated (STALE included; not UNINIT)
     bool att_usable;          ///< attitude and rate measured recently enough
     bool bad_input;           ///< some input was present but wrong this cycle
     bool cone_violated;       ///< l(x) > 0 inside the cone-checked range
@@ -126,6 +130,8 @@ typedef struct {
     gnc_hold_kind_t hold_kind;    ///< valid in HOLD
     gnc_safe_action_t safe_action;///< valid in SAFE
     bool command_rejected;        ///< this cycle's command was rejected
+    bool action_changed;          ///< without a mode change, the SAFE action (STOP -> CAM) or the HOLD kind
+                                  ///< (IN_PLACE -> RESUME) changed: the guidance starts it as an entry
 } gnc_modes_output_t;
 
 /// Counters since gnc_modes_reset().
@@ -135,6 +141,8 @@ typedef struct {
     uint32_t commands_accepted;
     uint32_t commands_rejected;
     uint32_t commands_repeated;   ///< same sequence number again (ignored)
+    uint32_t cam_entries;         ///< SAFE actions set to CAM (on entry or from STOP)
+    uint32_t safe_stops;          ///< SAFE entries with STOP (no attitude or no estimate)
 } gnc_modes_counters_t;
 
 /// State; private.

@@ -320,7 +320,10 @@ static void on_entry(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const g
         st->counters.legs_late += (in->t_s > cfg->plan->leg_epoch_s + LATE_START_S) ? 1U : 0U;
         break;
     case GNC_MODE_SAFE:
-        if (in->safe_action == GNC_SAFE_RETREAT) {
+        st->cam_holding = false;
+        if (in->safe_action == GNC_SAFE_CAM) {
+            start_burn(st, in->cam_dv_mps);
+        } else if (in->safe_action == GNC_SAFE_RETREAT) {
             const double v_aim[3] = {-cfg->retreat_speed_mps, 0.0, 0.0};
             double dv[3];
             gnc_v3_sub(v_aim, &in->x[3], dv);
@@ -385,6 +388,17 @@ void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const g
     }
     case GNC_MODE_SAFE:
         out->burn_active = burn_step(cfg, st, out->accel_mps2);
+        if ((in->safe_action == GNC_SAFE_CAM) && !st->burning && x_ok) {
+            if (!st->cam_holding && (gnc_v3_norm(in->x) >= in->cam_hold_range_m)) {
+                st->cam_holding = true;  // a safe point: hold it (the HOLD law) until the ground acts
+                gnc_v3_copy(in->x, st->target);
+            }
+            if (st->cam_holding && !out->burn_active) {
+                hold_law(cfg, st, in, out->accel_mps2);
+                gnc_v3_copy(st->target, out->target_m);
+            }
+        }
+        out->cam_holding = st->cam_holding;
         break;
     case GNC_MODE_INIT:
     case GNC_MODE_BERTHED:

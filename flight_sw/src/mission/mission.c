@@ -28,6 +28,12 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, cfg->guid.dt_s);
     cfg->tgt_att = gnc_target_att_config_default(cfg->guid.dt_s);
+    cfg->cam = gnc_cam_config_default();
+    // One source per fact: the CAM flies at the guidance's retreat speed (and twice it) with the
+    // guidance's burn acceleration.
+    cfg->cam.speed_mps[0] = cfg->guid.retreat_speed_mps;
+    cfg->cam.speed_mps[1] = 2.0 * cfg->guid.retreat_speed_mps;
+    cfg->cam.accel_max_mps2 = cfg->guid.accel_max_mps2;
     for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
         // Far profile: the pointing attitude at the nominal hold point (the camera sees the target
         // there); a user replaces these Euler angles with their own profile.
@@ -91,7 +97,7 @@ static bool attitude_tables_ok(const gnc_mission_config_t *cfg)
 
 bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
 {
-    return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_target_att_config_ok(&cfg->tgt_att) &&
+    return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_cam_config_ok(&cfg->cam) && gnc_target_att_config_ok(&cfg->tgt_att) &&
            (fabs(cfg->tgt_att.dt_s - cfg->guid.dt_s) < 1e-12) && attitude_tables_ok(cfg) && gnc_guid_config_ok(&cfg->guid) &&
            gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) && pos(cfg->mass_kg) &&
            pos(cfg->force_max_n) && pos(cfg->torque_max_nm) && pos(cfg->eph_max_age_s) && pos(cfg->att_hold_s) &&
@@ -353,6 +359,20 @@ static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *s
     gnc_q_copy(ao.q_e, out->q_e);
 }
 
+// The CAM from this cycle's estimate (fused or propagated) and its covariance (gnc/cam.h).
+static void plan_cam(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav, bool eph_ok)
+{
+    gnc_cam_input_t ci;
+    (void)memset(&ci, 0, sizeof(ci));
+    (void)memcpy(ci.x, nav->x, sizeof(ci.x));
+    (void)memcpy(ci.p_diag, nav->p_diag, sizeof(ci.p_diag));
+    (void)gnc_nav_elerm_matrix(&cfg->nav, eph_ok ? &st->ephem : NULL, ci.a);  // double integrator without one
+    ci.keepout_m = cfg->modes.keepout_m;
+    gnc_cam_plan(&cfg->cam, &ci, &st->cam);
+    st->counters.cam_planned++;
+    st->counters.cam_unproven += st->cam.proven ? 0U : 1U;
+}
+
 static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_input_t *in, const gnc_nav_output_t *nav,
                              bool nav_ok, bool att_ok, bool bad, bool cone_bad, gnc_modes_input_t *mi)
 {
@@ -363,6 +383,7 @@ static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_in
     mi->command_seq = in->command_seq;
     mi->command_fresh = in->command_fresh;
     mi->nav_usable = nav_ok;
+    mi->have_estimate = nav->status != GNC_NAV_UNINIT;
     mi->att_usable = att_ok;
     mi->bad_input = bad;
     mi->cone_violated = cone_bad;
@@ -472,11 +493,20 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     fill_modes_input(st, in, &nav, nav_ok, att_ok, bad, cone_bad, &mi);
     gnc_modes_update(&cfg->modes, &st->modes, &mi, &mo);
 
-    // 5. guidance (every mode: it tracks entries and the hold-point sequence)
+    // 4b. the collision avoidance manoeuvre, planned once when SAFE takes the CAM action
     gnc_guid_input_t gi;
+    (void)memset(&gi, 0, sizeof(gi));
+    const bool cam_start = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action == GNC_SAFE_CAM) && (mo.entered || mo.action_changed);
+    if (cam_start) {
+        plan_cam(cfg, st, &nav, eph_ok);
+    }
+    gnc_v3_copy(st->cam.dv_mps, gi.cam_dv_mps);
+    gi.cam_hold_range_m = cfg->cam.hold_range_m;
+
+    // 5. guidance (every mode: it tracks entries and the hold-point sequence)
     gi.t_s = t;
     gi.mode = mo.mode;
-    gi.entered = mo.entered;
+    gi.entered = mo.entered || mo.action_changed;
     gi.hold_kind = mo.hold_kind;
     gi.safe_action = mo.safe_action;
     (void)memcpy(gi.x, nav.x, sizeof(gi.x));
@@ -498,7 +528,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     double w_c_l[3];
     gnc_q_rotate(st->q_c_l, w_l_i, w_l_c);
     gnc_v3_sub(st->w_c_i, w_l_c, w_c_l);
-    const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action == GNC_SAFE_RETREAT);
+    const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action != GNC_SAFE_STOP);
     if ((mo.mode == GNC_MODE_FINAL) && nav_ok && att_ok) {
         run_sdre(cfg, st, &nav, eph_ok, &est, berth_l, w_c_l, out);
         out->att_ref = (uint8_t)GNC_ATT_REF_RELATIVE;

@@ -62,6 +62,12 @@ gnc_safe_action_t gnc_modes_safe_action(const gnc_modes_config_t *cfg, bool nav_
     return retreat ? GNC_SAFE_RETREAT : GNC_SAFE_STOP;
 }
 
+// The SAFE action of the header: a CAM needs a known attitude (to point the burn) and an estimate.
+static gnc_safe_action_t safe_choice(const gnc_modes_input_t *in)
+{
+    return (in->att_usable && in->have_estimate) ? GNC_SAFE_CAM : GNC_SAFE_STOP;
+}
+
 static bool is_active(gnc_mode_t m)
 {
     return (m == GNC_MODE_HOLD) || (m == GNC_MODE_TRANSFER) || (m == GNC_MODE_GLIDESLOPE) || (m == GNC_MODE_FINAL);
@@ -244,11 +250,21 @@ void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, cons
     if (reason != GNC_REASON_NONE) {
         st->reason = reason;
         st->counters.safe_entries[reason]++;
-        st->safe_action = in->att_usable ? gnc_modes_safe_action(cfg, in->nav_usable, in->rho_m) : GNC_SAFE_STOP;
+        st->safe_action = safe_choice(in);
+        st->counters.cam_entries += (st->safe_action == GNC_SAFE_CAM) ? 1U : 0U;
+        st->counters.safe_stops += (st->safe_action == GNC_SAFE_STOP) ? 1U : 0U;
         enter(st, GNC_MODE_SAFE, out);
     } else {
         enter(st, d.mode, out);
+        // A new kind of hold in HOLD (IN_PLACE -> RESUME on GO) is a new start for the guidance.
+        out->action_changed = !out->entered && (st->mode == GNC_MODE_HOLD) && (d.hold != st->hold_kind);
         st->hold_kind = d.hold;
+        if ((st->mode == GNC_MODE_SAFE) && !out->entered && (st->safe_action == GNC_SAFE_STOP) &&
+            (safe_choice(in) == GNC_SAFE_CAM)) {
+            st->safe_action = GNC_SAFE_CAM;  // the attitude (or an estimate) is back: do the CAM now
+            st->counters.cam_entries++;
+            out->action_changed = true;
+        }
         if (out->entered && (d.mode == GNC_MODE_HOLD)) {
             st->bad_streak = 0U;
         }

@@ -11,7 +11,8 @@
 /// Check of one candidate, from the estimate x = [rho, rho_dot] and its covariance diagonal:
 ///   the drift x(t) = Phi(t) [rho; v] with the ELERM state matrix A of the current ephemeris held
 ///   over the horizon (gnc_nav_elerm_matrix; the double integrator without an ephemeris), Phi of
-///   one step h = step_s built as (gnc_nav_discretise(A, h/4))^4 and accumulated step by step;
+///   one step h = step_s built as (gnc_nav_discretise(A, h/32))^32 by squaring (|A| h/32 < 0.01 at
+///   perilune), the first step sampled in 8 parts of h/8 (near the target the chord margin is small) and accumulated step by step;
 ///   the uncertainty radius m(t) = sigma_k (|Phi_rr(t)| sigma_pos + |Phi_rv(t)| sigma_vel), |M| the
 ///   bound sqrt(||M||_1 ||M||_inf) of the spectral norm,
 ///   sigma_pos = sqrt(P_xx + P_yy + P_zz), sigma_vel = sqrt(P_vxvx + P_vyvy + P_vzvz) +
@@ -20,7 +21,9 @@
 ///   (t_burn = max|dv_i| / accel_max), added to the margin;
 ///   between two samples the arc leaves the chord by at most h^2/8 max|rho''|, bounded by
 ///   2 (h^2/8) (|A_rr| r_max + |A_rv| |chord|/h) (factor 2: the endpoints stand for the arc);
-///   each chord's distance to the target centre minus these margins is its clearance to the sphere.
+///   each chord's distance to the target centre minus these margins (the uncertainty radius taken
+///   at the chord's nearest point, linear in time over the step: Phi_rv ~ t I to first order) is its
+///   clearance to the sphere.
 ///   A candidate passes when the range grows every step until the trajectory is out of the sphere
 ///   (plus margins) for the first time, within exit_max_s, and no later chord comes back in before
 ///   the horizon. The first passing candidate wins, slower speeds first, then the directions in the
@@ -28,7 +31,7 @@
 ///   none passes, the one with the largest clearance is returned with `proven` false (counted by
 ///   the caller: no passively safe burn was found).
 /// Cost: horizon / step steps of one 6 x 6 product and the candidates' chords; with the defaults
-/// (288 steps, 14 candidates) about 0.2 M floating-point operations, once per SAFE entry.
+/// (144 steps, at most 14 candidates) below 0.5 M instructions, once per SAFE entry (docs/fdir.md).
 #ifndef GNC_CAM_H
 #define GNC_CAM_H
 
@@ -71,7 +74,7 @@ typedef struct {
     bool valid;           ///< an estimate and a candidate existed (false: no burn)
 } gnc_cam_output_t;
 
-/// Defaults: 24 h, 300 s steps, exit within 1800 s, speeds 0.1 and 0.2 m/s (the mission sets the
+/// Defaults: 24 h, 600 s steps, exit within 1800 s, speeds 0.1 and 0.2 m/s (the mission sets the
 /// guidance's retreat speed and twice it), 3 sigma, 5 % burn error (a CAM burn is long pulses: eq 27
 /// gives <= 1.3 % at 250 ms and the eq 26 efficiency is within 5 % of 1 there; docs/fdir.md),
 /// 0.02 m/s^2 (the mission sets the guidance's burn acceleration), hold beyond 100 m (HP3's range).

@@ -11,13 +11,14 @@
 
 #define NX 6U
 #define CANDIDATES (GNC_CAM_SPEEDS * GNC_CAM_DIRECTIONS)
+#define FINE 8U  // the first step is sampled in FINE parts
 
 gnc_cam_config_t gnc_cam_config_default(void)
 {
     gnc_cam_config_t c;
     (void)memset(&c, 0, sizeof c);
     c.horizon_s = 86400.0;
-    c.step_s = 300.0;
+    c.step_s = 600.0;
     c.exit_max_s = 1800.0;
     c.speed_mps[0] = 0.1;
     c.speed_mps[1] = 0.2;
@@ -81,20 +82,6 @@ static double norm2_bound(const double *a, size_t row0, size_t col0)
     return sqrt(row_max * col_max);
 }
 
-// Distance of the chord p -> q to the origin.
-static double chord_distance(const double p[3], const double q[3])
-{
-    double d[3];
-    gnc_v3_sub(q, p, d);
-    const double dd = gnc_v3_dot(d, d);
-    double s = (dd > 0.0) ? (-gnc_v3_dot(p, d) / dd) : 0.0;
-    s = (s < 0.0) ? 0.0 : ((s > 1.0) ? 1.0 : s);
-    double c[3];
-    gnc_v3_scale(d, s, c);
-    gnc_v3_add(p, c, c);
-    return gnc_v3_norm(c);
-}
-
 static void cand_init(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, const double v[3], cand_t *c)
 {
     (void)memset(c, 0, sizeof *c);
@@ -116,29 +103,53 @@ static void cand_init(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, co
     c->score = c->r_prev - c->m_prev - c->burn_m - in->keepout_m;
 }
 
-// One step of a candidate: the sample at time t with Phi(t) and the norms of its blocks.
-static void cand_step(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, const double phi[36], double n_rr,
-                      double n_rv, double a_rr, double a_rv, double t, cand_t *c)
+// c = a b for 6 x 6 row-major matrices (fixed size: the compiler unrolls it).
+static void mul6(double c[36], const double a[36], const double b[36])
+{
+    for (size_t i = 0U; i < NX; i++) {
+        for (size_t j = 0U; j < NX; j++) {
+            double acc = 0.0;
+            for (size_t k = 0U; k < NX; k++) {
+                acc += a[(i * NX) + k] * b[(k * NX) + j];
+            }
+            c[(i * NX) + j] = acc;
+        }
+    }
+}
+
+static double dot3(const double a[3], const double b[3])
+{
+    return (a[0] * b[0]) + (a[1] * b[1]) + (a[2] * b[2]);
+}
+
+// One step of a candidate: the sample at time t. pr = Phi_rr(t) rho (shared by every candidate),
+// phi the current Phi(t); n_rr, n_rv the norm bounds of its blocks, a_rr, a_rv those of A.
+static void cand_step(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, const double phi[36], const double pr[3],
+                      double sigma_pos, double n_rr, double n_rv, double a_rr, double a_rv, double t, double h,
+                      cand_t *c)
 {
     if (c->failed) {
         return;
     }
+    const double *v = &c->x0[3];
     double p[3];
+    double d[3];
     for (size_t i = 0U; i < 3U; i++) {
-        double s = 0.0;
-        for (size_t j = 0U; j < NX; j++) {
-            s += phi[i * NX + j] * c->x0[j];
-        }
-        p[i] = s;
+        const double *row = &phi[(i * NX) + 3U];
+        p[i] = pr[i] + (row[0] * v[0]) + (row[1] * v[1]) + (row[2] * v[2]);
+        d[i] = p[i] - c->p_prev[i];
     }
-    const double sigma_pos = sqrt(fmax(in->p_diag[0] + in->p_diag[1] + in->p_diag[2], 0.0));
     const double m = cfg->sigma_k * ((n_rr * sigma_pos) + (n_rv * c->sigma_vel));
-    const double r = gnc_v3_norm(p);
-    double chord[3];
-    gnc_v3_sub(p, c->p_prev, chord);
-    const double h = cfg->step_s;
-    const double arc = 2.0 * (h * h / 8.0) * ((a_rr * fmax(r, c->r_prev)) + (a_rv * gnc_v3_norm(chord) / h));
-    const double clear = chord_distance(c->p_prev, p) - arc - fmax(m, c->m_prev) - c->burn_m - in->keepout_m;
+    const double r = sqrt(dot3(p, p));
+    const double dd = dot3(d, d);
+    const double arc = 2.0 * (h * h / 8.0) * ((a_rr * fmax(r, c->r_prev)) + (a_rv * sqrt(dd) / h));
+    // distance of the chord p_prev -> p to the target centre
+    double u = (dd > 0.0) ? (-dot3(c->p_prev, d) / dd) : 0.0;
+    u = (u < 0.0) ? 0.0 : ((u > 1.0) ? 1.0 : u);
+    const double q[3] = {c->p_prev[0] + (u * d[0]), c->p_prev[1] + (u * d[1]), c->p_prev[2] + (u * d[2])};
+    // the uncertainty radius at that point of the chord: linear in time over the step (Phi_rv ~ t I)
+    const double m_u = c->m_prev + (u * (m - c->m_prev));
+    const double clear = sqrt(dot3(q, q)) - arc - m_u - c->burn_m - in->keepout_m;
     c->score = fmin(c->score, clear);
     if (c->exited) {
         if (clear < c->clear_min) {
@@ -151,7 +162,9 @@ static void cand_step(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, co
     } else {
         c->exited = (r - m - c->burn_m - in->keepout_m) > 0.0;
     }
-    gnc_v3_copy(p, c->p_prev);
+    c->p_prev[0] = p[0];
+    c->p_prev[1] = p[1];
+    c->p_prev[2] = p[2];
     c->r_prev = r;
     c->m_prev = m;
 }
@@ -159,27 +172,41 @@ static void cand_step(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, co
 // Propagates Phi over the horizon once and runs every candidate's check along it.
 static void evaluate(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, cand_t *c, size_t n)
 {
+    // Phi of a fine step h/FINE (the first step h is sampled FINE times: near the target the chord
+    // margin must be small) and of the step h, both from (gnc_nav_discretise(A, h/(4 FINE)))^4.
+    double phi_f[36];
     double phi_h[36];
     double gamma[18];
     double t1[36];
-    gnc_nav_discretise(in->a, cfg->step_s / 4.0, t1, gamma);
-    mat_mul(phi_h, t1, t1, NX, NX, NX);  // (h/4)^2
-    mat_mul(t1, phi_h, phi_h, NX, NX, NX);
-    mat_copy(phi_h, t1, NX, NX);
+    gnc_nav_discretise(in->a, cfg->step_s / (4.0 * (double)FINE), t1, gamma);
+    mul6(phi_f, t1, t1);
+    mul6(t1, phi_f, phi_f);
+    (void)memcpy(phi_f, t1, sizeof(phi_f));
+    mul6(phi_h, phi_f, phi_f);  // FINE = 8 = 2^3
+    mul6(t1, phi_h, phi_h);
+    mul6(phi_h, t1, t1);
+    const double sigma_pos = sqrt(fmax(in->p_diag[0] + in->p_diag[1] + in->p_diag[2], 0.0));
     const double a_rr = norm2_bound(in->a, 3U, 0U);
     const double a_rv = norm2_bound(in->a, 3U, 3U);
     double phi[36];
     mat_identity(phi, NX);
-    const uint32_t steps = (uint32_t)ceil(cfg->horizon_s / cfg->step_s);
+    const uint32_t steps = (uint32_t)ceil(cfg->horizon_s / cfg->step_s) + (FINE - 1U);
+    double t = 0.0;
     for (uint32_t k = 1U; (k <= steps) && (k <= GNC_CAM_STEPS_MAX); k++) {
-        mat_mul(t1, phi_h, phi, NX, NX, NX);
-        mat_copy(phi, t1, NX, NX);
+        const bool fine = k <= FINE;
+        const double h = fine ? (cfg->step_s / (double)FINE) : cfg->step_s;
+        mul6(t1, fine ? phi_f : phi_h, phi);
+        (void)memcpy(phi, t1, sizeof(phi));
         const double n_rr = norm2_bound(phi, 0U, 0U);
         const double n_rv = norm2_bound(phi, 0U, 3U);
-        const double t = (double)k * cfg->step_s;
+        t += h;
+        double pr[3];
+        for (size_t i = 0U; i < 3U; i++) {
+            pr[i] = (phi[i * NX] * in->x[0]) + (phi[(i * NX) + 1U] * in->x[1]) + (phi[(i * NX) + 2U] * in->x[2]);
+        }
         bool any = false;
         for (size_t i = 0U; i < n; i++) {
-            cand_step(cfg, in, phi, n_rr, n_rv, a_rr, a_rv, t, &c[i]);
+            cand_step(cfg, in, phi, pr, sigma_pos, n_rr, n_rv, a_rr, a_rv, t, h, &c[i]);
             any = any || !c[i].failed;
         }
         if (!any) {

@@ -60,7 +60,7 @@ static size_t frames_at(ground_tx_t *g, uint32_t k, bool with_eph, gnc_frame_t f
 static void check_valid_ids(const gnc_frame_t *out, size_t n)
 {
     static const uint32_t ids[GNC_TX_FRAMES] = {0x201, 0x202, 0x203, 0x204, 0x210, 0x211, 0x212,
-                                                0x213, 0x214, 0x215, 0x216, 0x217, 0x218, 0x200};
+                                                0x213, 0x214, 0x215, 0x216, 0x217, 0x218, 0x219, 0x200};
     CHECK(n == GNC_TX_FRAMES);
     for (size_t i = 0U; i < n; i++) {
         CHECK(out[i].id == ids[i] && out[i].dlc == 8U);

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ground_sim.tables import cgen
-from ground_sim.tables.generate import GLS_PATH, LUT_PATH, XFER_PATH, generate_all, repo_root
+from ground_sim.tables.generate import GLS_PATH, LUT_FAILED_PATH, LUT_PATH, XFER_PATH, generate_all, repo_root
 from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
 
 ROOT = repo_root(Path(__file__).parent)
@@ -40,12 +40,12 @@ def regenerated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
 
 def test_generated_files_have_not_drifted(regenerated: dict[str, Path]) -> None:
-    assert set(regenerated) == {LUT_PATH, GLS_PATH, XFER_PATH}
+    assert set(regenerated) == {LUT_PATH, LUT_FAILED_PATH, GLS_PATH, XFER_PATH}
     for rel, path in regenerated.items():
         assert path.read_bytes() == (ROOT / rel).read_bytes(), f"{rel} drifted: run `ground-sim tables generate`"
 
 
-@pytest.mark.parametrize("rel", [LUT_PATH, GLS_PATH, XFER_PATH])
+@pytest.mark.parametrize("rel", [LUT_PATH, LUT_FAILED_PATH, GLS_PATH, XFER_PATH])
 def test_provenance_sha256_covers_the_data(rel: str) -> None:
     text = (ROOT / rel).read_text()
     sha = re.search(r"sha256=([0-9a-f]{64})\"", text)

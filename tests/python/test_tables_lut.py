@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ground_sim.tables.thruster_lut import (ThrusterLayout, build_lut, layout_from_vehicle, lut_allocation,
-                                            optimal_allocation)
+from ground_sim.tables.thruster_lut import (ThrusterLayout, build_failed_luts, build_lut, layout_from_vehicle,
+                                            lut_allocation, optimal_allocation)
 
 
 @pytest.fixture(scope="module")
@@ -81,3 +81,19 @@ def test_rank_deficient_layout_is_rejected() -> None:
     dirs = np.array([[1.0, 0, 0], [-1.0, 0, 0], [0, 1.0, 0], [0, -1.0, 0]])
     with pytest.raises(AllocationError, match="rank"):
         build_lut(ThrusterLayout(10.0, pos, dirs))
+
+
+def test_every_single_failure_table_spans_the_wrench_space_without_the_isolated_thruster(
+        layout: ThrusterLayout, lut) -> None:  # type: ignore[no-untyped-def]
+    failed = build_failed_luts(layout)
+    assert len(failed) == layout.count
+    for f, fl in enumerate(failed):
+        assert np.all(fl.pos[:, f] == 0.0) and np.all(fl.neg[:, f] == 0.0)  # never commanded
+        for i in range(6):
+            for sign, table in ((1.0, fl.pos), (-1.0, fl.neg)):
+                e = np.zeros(6)
+                e[i] = sign
+                assert np.all(table[i] >= 0.0) and np.all(table[i] <= 1.0)
+                np.testing.assert_allclose(layout.wrench(table[i]), e, rtol=0, atol=1e-14)
+                # one thruster fewer never costs less than the nominal optimum
+                assert float(np.sum(table[i])) >= float(np.sum((lut.pos if sign > 0 else lut.neg)[i])) - 1e-12

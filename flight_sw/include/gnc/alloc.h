@@ -90,6 +90,10 @@ bool gnc_alloc_run_carry(const gnc_alloc_table_t *table, const gnc_alloc_config_
 void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
                         double period_s, double force_n[3], double torque_nm[3]);
 
+/// The impulse-bit efficiency eta(t_on, t_off) of the geometry ([B21] eq 26, as gnc_alloc_realised
+/// uses it): 0 for no pulse, 1 for an ideal valve or a pulse through the whole period.
+double gnc_alloc_efficiency(const gnc_alloc_geometry_t *geom, double t_on_s, double t_off_s);
+
 /// The flight thruster geometry (flight_sw/tables/thruster_lut.h) with the calibrated efficiency
 /// of the HERACLES RCS (c1 = 5, c2 = 50: 0.61 at 10 ms, 0.95 at 100 ms; the vehicle data file's
 /// thruster characterisation, ground_sim/src/ground_sim/vehicles/heracles_lae.yaml).

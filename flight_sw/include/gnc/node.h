@@ -22,6 +22,10 @@
 /// commands no torque and no thrust and the mode manager goes to SAFE (STOP) -- docs/fdir.md.
 /// In lockstep every cycle has its tick and own time is the tick's time.
 ///
+/// Thruster FDIR (gnc/fdir.h): each cycle first tests the period just ended (the gyro and velocity
+/// of this snapshot against the on-times the node commanded); an isolated thruster's latch valve is
+/// closed (GNC_VALVE.iso_mask) and the allocation runs on its single-failure table
+/// (thruster_lut_failed.h), the sub-minimum carry restarting.
 /// Each cycle: the receiver's snapshot (gnc/rx.h: sensors with validity and freshness, the latest
 /// complete ephemeris set, the ground command) -> gnc_mission_update (gnc/mission.h: navigation,
 /// mode manager, guidance, SDRE in FINAL, attitude PID) -> body force and torque -> LUT allocation
@@ -51,6 +55,7 @@
 #include <stdint.h>
 
 #include "gnc/alloc.h"
+#include "gnc/fdir.h"
 #include "gnc/frame.h"
 #include "gnc/mission.h"
 #include "gnc/modes.h"
@@ -70,6 +75,7 @@
 typedef struct {
     gnc_mission_config_t mission;  ///< The GNC cycle (mission.att.dt_s and guid.dt_s = alloc.pwm_period_s).
     gnc_alloc_config_t alloc;      ///< PWM period and minimum on-time.
+    gnc_fdir_config_t fdir;        ///< Thruster FDIR (inertia and mass set from the mission's by the defaults).
 } gnc_node_config_t;
 
 /// Counters, all since init; plain uint32 fields so ctypes can mirror the struct.
@@ -99,6 +105,9 @@ typedef struct {
     uint32_t mission_unavailable;  ///< Cycles run without the mission (its reset failed at init).
     uint32_t applied_overrides; ///< gnc_node_set_applied_on_times calls accepted (SIL allocation experiment).
     uint32_t untimed_max;       ///< Longest run of own periods without a tick (real time; 0 in lockstep).
+    uint32_t fdir_detections;   ///< Thruster detections acted on (gnc/fdir.h).
+    uint32_t fdir_swaps;        ///< ... of which revised an earlier isolation.
+    uint32_t iso_mask;          ///< Latch valves closed now (bit j = thruster j).
 } gnc_node_counters_t;
 
 /// The node. Set up by gnc_node_init; touch only through the functions below.
@@ -118,6 +127,7 @@ typedef struct {
     double platform_cycle_time_s;
     uint32_t platform_deadline_misses;
     uint32_t untimed_periods;     ///< Own periods run since the latest tick (0 while every cycle has one).
+    gnc_fdir_state_t fdir;        ///< Thruster FDIR: the isolation mask selects the allocation table.
     gnc_node_counters_t counters;
     gnc_mission_state_t mission;  ///< Last: kept across a re-init so that its solver is released.
 } gnc_node_t;

@@ -17,9 +17,10 @@
 #include "gnc/rx.h"
 
 /// Frames per cycle, in this order: GNC_THR_A..D, GNC_TLM_TORQUE, GNC_TLM_FORCE, GNC_TLM_ATT_ERR,
-/// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY, GNC_TLM_NAV_Z, GNC_TLM_NAV_VEL, GNC_TLM_NAV_SIG, GNC_STATUS.
-#define GNC_TX_FRAMES 14U
-#define GNC_TX_STATUS_INDEX 13U  ///< GNC_STATUS is last: in lockstep it tells the ground the cycle is complete.
+/// GNC_TLM_RX, GNC_TLM_TIMING, GNC_TLM_NAV_XY, GNC_TLM_NAV_Z, GNC_TLM_NAV_VEL, GNC_TLM_NAV_SIG, GNC_VALVE,
+/// GNC_STATUS.
+#define GNC_TX_FRAMES 15U
+#define GNC_TX_STATUS_INDEX 14U  ///< GNC_STATUS is last: in lockstep it tells the ground the cycle is complete.
 
 /// Everything one cycle reports.
 typedef struct {
@@ -42,6 +43,15 @@ typedef struct {
     double sig_vel_mps;        ///< sqrt(P_vxvx + P_vyvy + P_vzvz) [m/s].
     uint32_t hp_index;         ///< Current / destination hold point (saturates at 7).
     uint8_t nav_status;        ///< gnc_nav_status_t (saturates at 3).
+    uint16_t iso_mask;         ///< GNC_VALVE: latch valves closed (bit j = thruster j).
+    uint8_t fdir_kind;         ///< GNC_VALVE: kind of the latest thruster detection (gnc_fdir_kind_t).
+    uint8_t fdir_thruster;     ///< GNC_VALVE: its thruster.
+    uint32_t fdir_detections;  ///< GNC_VALVE: detections acted on (saturates at 63).
+    uint32_t untimed;          ///< GNC_VALVE: own periods since the latest tick (saturates at 255).
+    uint32_t stale_cycles;     ///< GNC_VALVE: cycles with a stale attitude or rate (saturates at 255).
+    uint32_t cam_count;        ///< GNC_VALVE: collision avoidance manoeuvres planned (saturates at 15).
+    bool cam_proven;           ///< GNC_VALVE: the latest one passed the passive-safety check.
+    uint8_t safe_action;       ///< GNC_VALVE: gnc_safe_action_t.
 } gnc_tx_outputs_t;
 
 /// Transmitter state: one rolling counter per flight->ground frame. Reset = memset 0.

@@ -131,6 +131,12 @@ static double efficiency(const gnc_alloc_geometry_t *geom, double t_on_s, double
     return exp(-geom->eff_c1 / ((1000.0 * t_on_s) + (geom->eff_c2 / (1000.0 * t_off_s))));
 }
 
+double gnc_alloc_efficiency(const gnc_alloc_geometry_t *geom, double t_on_s, double t_off_s)
+{
+    GNC_ASSERT(geom != NULL);
+    return efficiency(geom, t_on_s, t_off_s);
+}
+
 void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_ticks[GNC_ALLOC_THRUSTERS],
                         double period_s, double force_n[3], double torque_nm[3])
 {

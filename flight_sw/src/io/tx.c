@@ -183,6 +183,22 @@ static void encode_nav(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out
     finish(tx, 12U, GNC_ICD_GNC_TLM_NAV_SIG_FRAME_ID, gnc_icd_gnc_tlm_nav_sig_pack(out[3].data, &sg, 8U), &out[3]);
 }
 
+static void encode_valve(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out)
+{
+    struct gnc_icd_gnc_valve_t m;
+    memset(&m, 0, sizeof m);
+    m.iso_mask = o->iso_mask;
+    m.fdir_kind = (uint8_t)sat_u(tx, o->fdir_kind, TWO_BIT_MAX);
+    m.fdir_thruster = (uint8_t)sat_u(tx, o->fdir_thruster, NIBBLE_MAX);
+    m.detections = (uint8_t)sat_u(tx, o->fdir_detections, 63U);
+    m.untimed = (uint8_t)sat_u(tx, o->untimed, 255U);
+    m.stale_cycles = (uint8_t)sat_u(tx, o->stale_cycles, 255U);
+    m.cam = (uint8_t)sat_u(tx, o->cam_count, NIBBLE_MAX);
+    m.cam_proven = o->cam_proven ? 1U : 0U;
+    m.safe_action = (uint8_t)sat_u(tx, o->safe_action, TWO_BIT_MAX);
+    finish(tx, 13U, GNC_ICD_GNC_VALVE_FRAME_ID, gnc_icd_gnc_valve_pack(out->data, &m, 8U), out);
+}
+
 static void encode_status(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out)
 {
     struct gnc_icd_gnc_status_t m;
@@ -213,6 +229,7 @@ size_t gnc_tx_encode(gnc_tx_t *tx, const gnc_tx_outputs_t *o, gnc_frame_t *out, 
     encode_rx(tx, &o->rejects, &out[7]);
     encode_timing(tx, o->cycle_time_s, o->deadline_misses, &out[8]);
     encode_nav(tx, o, &out[9]);
+    encode_valve(tx, o, &out[13]);
     encode_status(tx, o, &out[GNC_TX_STATUS_INDEX]);  // last: in lockstep it tells the ground the cycle is complete
     return GNC_TX_FRAMES;
 }

@@ -36,6 +36,10 @@ void gnc_node_default_config(gnc_node_config_t *cfg)
     gnc_mission_config_default(&cfg->mission);
     cfg->alloc.pwm_period_s = PWM_PERIOD_S;
     cfg->alloc.min_on_s = MIN_ON_TIME_S;
+    cfg->fdir = gnc_fdir_config_default();
+    // One source per fact: the FDIR's rigid body is the mission's.
+    memcpy(cfg->fdir.inertia_kgm2, cfg->mission.sdre.inertia_kgm2, sizeof cfg->fdir.inertia_kgm2);
+    cfg->fdir.mass_kg = cfg->mission.mass_kg;
 }
 
 bool gnc_node_period_ok(double period_s)
@@ -62,7 +66,7 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
 
 bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 {
-    return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) &&
+    return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) && gnc_fdir_config_ok(&cfg->fdir) &&
            gnc_alloc_check(gnc_alloc_flight_table(), &cfg->alloc) &&
            (cfg->mission.att.dt_s == cfg->alloc.pwm_period_s) && (cfg->mission.guid.dt_s == cfg->alloc.pwm_period_s);
 }
@@ -96,6 +100,7 @@ bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)
         ok = false;
     }
     node->table = gnc_alloc_flight_table();
+    gnc_fdir_reset(&node->fdir, gnc_alloc_flight_geometry());
     gnc_rx_reset(&node->rx);
     gnc_tx_reset(&node->tx);
     node->mission_ok = arena_ready() && (gnc_mission_reset(&node->cfg.mission, &node->mission) == GNC_MISSION_RESET_OK);
@@ -193,6 +198,28 @@ static void count_ticks(gnc_node_t *node, uint32_t ticks)
     }
 }
 
+// Thruster FDIR on the period just ended (node->out still holds its on-times); a new isolation
+// switches the allocation table and restarts the sub-minimum carry.
+static void step_fdir(gnc_node_t *node, const gnc_meas_t *m)
+{
+    gnc_fdir_input_t fi;
+    memset(&fi, 0, sizeof fi);
+    gnc_v3_copy(m->w_c_i, fi.w_c_i_radps);
+    fi.rate_valid = m->rate_valid && (m->ticks > 0U);  // a sample per period: not on an untimed one
+    gnc_q_copy(m->q_c_l, fi.q_c_l);
+    gnc_v3_copy(m->vel_mps, fi.v_mps);
+    fi.vel_valid = m->vel_valid && (m->ticks > 0U);
+    memcpy(fi.on_ticks, node->out.on_ticks, sizeof fi.on_ticks);
+    fi.period_s = node->cfg.alloc.pwm_period_s;
+    gnc_fdir_output_t fo;
+    gnc_fdir_update(&node->cfg.fdir, &node->fdir, &fi, &fo);
+    if (fo.changed) {
+        const gnc_alloc_table_t *t = gnc_fdir_table(fo.iso_mask);
+        node->table = (t != NULL) ? t : node->table;
+        gnc_alloc_carry_reset(&node->carry);
+    }
+}
+
 // Mission outputs -> the telemetry fields of this cycle.
 static void fill_outputs(gnc_tx_outputs_t *o, const gnc_mission_output_t *mo)
 {
@@ -222,6 +249,7 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     gnc_meas_t m;
     gnc_rx_snapshot(&node->rx, &m);
     count_ticks(node, m.ticks);
+    step_fdir(node, &m);
     gnc_mission_output_t *mo = &node->mission_out;
     step_gnc(node, &m, mo);
     gnc_tx_outputs_t *o = &node->out;
@@ -239,6 +267,15 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     if (node->mission_ok) {
         gnc_mission_set_applied_force(&node->cfg.mission, &node->mission, node->realised_force_n);
     }
+    o->iso_mask = node->fdir.iso_mask;
+    o->fdir_kind = node->fdir.last_kind;
+    o->fdir_thruster = node->fdir.last_thruster;
+    o->fdir_detections = node->fdir.counters.detections;
+    o->untimed = node->untimed_periods;
+    o->stale_cycles = node->counters.attitude_invalid;
+    o->cam_count = node->mission_ok ? node->mission.counters.cam_planned : 0U;
+    o->cam_proven = node->mission_ok && node->mission.cam.proven;
+    o->safe_action = node->mission_ok ? (uint8_t)node->mission.modes.safe_action : (uint8_t)GNC_SAFE_STOP;
     o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;
@@ -295,6 +332,9 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
     out->eph_partial_dropped = node->rx.eph_partial_dropped;
     out->eph_repeats = node->rx.eph_repeats;
     out->commands = node->rx.commands;
+    out->fdir_detections = node->fdir.counters.detections;
+    out->fdir_swaps = node->fdir.counters.swaps;
+    out->iso_mask = node->fdir.iso_mask;
 }
 
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node)

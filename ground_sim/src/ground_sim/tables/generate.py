@@ -17,11 +17,12 @@ import scipy
 
 from ground_sim.tables import GENERATOR_VERSION
 from ground_sim.tables.cgen import c_array, c_double, digest, emit_file, join_defs, struct_fields
-from ground_sim.tables.thruster_lut import ThrusterLayout, build_lut, layout_from_vehicle
+from ground_sim.tables.thruster_lut import ThrusterLayout, build_failed_luts, build_lut, layout_from_vehicle
 from ground_sim.timeline import GLS_ARCS, GLS_DURATION_S, GLS_HANDOVER_M, HOLD_POINTS_M, LEG_TOF_S
 
 GENERATOR = "ground_sim.tables"
 LUT_PATH = "flight_sw/src/tables/thruster_lut.c"
+LUT_FAILED_PATH = "flight_sw/src/tables/thruster_lut_failed.c"
 if TYPE_CHECKING:
     from ground_sim.tables.mission import Mission
 
@@ -55,6 +56,29 @@ def thruster_lut_c(layout: ThrusterLayout, vehicle_label: str) -> str:
     return emit_file(title="Thruster allocation look-up table ([B21] eq 33, seed notes G10).",
                      header="thruster_lut.h", provenance_symbol="gnc_thruster_lut_provenance", generator=GENERATOR,
                      inputs=inputs, data_text=data, regenerate_hint="ground-sim tables generate")
+
+
+def thruster_lut_failed_c(layout: ThrusterLayout, vehicle_label: str) -> str:
+    """The 16 single-failure tables (thruster_lut_failed.h): the nominal method on the remaining 15."""
+    if layout.count != THRUSTER_COUNT:
+        raise ValueError(f"thrusters.layout: the flight format holds {THRUSTER_COUNT} thrusters, got {layout.count}")
+    luts = build_failed_luts(layout)
+    pos = ",\n".join("    /* thruster %d isolated */ %s" % (f, c_array(lut.pos, '    ', 4)) for f, lut in enumerate(luts))
+    neg = ",\n".join("    /* thruster %d isolated */ %s" % (f, c_array(lut.neg, '    ', 4)) for f, lut in enumerate(luts))
+    data = join_defs([
+        "/* [failed thruster][rows: Fx, Fy, Fz [per N], Nx, Ny, Nz [per N*m]][columns: thrusters 0..15] */",
+        "const double gnc_thruster_lut_failed_pos[GNC_THRUSTER_COUNT][GNC_ALLOC_AXES][GNC_THRUSTER_COUNT] = {\n"
+        + pos + "\n};\n",
+        "const double gnc_thruster_lut_failed_neg[GNC_THRUSTER_COUNT][GNC_ALLOC_AXES][GNC_THRUSTER_COUNT] = {\n"
+        + neg + "\n};",
+    ])
+    inputs = {"vehicle": vehicle_label, "thruster_data_sha256": layout_digest(layout),
+              "method": "per isolated thruster: B21 eq33 min sum duty per signed unit demand on the other 15, "
+                        "then min max duty, support re-solved",
+              "solver": f"HiGHS via scipy {scipy.__version__}"}
+    return emit_file(title="Thruster allocation look-up tables with one thruster isolated ([B21] eq 33, G10).",
+                     header="thruster_lut_failed.h", provenance_symbol="gnc_thruster_lut_failed_provenance",
+                     generator=GENERATOR, inputs=inputs, data_text=data, regenerate_hint="ground-sim tables generate")
 
 
 def _mat3(m: np.ndarray) -> str:
@@ -118,7 +142,7 @@ def transfer_c(legs: list[dict[str, object]], inputs: dict[str, object]) -> str:
 def generate_lut(vehicle: str | None = None) -> dict[str, str]:
     layout = layout_from_vehicle(vehicle)
     label = Path(vehicle).name if vehicle else "heracles_lae.yaml (packaged)"
-    return {LUT_PATH: thruster_lut_c(layout, label)}
+    return {LUT_PATH: thruster_lut_c(layout, label), LUT_FAILED_PATH: thruster_lut_failed_c(layout, label)}
 
 
 def _mission_inputs(mission: Mission) -> dict[str, object]:

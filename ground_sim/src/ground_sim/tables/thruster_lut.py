@@ -162,6 +162,26 @@ def build_lut(layout: ThrusterLayout) -> ThrusterLut:
     return ThrusterLut(pos, neg, layout)
 
 
+def build_failed_luts(layout: ThrusterLayout) -> list[ThrusterLut]:
+    """One LUT per single-thruster failure: entry f is :func:`build_lut` of the layout without thruster f,
+    its column f zero (the isolated thruster is never commanded). Raises if any remaining 15 cannot span
+    the wrench space (the layout is then not single-fault tolerant)."""
+    out = []
+    for f in range(layout.count):
+        keep = np.array([j != f for j in range(layout.count)])
+        sub = ThrusterLayout(layout.force_n, layout.positions_m[keep], layout.directions[keep])
+        try:
+            lut = build_lut(sub)
+        except AllocationError as e:
+            raise AllocationError(f"thruster {f} isolated: {e}") from e
+        pos = np.zeros((6, layout.count))
+        neg = np.zeros((6, layout.count))
+        pos[:, keep] = lut.pos
+        neg[:, keep] = lut.neg
+        out.append(ThrusterLut(pos, neg, layout))
+    return out
+
+
 def lut_allocation(lut: ThrusterLut, tau: Arr) -> Allocation:
     """The on-board law (G10): superpose the signed unit entries, then scale uniformly if saturated."""
     tau = np.asarray(tau, dtype=np.float64)

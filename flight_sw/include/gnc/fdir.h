@@ -125,8 +125,8 @@ typedef struct {
 /// Defaults for the HERACLES LAE (docs/fdir.md): the vehicle file's inertia and mass, gyro 3.0e-5
 /// rad/s (eq 24: 0.1/s times the attitude error, rms 3.0e-4 rad), velocity not used by default
 /// (vel_sigma 0: its noise scales with the range), impulse 10 % (eq 27 saturation), disturbance
-/// 0.05 N m, minimum off-time 10 ms, window 4 cycles, threshold 42.8 (chi-square 1 dof at
-/// 6e-11: a 1e-3 false-alarm probability over 32 tests per cycle for 75 h at 2 Hz), stuck-on
+/// 0.05 N m, minimum off-time 10 ms, window 4 cycles, threshold 42.9 (chi-square 1 dof at
+/// 5.8e-11: a 1e-3 false-alarm probability over 32 tests per cycle for 75 h at 2 Hz), stuck-on
 /// alpha >= 0.8, stuck-off alpha >= 0.5, alpha <= 1.5, information >= 100, confirmation 6 cycles.
 gnc_fdir_config_t gnc_fdir_config_default(void);
 

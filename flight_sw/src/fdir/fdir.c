@@ -26,7 +26,7 @@ gnc_fdir_config_t gnc_fdir_config_default(void)
     c.dist_torque_nm = 0.05;
     c.min_off_s = 0.010;
     c.window_cycles = 4U;
-    c.threshold_chi2 = 42.8;
+    c.threshold_chi2 = 42.9;
     c.on_min_frac = 0.8;
     c.off_min_frac = 0.5;
     c.alpha_max = 1.5;

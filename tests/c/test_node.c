@@ -14,21 +14,15 @@
 #include "gnc/vec3.h"
 
 void suite_node(void);
-arena_t *test_shared_arena(void);  // test_arena.c: the runner's one SuiteSparse arena
+arena_t *test_shared_arena(void);
+gnc_node_t *test_shared_node(unsigned i);  // shared_nodes.c: the nodes the node suites share
 
-// Nodes hold the mission state (~270 kB each): both are carved once from the runner's shared
-// 2 MiB arena (fixed memory, never freed) instead of .bss, so that the Cortex-M7 image still fits
-// QEMU's 4 MiB of RAM next to the other suites' statics.
-static gnc_node_t *node_mem[2];
+// Nodes hold the mission state: carved once from the runner's shared arena (never freed) instead of
+// .bss, so that the Cortex-M7 image fits QEMU's RAM; the node suites share them (shared_nodes.c).
 
 static gnc_node_t *test_node(unsigned i)
 {
-    if (node_mem[i] == NULL) {
-        node_mem[i] = (gnc_node_t *)arena_alloc(test_shared_arena(), sizeof(gnc_node_t));
-        GNC_ASSERT(node_mem[i] != NULL);
-        memset(node_mem[i], 0, sizeof *node_mem[i]);
-    }
-    return node_mem[i];
+    return test_shared_node(i);
 }
 
 #define EPH_EVERY 20U  // cycles between ephemeris sets (10 s at 0.5 s, the DBC cycle time)
@@ -60,7 +54,7 @@ static size_t frames_at(ground_tx_t *g, uint32_t k, bool with_eph, gnc_frame_t f
 static void check_valid_ids(const gnc_frame_t *out, size_t n)
 {
     static const uint32_t ids[GNC_TX_FRAMES] = {0x201, 0x202, 0x203, 0x204, 0x210, 0x211, 0x212,
-                                                0x213, 0x214, 0x215, 0x216, 0x217, 0x218, 0x200};
+                                                0x213, 0x214, 0x215, 0x216, 0x217, 0x218, 0x219, 0x200};
     CHECK(n == GNC_TX_FRAMES);
     for (size_t i = 0U; i < n; i++) {
         CHECK(out[i].id == ids[i] && out[i].dlc == 8U);

@@ -13,20 +13,15 @@
 #include "gnc/tx.h"
 
 void suite_node_period(void);
-arena_t *test_shared_arena(void);  // test_arena.c: the runner's one SuiteSparse arena
+arena_t *test_shared_arena(void);
+gnc_node_t *test_shared_node(unsigned i);  // shared_nodes.c: the nodes the node suites share
 
 // Two nodes (~270 kB each) carved once from the runner's shared arena, as test_node.c does, so
 // the Cortex-M7 image keeps its .bss small.
-static gnc_node_t *node_mem[2];
 
 static gnc_node_t *period_node(unsigned i)
 {
-    if (node_mem[i] == NULL) {
-        node_mem[i] = (gnc_node_t *)arena_alloc(test_shared_arena(), sizeof(gnc_node_t));
-        GNC_ASSERT(node_mem[i] != NULL);
-        memset(node_mem[i], 0, sizeof *node_mem[i]);
-    }
-    return node_mem[i];
+    return test_shared_node(i);
 }
 
 #define TICKS_PER_S 8000U  // 1 s in GNC_ALLOC_TICK_S

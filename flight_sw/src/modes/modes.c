@@ -37,7 +37,6 @@ void gnc_modes_reset(gnc_modes_state_t *st)
     st->mode = GNC_MODE_INIT;
     st->reason = GNC_REASON_NONE;
     st->nav_bad_since_s = NAN;
-    st->att_bad_since_s = NAN;
 }
 
 bool gnc_modes_set_start(gnc_modes_state_t *st, gnc_mode_t start)
@@ -63,6 +62,12 @@ gnc_safe_action_t gnc_modes_safe_action(const gnc_modes_config_t *cfg, bool nav_
     const bool retreat = nav_usable && isfinite(r) && (rho_m[0] <= 0.0) &&
                          (r >= cfg->keepout_m + cfg->retreat_margin_m) && (r <= cfg->retreat_max_range_m);
     return retreat ? GNC_SAFE_RETREAT : GNC_SAFE_STOP;
+}
+
+// The SAFE action of the header: a CAM needs a known attitude (to point the burn) and an estimate.
+static gnc_safe_action_t safe_choice(const gnc_modes_input_t *in)
+{
+    return (in->att_usable && in->have_estimate) ? GNC_SAFE_CAM : GNC_SAFE_STOP;
 }
 
 static bool is_active(gnc_mode_t m)
@@ -100,9 +105,10 @@ static uint8_t take_command(gnc_modes_state_t *st, const gnc_modes_input_t *in)
 
 // A fault that sends an active mode to SAFE, or GNC_REASON_NONE.
 static gnc_reason_t fault_reason(const gnc_modes_config_t *cfg, const gnc_modes_state_t *st,
-                                 const gnc_modes_input_t *in, double nav_bad_s, double att_bad_s)
+                                 const gnc_modes_input_t *in, double nav_bad_s)
 {
-    if ((nav_bad_s > cfg->sensor_loss_s) || (att_bad_s > cfg->sensor_loss_s)) {
+    // A stale attitude or rate leaves nothing to form a torque or a force with: SAFE at once.
+    if ((nav_bad_s > cfg->sensor_loss_s) || !in->att_usable) {
         return GNC_REASON_SENSOR_LOSS;
     }
     if (st->bad_streak >= cfg->bad_input_cycles) {
@@ -227,7 +233,6 @@ void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, cons
     const uint8_t cmd = take_command(st, in);
     const double t = isfinite(in->t_s) ? in->t_s : 0.0;
     const double nav_bad_s = bad_for(&st->nav_bad_since_s, in->nav_usable, t);
-    const double att_bad_s = bad_for(&st->att_bad_since_s, in->att_usable, t);
     st->cone_streak = in->cone_violated ? (st->cone_streak + 1U) : 0U;
     const bool unknown_cmd = cmd > (uint8_t)GNC_CMD_ABORT;
     gnc_reason_t reason = GNC_REASON_NONE;
@@ -242,16 +247,26 @@ void gnc_modes_update(const gnc_modes_config_t *cfg, gnc_modes_state_t *st, cons
     // Bad input (including a rejected command) counted before the fault check of this cycle.
     st->bad_streak = (in->bad_input || d.rejected) ? (st->bad_streak + 1U) : 0U;
     if ((reason == GNC_REASON_NONE) && is_active(st->mode)) {
-        reason = fault_reason(cfg, st, in, nav_bad_s, att_bad_s);
+        reason = fault_reason(cfg, st, in, nav_bad_s);
     }
     if (reason != GNC_REASON_NONE) {
         st->reason = reason;
         st->counters.safe_entries[reason]++;
-        st->safe_action = gnc_modes_safe_action(cfg, in->nav_usable, in->rho_m);
+        st->safe_action = safe_choice(in);
+        st->counters.cam_entries += (st->safe_action == GNC_SAFE_CAM) ? 1U : 0U;
+        st->counters.safe_stops += (st->safe_action == GNC_SAFE_STOP) ? 1U : 0U;
         enter(st, GNC_MODE_SAFE, out);
     } else {
         enter(st, d.mode, out);
+        // A new kind of hold in HOLD (IN_PLACE -> RESUME on GO) is a new start for the guidance.
+        out->action_changed = !out->entered && (st->mode == GNC_MODE_HOLD) && (d.hold != st->hold_kind);
         st->hold_kind = d.hold;
+        if ((st->mode == GNC_MODE_SAFE) && !out->entered && (st->safe_action == GNC_SAFE_STOP) &&
+            (safe_choice(in) == GNC_SAFE_CAM)) {
+            st->safe_action = GNC_SAFE_CAM;  // the attitude (or an estimate) is back: do the CAM now
+            st->counters.cam_entries++;
+            out->action_changed = true;
+        }
         if (out->entered && (d.mode == GNC_MODE_HOLD)) {
             st->bad_streak = 0U;
         }

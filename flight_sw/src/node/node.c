@@ -37,6 +37,10 @@ void gnc_node_default_config(gnc_node_config_t *cfg)
     gnc_mission_config_default(&cfg->mission);
     cfg->alloc.pwm_period_s = PWM_PERIOD_S;
     cfg->alloc.min_on_s = MIN_ON_TIME_S;
+    cfg->fdir = gnc_fdir_config_default();
+    // One source per fact: the FDIR's rigid body is the mission's.
+    memcpy(cfg->fdir.inertia_kgm2, cfg->mission.sdre.inertia_kgm2, sizeof cfg->fdir.inertia_kgm2);
+    cfg->fdir.mass_kg = cfg->mission.mass_kg;
 }
 
 bool gnc_node_period_ok(double period_s)
@@ -63,7 +67,7 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
 
 bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 {
-    return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) &&
+    return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) && gnc_fdir_config_ok(&cfg->fdir) &&
            gnc_alloc_check(gnc_alloc_flight_table(), &cfg->alloc) &&
            (cfg->mission.att.dt_s == cfg->alloc.pwm_period_s) && (cfg->mission.guid.dt_s == cfg->alloc.pwm_period_s);
 }
@@ -97,6 +101,7 @@ bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)
         ok = false;
     }
     node->table = gnc_alloc_flight_table();
+    gnc_fdir_reset(&node->fdir, gnc_alloc_flight_geometry());
     gnc_rx_reset(&node->rx);
     gnc_tx_reset(&node->tx);
     node->mission_ok = arena_ready() && (gnc_mission_reset(&node->cfg.mission, &node->mission) == GNC_MISSION_RESET_OK);
@@ -127,11 +132,19 @@ void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t de
     node->platform_deadline_misses = deadline_misses;
 }
 
+// The node's own time: the latest tick's time plus the periods this node has run since that tick
+// (0 in lockstep, where every cycle has its tick). In real time without ticks it keeps advancing,
+// so every age the mission measures (attitude, rate, ephemeris, estimate) keeps growing.
+static double own_time_s(const gnc_node_t *node, const gnc_meas_t *m)
+{
+    return m->tick_time_s + ((double)node->untimed_periods * node->cfg.alloc.pwm_period_s);
+}
+
 // The receiver's snapshot as the mission's input (same units and frames; validity includes freshness).
-static void mission_input(const gnc_meas_t *m, gnc_mission_input_t *in)
+static void mission_input(const gnc_meas_t *m, double t_s, gnc_mission_input_t *in)
 {
     memset(in, 0, sizeof *in);
-    in->t_s = m->tick_time_s;
+    in->t_s = t_s;
     gnc_v3_copy(m->pos_m, in->rel.rho_m);
     gnc_v3_copy(m->vel_mps, in->rel.rho_dot_mps);
     in->rel.suite = m->suite;
@@ -160,7 +173,7 @@ static void step_gnc(gnc_node_t *node, const gnc_meas_t *m, gnc_mission_output_t
 {
     if (node->mission_ok) {
         gnc_mission_input_t in;
-        mission_input(m, &in);
+        mission_input(m, own_time_s(node, m), &in);
         // The force the previous cycle's on-times really make (zero before the first cycle).
         gnc_v3_copy(node->realised_force_n, in.applied_force_body_n);
         in.applied_force_valid = node->counters.cycles != 0U;
@@ -179,8 +192,35 @@ static void count_ticks(gnc_node_t *node, uint32_t ticks)
 {
     if (ticks == 0U) {
         node->counters.missing_ticks++;
+        node->untimed_periods += (node->untimed_periods < UINT32_MAX) ? 1U : 0U;
     } else {
         node->counters.extra_ticks += ticks - 1U;
+        node->untimed_periods = 0U;
+    }
+    if (node->untimed_periods > node->counters.untimed_max) {
+        node->counters.untimed_max = node->untimed_periods;
+    }
+}
+
+// Thruster FDIR on the period just ended (node->out still holds its on-times); a new isolation
+// switches the allocation table and restarts the sub-minimum carry.
+static void step_fdir(gnc_node_t *node, const gnc_meas_t *m)
+{
+    gnc_fdir_input_t fi;
+    memset(&fi, 0, sizeof fi);
+    gnc_v3_copy(m->w_c_i, fi.w_c_i_radps);
+    fi.rate_valid = m->rate_valid && (m->ticks > 0U);  // a sample per period: not on an untimed one
+    gnc_q_copy(m->q_c_l, fi.q_c_l);
+    gnc_v3_copy(m->vel_mps, fi.v_mps);
+    fi.vel_valid = m->vel_valid && (m->ticks > 0U);
+    memcpy(fi.on_ticks, node->out.on_ticks, sizeof fi.on_ticks);
+    fi.period_s = node->cfg.alloc.pwm_period_s;
+    gnc_fdir_output_t fo;
+    gnc_fdir_update(&node->cfg.fdir, &node->fdir, &fi, &fo);
+    if (fo.changed) {
+        const gnc_alloc_table_t *t = gnc_fdir_table(fo.iso_mask);
+        node->table = (t != NULL) ? t : node->table;
+        gnc_alloc_carry_reset(&node->carry);
     }
 }
 
@@ -213,6 +253,7 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     gnc_meas_t m;
     gnc_rx_snapshot(&node->rx, &m);
     count_ticks(node, m.ticks);
+    step_fdir(node, &m);
     gnc_mission_output_t *mo = &node->mission_out;
     step_gnc(node, &m, mo);
     gnc_tx_outputs_t *o = &node->out;
@@ -228,6 +269,15 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     // next cycle's mission input.
     gnc_alloc_realised(gnc_alloc_flight_geometry(), alloc.on_ticks, node->cfg.alloc.pwm_period_s,
                        node->realised_force_n, node->realised_torque_nm);
+    o->iso_mask = node->fdir.iso_mask;
+    o->fdir_kind = node->fdir.last_kind;
+    o->fdir_thruster = node->fdir.last_thruster;
+    o->fdir_detections = node->fdir.counters.detections;
+    o->untimed = node->untimed_periods;
+    o->stale_cycles = node->counters.attitude_invalid;
+    o->cam_count = node->mission_ok ? node->mission.counters.cam_planned : 0U;
+    o->cam_proven = node->mission_ok && node->mission.cam.proven;
+    o->safe_action = node->mission_ok ? (uint8_t)node->mission.modes.safe_action : (uint8_t)GNC_SAFE_STOP;
     o->cycle = m.tick_cycle;
     o->rejects = node->rx.rejects;
     o->cycle_time_s = node->platform_cycle_time_s;
@@ -268,6 +318,9 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
     out->eph_partial_dropped = node->rx.eph_partial_dropped;
     out->eph_repeats = node->rx.eph_repeats;
     out->commands = node->rx.commands;
+    out->fdir_detections = node->fdir.counters.detections;
+    out->fdir_swaps = node->fdir.counters.swaps;
+    out->iso_mask = node->fdir.iso_mask;
 }
 
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node)

@@ -31,7 +31,7 @@
 
 static unsigned char arena_buf[ARENA_BYTES];
 static arena_t arena;
-static riccati_solver_t solver;
+static gnc_riccati_solver_t solver;
 
 // ---------------------------------------------------------------------------------------------
 // Minimal JSON reader: enough for an object of numeric matrices; other values are skipped.
@@ -46,7 +46,7 @@ typedef struct {
 typedef struct {
     size_t rows;
     size_t cols;
-    double v[RICCATI_N_MAX * RICCATI_N_MAX];
+    double v[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
     int present;
 } matrix_t;
 
@@ -240,8 +240,8 @@ static int parse_matrix(json_t *j, matrix_t *m)
             if (!parse_number(j, &v)) {
                 return 0;
             }
-            if ((m->rows < RICCATI_N_MAX) && (cols < RICCATI_N_MAX)) {
-                m->v[m->rows * RICCATI_N_MAX + cols] = v;  // larger matrices: counted, reported below
+            if ((m->rows < GNC_RICCATI_N_MAX) && (cols < GNC_RICCATI_N_MAX)) {
+                m->v[m->rows * GNC_RICCATI_N_MAX + cols] = v;  // larger matrices: counted, reported below
             }
             cols++;
             skip_ws(j);
@@ -270,12 +270,12 @@ static int parse_matrix(json_t *j, matrix_t *m)
     return expect(j, ']');
 }
 
-// Compacts the padded rows (stride RICCATI_N_MAX) into a dense row-major block.
+// Compacts the padded rows (stride GNC_RICCATI_N_MAX) into a dense row-major block.
 static void compact(const matrix_t *m, double *out)
 {
     for (size_t i = 0U; i < m->rows; i++) {
         for (size_t k = 0U; k < m->cols; k++) {
-            out[i * m->cols + k] = m->v[i * RICCATI_N_MAX + k];
+            out[i * m->cols + k] = m->v[i * GNC_RICCATI_N_MAX + k];
         }
     }
 }
@@ -338,11 +338,11 @@ static int parse_problem(const char *text, size_t len, problem_t *pr, char *err,
         big = (all[i]->rows > big) ? all[i]->rows : big;
         big = (all[i]->cols > big) ? all[i]->cols : big;
     }
-    if (big > RICCATI_N_MAX) {
-        if (n > RICCATI_N_MAX) {
-            (void)snprintf(err, errcap, "n = %zu exceeds the compiled bound %d", n, RICCATI_N_MAX);
+    if (big > GNC_RICCATI_N_MAX) {
+        if (n > GNC_RICCATI_N_MAX) {
+            (void)snprintf(err, errcap, "n = %zu exceeds the compiled bound %d", n, GNC_RICCATI_N_MAX);
         } else {
-            (void)snprintf(err, errcap, "m = %zu exceeds the compiled bound %d", (m > n) ? m : big, RICCATI_N_MAX);
+            (void)snprintf(err, errcap, "m = %zu exceeds the compiled bound %d", (m > n) ? m : big, GNC_RICCATI_N_MAX);
         }
         return 0;
     }
@@ -479,16 +479,16 @@ typedef struct {
 
 __attribute__((noinline)) static void time_cold(long repeat, const double *a, const double *b, const double *q, const double *r, timing_t *tm)
 {
-    static double x[RICCATI_N_MAX * RICCATI_N_MAX];
-    riccati_result_t res;
+    static double x[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    gnc_riccati_result_t res;
     for (long i = 0; i < repeat; i++) {
         const double c0 = cpu_us();
         const double t0 = now_us();
-        const riccati_status_t st = riccati_solve(&solver, a, b, q, r, NULL, x, NULL, &res);
+        const gnc_riccati_status_t st = gnc_riccati_solve(&solver, a, b, q, r, NULL, x, NULL, &res);
         tm->t_us[i] = now_us() - t0;
         tm->cpu_us[i] = cpu_us() - c0;
         tm->iterations += (double)res.iterations;
-        tm->failures += (st == RICCATI_CONVERGED) ? 0 : 1;
+        tm->failures += (st == GNC_RICCATI_CONVERGED) ? 0 : 1;
     }
 }
 
@@ -497,10 +497,10 @@ __attribute__((noinline)) static void time_cold(long repeat, const double *a, co
 __attribute__((noinline)) static void time_warm(long repeat, const double *a, const double *b, const double *q, const double *r, size_t n,
                       const double *x_ref, timing_t *tm)
 {
-    static double x[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double xprev[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double ap[RICCATI_N_MAX * RICCATI_N_MAX];
-    riccati_result_t res;
+    static double x[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double xprev[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double ap[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    gnc_riccati_result_t res;
     memcpy(xprev, x_ref, sizeof(double) * n * n);
     unsigned seed = 1U;
     for (long i = 0; i < repeat; i++) {
@@ -508,11 +508,11 @@ __attribute__((noinline)) static void time_warm(long repeat, const double *a, co
             ap[e] = a[e] * (1.0 + (1e-4 * lcg(&seed)));
         }
         const double t0 = now_us();
-        const riccati_status_t st = riccati_solve(&solver, ap, b, q, r, xprev, x, NULL, &res);
+        const gnc_riccati_status_t st = gnc_riccati_solve(&solver, ap, b, q, r, xprev, x, NULL, &res);
         tm->t_us[i] = now_us() - t0;
         tm->iterations += (double)res.iterations;
-        tm->failures += (st == RICCATI_CONVERGED) ? 0 : 1;
-        if (st == RICCATI_CONVERGED) {
+        tm->failures += (st == GNC_RICCATI_CONVERGED) ? 0 : 1;
+        if (st == GNC_RICCATI_CONVERGED) {
             memcpy(xprev, x, sizeof(double) * n * n);
         }
     }
@@ -545,19 +545,19 @@ static int run_repeat(long repeat, const double *a, const double *b, const doubl
 
 static int print_sdre_problem(void)
 {
-    static sdre_problem_t p;
-    if (!sdre_example_problem(&p)) {
+    static gnc_sdre_problem_t p;
+    if (!gnc_sdre_example_problem(&p)) {
         fprintf(stderr, "care: could not build the SDRE example problem\n");
         return 1;
     }
     printf("{");
-    print_matrix("A", p.a, SDRE_NX, SDRE_NX);
+    print_matrix("A", p.a, GNC_SDRE_NX, GNC_SDRE_NX);
     printf(", ");
-    print_matrix("B", p.b, SDRE_NX, SDRE_NU);
+    print_matrix("B", p.b, GNC_SDRE_NX, GNC_SDRE_NU);
     printf(", ");
-    print_matrix("Q", p.q, SDRE_NX, SDRE_NX);
+    print_matrix("Q", p.q, GNC_SDRE_NX, GNC_SDRE_NX);
     printf(", ");
-    print_matrix("R", p.r, SDRE_NU, SDRE_NU);
+    print_matrix("R", p.r, GNC_SDRE_NU, GNC_SDRE_NU);
     printf("}\n");
     return 0;
 }
@@ -566,7 +566,7 @@ int main(int argc, char **argv)
 {
     const char *path = NULL;
     long repeat = 0;
-    riccati_backend_t backend = RICCATI_BACKEND_KLU;
+    gnc_riccati_backend_t backend = GNC_RICCATI_BACKEND_KLU;
     int reuse = 1;
     int full_pattern = 0;
     for (int i = 1; i < argc; i++) {
@@ -582,9 +582,9 @@ int main(int argc, char **argv)
         } else if ((strcmp(argv[i], "--backend") == 0) && ((i + 1) < argc)) {
             const char *bk = argv[++i];
             if (strcmp(bk, "klu") == 0) {
-                backend = RICCATI_BACKEND_KLU;
+                backend = GNC_RICCATI_BACKEND_KLU;
             } else if (strcmp(bk, "dense") == 0) {
-                backend = RICCATI_BACKEND_DENSE;
+                backend = GNC_RICCATI_BACKEND_DENSE;
             } else {
                 fprintf(stderr, "care: --backend must be klu or dense\n");
                 return 2;
@@ -618,39 +618,39 @@ int main(int argc, char **argv)
     }
     const size_t n = pr.a.rows;
     const size_t m = pr.b.cols;
-    static double a[RICCATI_N_MAX * RICCATI_N_MAX], b[RICCATI_N_MAX * RICCATI_M_MAX], q[RICCATI_N_MAX * RICCATI_N_MAX],
-        r[RICCATI_M_MAX * RICCATI_M_MAX], x0[RICCATI_N_MAX * RICCATI_N_MAX], x[RICCATI_N_MAX * RICCATI_N_MAX],
-        k[RICCATI_M_MAX * RICCATI_N_MAX];
+    static double a[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX], b[GNC_RICCATI_N_MAX * GNC_RICCATI_M_MAX], q[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX],
+        r[GNC_RICCATI_M_MAX * GNC_RICCATI_M_MAX], x0[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX], x[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX],
+        k[GNC_RICCATI_M_MAX * GNC_RICCATI_N_MAX];
     compact(&pr.a, a);
     compact(&pr.b, b);
     compact(&pr.q, q);
     compact(&pr.r, r);
     compact(&pr.x0, x0);
-    if (!arena_init(&arena, arena_buf, sizeof(arena_buf)) || (arena_install(&arena) != ARENA_INSTALL_OK)) {
+    if (!gnc_arena_init(&arena, arena_buf, sizeof(arena_buf)) || (gnc_arena_install(&arena) != GNC_ARENA_INSTALL_OK)) {
         fprintf(stderr, "care: arena set-up failed\n");
         return 1;
     }
-    riccati_config_t cfg = riccati_config_default(n, m);
+    gnc_riccati_config_t cfg = gnc_riccati_config_default(n, m);
     cfg.backend = backend;
     cfg.factor_reuse = (reuse != 0);
     // The pattern is the problem's own: structural zeros of A and B stay zero in --repeat.
-    static uint8_t pat_a[RICCATI_N_MAX * RICCATI_N_MAX], pat_b[RICCATI_N_MAX * RICCATI_M_MAX];
+    static uint8_t pat_a[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX], pat_b[GNC_RICCATI_N_MAX * GNC_RICCATI_M_MAX];
     for (size_t i = 0U; i < n * n; i++) {
         pat_a[i] = (a[i] != 0.0) ? 1U : 0U;
     }
     for (size_t i = 0U; i < n * m; i++) {
         pat_b[i] = (b[i] != 0.0) ? 1U : 0U;
     }
-    const riccati_init_result_t ir =
-        riccati_init(&solver, &cfg, full_pattern ? NULL : pat_a, full_pattern ? NULL : pat_b);
-    if (ir != RICCATI_INIT_OK) {
+    const gnc_riccati_init_result_t ir =
+        gnc_riccati_init(&solver, &cfg, full_pattern ? NULL : pat_a, full_pattern ? NULL : pat_b);
+    if (ir != GNC_RICCATI_INIT_OK) {
         fprintf(stderr, "care: solver init failed (%d)\n", (int)ir);
         return 1;
     }
-    riccati_result_t res;
-    const riccati_status_t st = riccati_solve(&solver, a, b, q, r, pr.x0.present ? x0 : NULL, x, k, &res);
-    printf("{\"status\": \"%s\", ", riccati_status_name(st));
-    if (st == RICCATI_CONVERGED) {
+    gnc_riccati_result_t res;
+    const gnc_riccati_status_t st = gnc_riccati_solve(&solver, a, b, q, r, pr.x0.present ? x0 : NULL, x, k, &res);
+    printf("{\"status\": \"%s\", ", gnc_riccati_status_name(st));
+    if (st == GNC_RICCATI_CONVERGED) {
         print_matrix("X", x, n, n);
         printf(", ");
         print_matrix("K", k, m, n);
@@ -664,7 +664,7 @@ int main(int argc, char **argv)
         printf(", \"residual\": null");
     }
     printf(", \"backend\": \"%s\", \"factor_reuse\": %s, \"refactors\": %u, \"full_factors\": %u, \"warm\": %s",
-           (backend == RICCATI_BACKEND_KLU) ? "klu" : "dense", reuse ? "true" : "false", res.refactors,
+           (backend == GNC_RICCATI_BACKEND_KLU) ? "klu" : "dense", reuse ? "true" : "false", res.refactors,
            res.full_factors, res.warm ? "true" : "false");
     static const char *const start_names[4] = {"none", "warm", "sign", "bass"};
     printf(", \"start\": \"%s\", \"sign_steps\": %u, \"stagnated\": %s, \"marginal\": %s",
@@ -675,18 +675,18 @@ int main(int argc, char **argv)
     } else {
         printf(", \"cl_abscissa_bound\": null");
     }
-    if ((repeat > 0) && (st == RICCATI_CONVERGED)) {
+    if ((repeat > 0) && (st == GNC_RICCATI_CONVERGED)) {
         if (!run_repeat(repeat, a, b, q, r, n, x)) {
             fprintf(stderr, "care: out of memory\n");
             return 1;
         }
     }
-    const arena_stats_t as = arena_stats(&arena);
+    const gnc_arena_stats_t as = gnc_arena_stats(&arena);
     printf(", \"arena_peak_bytes\": %zu, \"arena_requests\": %llu}\n", as.peak_bytes,
            (unsigned long long)as.requests);
-    if (st == RICCATI_INVALID_INPUT) {
+    if (st == GNC_RICCATI_INVALID_INPUT) {
         fprintf(stderr, "care: the solver rejected the input (NaN, asymmetric Q/R, R not positive definite)\n");
         return 2;
     }
-    return (st == RICCATI_CONVERGED) ? 0 : 1;
+    return (st == GNC_RICCATI_CONVERGED) ? 0 : 1;
 }

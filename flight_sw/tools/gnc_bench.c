@@ -130,8 +130,8 @@ static double normal(world_t *w)
 
 static gnc_ephem_t world_ephem(void)
 {
-    sdre_inputs_t ex;
-    sdre_example_inputs(&ex);
+    gnc_sdre_inputs_t ex;
+    gnc_sdre_example_inputs(&ex);
     gnc_ephem_t e;
     gnc_v3_copy(ex.omega_li_radps, e.omega_li_radps);
     gnc_v3_copy(ex.omega_li_dot_radps2, e.omega_li_dot_radps2);
@@ -333,7 +333,7 @@ static int replay(unsigned m, bool callgrind, replay_result_t *res)
         return -1;
     }
     const recording_t *r = &rec[m];
-    const uint64_t arena0 = arena_stats(&arena).requests;
+    const uint64_t arena0 = gnc_arena_stats(&arena).requests;
     heap_calls = 0UL;
     double hash = 0.0;
     gnc_mission_output_t out;
@@ -362,7 +362,7 @@ static int replay(unsigned m, bool callgrind, replay_result_t *res)
     }
     heap_counting = 0;
     res->heap_calls = heap_calls;
-    res->arena_requests = arena_stats(&arena).requests - arena0;
+    res->arena_requests = gnc_arena_stats(&arena).requests - arena0;
     res->identical = hash == r->out_hash;
     res->cycles_in_mode = in_mode;
     return 0;
@@ -484,7 +484,7 @@ int main(int argc, char **argv)
         return 2;
     }
     configure();
-    if (!arena_init(&arena, arena_buf, sizeof(arena_buf)) || (arena_install(&arena) != ARENA_INSTALL_OK)) {
+    if (!gnc_arena_init(&arena, arena_buf, sizeof(arena_buf)) || (gnc_arena_install(&arena) != GNC_ARENA_INSTALL_OK)) {
         fprintf(stderr, "gnc_bench: arena set-up failed\n");
         return 1;
     }

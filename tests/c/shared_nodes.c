@@ -17,7 +17,7 @@ gnc_node_t *test_shared_node(unsigned i)
 {
     GNC_ASSERT(i < SHARED_NODES);
     if (nodes[i] == NULL) {
-        nodes[i] = (gnc_node_t *)arena_alloc(test_shared_arena(), sizeof(gnc_node_t));
+        nodes[i] = (gnc_node_t *)gnc_arena_alloc(test_shared_arena(), sizeof(gnc_node_t));
         GNC_ASSERT(nodes[i] != NULL);
         memset(nodes[i], 0, sizeof *nodes[i]);
     }

@@ -16,47 +16,47 @@
 void suite_carex(void);
 arena_t *test_shared_arena(void);  // test_arena.c
 
-static riccati_solver_t solver;
-static double xs[CAREX_COUNT][RICCATI_N_MAX * RICCATI_N_MAX];
+static gnc_riccati_solver_t solver;
+static double xs[CAREX_COUNT][GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
 
 // Relative residual as in gnc/riccati.h, recomputed independently (G = B R^-1 B' by LU).
 static double care_residual(const carex_example_t *e, const double *x)
 {
-    static double rl[RICCATI_M_MAX * RICCATI_M_MAX];
-    static double g[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double rib[RICCATI_M_MAX * RICCATI_N_MAX];
-    static double t[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double gx[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double xgx[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double res[RICCATI_N_MAX * RICCATI_N_MAX];
-    static double col[RICCATI_M_MAX];
-    static size_t piv[RICCATI_M_MAX];
+    static double rl[GNC_RICCATI_M_MAX * GNC_RICCATI_M_MAX];
+    static double g[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double rib[GNC_RICCATI_M_MAX * GNC_RICCATI_N_MAX];
+    static double t[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double gx[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double xgx[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double res[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    static double col[GNC_RICCATI_M_MAX];
+    static size_t piv[GNC_RICCATI_M_MAX];
     const size_t n = e->n;
     const size_t m = e->m;
-    mat_copy(rl, e->r, m, m);
-    if (!mat_lu_factor(rl, piv, m)) {
+    gnc_mat_copy(rl, e->r, m, m);
+    if (!gnc_mat_lu_factor(rl, piv, m)) {
         return INFINITY;
     }
     for (size_t j = 0U; j < n; j++) {  // R^-1 B', column j = R^-1 (row j of B)'
         for (size_t i = 0U; i < m; i++) {
             col[i] = e->b[j * m + i];
         }
-        mat_lu_solve(rl, piv, col, m);
+        gnc_mat_lu_solve(rl, piv, col, m);
         for (size_t i = 0U; i < m; i++) {
             rib[i * n + j] = col[i];
         }
     }
-    mat_mul(g, e->b, rib, n, m, n);
-    mat_mul(gx, g, x, n, n, n);
-    mat_mul(xgx, x, gx, n, n, n);
-    mat_mul_at_b(t, e->a, x, n, n, n);
+    gnc_mat_mul(g, e->b, rib, n, m, n);
+    gnc_mat_mul(gx, g, x, n, n, n);
+    gnc_mat_mul(xgx, x, gx, n, n, n);
+    gnc_mat_mul_at_b(t, e->a, x, n, n, n);
     for (size_t i = 0U; i < n; i++) {
         for (size_t j = 0U; j < n; j++) {
             res[i * n + j] = t[i * n + j] + t[j * n + i] - xgx[i * n + j] + e->q[i * n + j];
         }
     }
-    const double scale = mat_norm_fro(e->q, n, n) + 2.0 * mat_norm_fro(t, n, n) + mat_norm_fro(xgx, n, n);
-    return mat_norm_fro(res, n, n) / scale;
+    const double scale = gnc_mat_norm_fro(e->q, n, n) + 2.0 * gnc_mat_norm_fro(t, n, n) + gnc_mat_norm_fro(xgx, n, n);
+    return gnc_mat_norm_fro(res, n, n) / scale;
 }
 
 static double rel_error(const carex_example_t *e, const double *x)
@@ -77,7 +77,7 @@ static double error_bound(const carex_example_t *e)
     return (ke > 1e-8) ? ke : 1e-8;
 }
 
-static void solve_all(riccati_backend_t backend, bool print)
+static void solve_all(gnc_riccati_backend_t backend, bool print)
 {
     (void)test_shared_arena();
     if (print) {
@@ -86,22 +86,22 @@ static void solve_all(riccati_backend_t backend, bool print)
     }
     for (size_t k = 0U; k < CAREX_COUNT; k++) {
         const carex_example_t *e = &carex_examples[k];
-        riccati_config_t cfg = riccati_config_default(e->n, e->m);
+        gnc_riccati_config_t cfg = gnc_riccati_config_default(e->n, e->m);
         cfg.backend = backend;
-        CHECK(riccati_init(&solver, &cfg, NULL, NULL) == RICCATI_INIT_OK);
-        riccati_result_t res;
+        CHECK(gnc_riccati_init(&solver, &cfg, NULL, NULL) == GNC_RICCATI_INIT_OK);
+        gnc_riccati_result_t res;
         double *x = xs[k];
-        mat_zero(x, e->n, e->n);
-        const riccati_status_t st = riccati_solve(&solver, e->a, e->b, e->q, e->r, NULL, x, NULL, &res);
+        gnc_mat_zero(x, e->n, e->n);
+        const gnc_riccati_status_t st = gnc_riccati_solve(&solver, e->a, e->b, e->q, e->r, NULL, x, NULL, &res);
         const double err = rel_error(e, x);
         const double resid = care_residual(e, x);
         if (print) {
             printf("  carex %-18s %3zu %9.2e %5u %5u %10.2e %10.2e %11.3e %s%s\n", e->name, e->n, e->kappa,
-                   res.sign_steps, res.iterations, err, resid, res.cl_abscissa_bound, riccati_status_name(st),
+                   res.sign_steps, res.iterations, err, resid, res.cl_abscissa_bound, gnc_riccati_status_name(st),
                    res.marginal ? " (marginal)" : "");
         }
         if (e->solvable != 0) {
-            CHECK(st == RICCATI_CONVERGED);
+            CHECK(st == GNC_RICCATI_CONVERGED);
             CHECK(err <= error_bound(e));
             CHECK(res.residual <= 1e-12);
             // Recomputed here with G from an LU of R: when R is ill-conditioned (2.2, cond 4e8) G
@@ -111,11 +111,11 @@ static void solve_all(riccati_backend_t backend, bool print)
         } else {
             // No stabilising X exists (closed-loop poles +-i). Either no X is claimed, or the X of a
             // problem within the residual tolerance is, and then it must be flagged marginal.
-            CHECK((st == RICCATI_NOT_CONVERGED) || ((st == RICCATI_CONVERGED) && res.marginal));
+            CHECK((st == GNC_RICCATI_NOT_CONVERGED) || ((st == GNC_RICCATI_CONVERGED) && res.marginal));
         }
         if (strncmp(e->name, "2.4 ", 4U) == 0) {
             // Closed-loop pole at -sqrt(2) 1e-7: accepted and reported, the bound no weaker than it.
-            CHECK(st == RICCATI_CONVERGED);
+            CHECK(st == GNC_RICCATI_CONVERGED);
             CHECK(res.marginal);
             CHECK((res.cl_abscissa_bound < 0.0) && (res.cl_abscissa_bound >= -1.4142136e-7));
         }
@@ -124,11 +124,11 @@ static void solve_all(riccati_backend_t backend, bool print)
 
 static void test_carex_klu(void)
 {
-    solve_all(RICCATI_BACKEND_KLU, true);
-    CHECK_DIGEST("carex.x", &xs[0][0], CAREX_COUNT * RICCATI_N_MAX * RICCATI_N_MAX);
+    solve_all(GNC_RICCATI_BACKEND_KLU, true);
+    CHECK_DIGEST("carex.x", &xs[0][0], CAREX_COUNT * GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX);
 }
 
-static void test_carex_dense(void) { solve_all(RICCATI_BACKEND_DENSE, false); }
+static void test_carex_dense(void) { solve_all(GNC_RICCATI_BACKEND_DENSE, false); }
 
 void suite_carex(void)
 {

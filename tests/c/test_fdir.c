@@ -52,7 +52,7 @@ static void plant_step(plant_t *p, const uint16_t on[GNC_ALLOC_THRUSTERS], uint1
         } else {
             // healthy
         }
-        if (((iso_mask >> j) & 1U) != 0U) {
+        if (((((uint32_t)iso_mask) >> j) & 1U) != 0U) {
             t = 0.0;  // latch valve closed
         }
         if (!(t > 0.0)) {

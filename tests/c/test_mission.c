@@ -135,7 +135,7 @@ static void test_glideslope_final_berthing(void)
 {
     configure(9U);
     reset_ok(&st);
-    const uint64_t requests_after_reset = arena_stats(arena_installed()).requests;
+    const uint64_t requests_after_reset = gnc_arena_stats(gnc_arena_installed()).requests;
     sim_t s;
     sim_start(&s, cfg.guid.hp_m[3], short_plan.leg_epoch_s - 700.0);
     gnc_mission_input_t in;
@@ -155,7 +155,7 @@ static void test_glideslope_final_berthing(void)
             t_final = (t_final < 0.0) ? s.t : t_final;
             final_cycles++;
             iter_max = (out.sdre_iter > iter_max) ? out.sdre_iter : iter_max;
-            CHECK(out.solver == (uint8_t)RICCATI_CONVERGED);
+            CHECK(out.solver == (uint8_t)GNC_RICCATI_CONVERGED);
         }
         if (out.cone_l_m != 0.0) {
             min_cone = fmin(min_cone, -out.cone_l_m);
@@ -176,9 +176,9 @@ static void test_glideslope_final_berthing(void)
     const gnc_mission_counters_t c = gnc_mission_counters(&st);
     CHECK(c.nonfinite_outputs == 0U && c.cone_violations == 0U && c.thrust_inhibited == 0U);
     // Zero allocations after reset over the whole run (the SDRE's KLU included).
-    CHECK(arena_stats(arena_installed()).requests == requests_after_reset);
+    CHECK(gnc_arena_stats(gnc_arena_installed()).requests == requests_after_reset);
     CHECK(final_cycles > 0U && iter_max <= 40U);
-    const riccati_counters_t rc = riccati_counters(&st.sdre.solver);
+    const gnc_riccati_counters_t rc = gnc_riccati_counters(&st.sdre.solver);
     CHECK(rc.not_converged == 0U && rc.singular == 0U);
     printf("mission: berthed %.1f s after FINAL entry (%u SDRE cycles, <= %u Newton steps), truth error %.3f m, "
            "%.4f m/s, %u KLU full factors (all at reset)\n",

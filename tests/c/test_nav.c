@@ -75,7 +75,7 @@ static void test_discretise(void)
     double sq[36];
     gnc_nav_discretise(a, 0.5, phi, gam);
     gnc_nav_discretise(a, 1.0, phi2, gam);
-    mat_mul(sq, phi, phi, 6U, 6U, 6U);
+    gnc_mat_mul(sq, phi, phi, 6U, 6U, 6U);
     double worst = 0.0;
     for (size_t i = 0U; i < 36U; i++) {
         worst = fmax(worst, fabs(sq[i] - phi2[i]));
@@ -114,7 +114,7 @@ static void test_golden_run(void)
         if (k == 200U) {
             CHECK(out.status == GNC_NAV_PREDICT && out.pos_reject == GNC_NAV_REJ_MISSING && !out.bad_input);
         }
-        worst_asym = fmax(worst_asym, mat_max_asymmetry(st.p, 6U));
+        worst_asym = fmax(worst_asym, gnc_mat_max_asymmetry(st.p, 6U));
     }
     CHECK(innovation_rejects == MG_NAV_REJECTED_COUNT && (int)rejected_at == mg_nav_rejected[0]);
     for (size_t i = 0U; i < 6U; i++) {
@@ -133,8 +133,8 @@ static void test_golden_run(void)
     }
     // Covariance positive definite.
     double l[36];
-    mat_copy(l, st.p, 6U, 6U);
-    CHECK(mat_chol_factor(l, 6U));
+    gnc_mat_copy(l, st.p, 6U, 6U);
+    CHECK(gnc_mat_chol_factor(l, 6U));
     CHECK_DIGEST("nav_golden_x", out.x, 6U);
 }
 
@@ -152,7 +152,7 @@ static void test_rejects_nonfinite_and_range(void)
     in = wac_input(0.5, bad, NULL);
     gnc_nav_update(&cfg, &st, &in, &out);
     CHECK(out.pos_reject == GNC_NAV_REJ_NONFINITE && out.bad_input && out.status == GNC_NAV_PREDICT);
-    CHECK(mat_all_finite(out.x, 6U) && mat_all_finite(out.p_diag, 6U));
+    CHECK(gnc_mat_all_finite(out.x, 6U) && gnc_mat_all_finite(out.p_diag, 6U));
     const double far[3] = {-5000.0, 0.0, 0.0};  // beyond the WAC gate (3 km)
     in = wac_input(1.0, far, NULL);
     gnc_nav_update(&cfg, &st, &in, &out);
@@ -164,7 +164,7 @@ static void test_rejects_nonfinite_and_range(void)
     in = wac_input(2.0, r0, NULL);
     in.accel_applied_mps2[0] = NAN;
     gnc_nav_update(&cfg, &st, &in, &out);
-    CHECK(mat_all_finite(out.x, 6U));
+    CHECK(gnc_mat_all_finite(out.x, 6U));
     const gnc_nav_counters_t c = gnc_nav_counters(&st);
     CHECK(c.rejects[GNC_NAV_REJ_NONFINITE] == 2U && c.rejects[GNC_NAV_REJ_RANGE] == 1U && c.accel_nonfinite == 1U);
     CHECK(c.model_fallbacks > 0U);  // no ephemeris given: double integrator, counted

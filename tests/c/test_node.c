@@ -313,19 +313,19 @@ static void test_reinit_does_not_exhaust_the_arena(void)
     gnc_node_t *node_b = test_node(1U);
     arena_t *arena = test_shared_arena();
     CHECK(gnc_node_init(node_a, NULL));
-    const size_t in_use = arena_stats(arena).in_use_bytes;
+    const size_t in_use = gnc_arena_stats(arena).in_use_bytes;
     for (unsigned i = 0U; i < 50U; i++) {
         CHECK(gnc_node_init(node_a, NULL));
     }
-    CHECK(arena_stats(arena).in_use_bytes == in_use);
-    CHECK(arena_stats(arena).bad_frees == 0U);
+    CHECK(gnc_arena_stats(arena).in_use_bytes == in_use);
+    CHECK(gnc_arena_stats(arena).bad_frees == 0U);
     // Overwritten memory: treated as new (nothing released), so the arena grows by one solver.
     memset(node_b, 0x5A, sizeof *node_b);
     CHECK(gnc_node_init(node_b, NULL));
-    const size_t one_solver = arena_stats(arena).in_use_bytes - in_use;
+    const size_t one_solver = gnc_arena_stats(arena).in_use_bytes - in_use;
     CHECK(one_solver > 0U && one_solver < 128U * 1024U);
     CHECK(gnc_node_init(node_b, NULL));
-    CHECK(arena_stats(arena).in_use_bytes == in_use + one_solver);
+    CHECK(gnc_arena_stats(arena).in_use_bytes == in_use + one_solver);
 }
 
 static void test_capacity_and_config_contract(void)

@@ -164,16 +164,16 @@ static void test_libm_digests(void)
 // nothing is reused. Enough to prove that the target's KLU runs without a heap
 // and to count allocations; the flight arena lives in the core.
 #define ARENA_BYTES 32768U
-#define ARENA_ALIGN 16U
+#define GNC_ARENA_ALIGN 16U
 
 typedef union {
     double d;
     uint64_t u;
     void *p;
-    uint8_t bytes[ARENA_ALIGN];
+    uint8_t bytes[GNC_ARENA_ALIGN];
 } arena_cell;
 
-static arena_cell arena_cells[ARENA_BYTES / ARENA_ALIGN];
+static arena_cell arena_cells[ARENA_BYTES / GNC_ARENA_ALIGN];
 
 static struct {
     size_t used;        // bytes handed out, headers included
@@ -185,19 +185,19 @@ static struct {
 static void *arena_malloc(size_t size)
 {
     // A header cell in front of each block remembers its size for realloc.
-    const size_t cells = 1U + (size + ARENA_ALIGN - 1U) / ARENA_ALIGN;
-    const size_t first = arena.used / ARENA_ALIGN;
-    if ((size == 0U) || (cells > (ARENA_BYTES / ARENA_ALIGN) - first)) {
+    const size_t cells = 1U + (size + GNC_ARENA_ALIGN - 1U) / GNC_ARENA_ALIGN;
+    const size_t first = arena.used / GNC_ARENA_ALIGN;
+    if ((size == 0U) || (cells > (ARENA_BYTES / GNC_ARENA_ALIGN) - first)) {
         arena.failures++;
         return NULL;
     }
     arena_cells[first].u = (uint64_t)size;
-    arena.used += cells * ARENA_ALIGN;
+    arena.used += cells * GNC_ARENA_ALIGN;
     arena.allocs++;
     return &arena_cells[first + 1U];
 }
 
-static void *arena_calloc(size_t count, size_t size)
+static void *gnc_arena_calloc(size_t count, size_t size)
 {
     if ((size != 0U) && (count > SIZE_MAX / size)) {
         arena.failures++;
@@ -210,14 +210,14 @@ static void *arena_calloc(size_t count, size_t size)
     return p;
 }
 
-static void arena_free(void *p)
+static void gnc_arena_free(void *p)
 {
     if (p != NULL) {
         arena.frees++;
     }
 }
 
-static void *arena_realloc(void *p, size_t size)
+static void *gnc_arena_realloc(void *p, size_t size)
 {
     if (p == NULL) {
         return arena_malloc(size);
@@ -227,7 +227,7 @@ static void *arena_realloc(void *p, size_t size)
     void *q = arena_malloc(size);
     if (q != NULL) {
         memcpy(q, p, (old_size < size) ? old_size : size);
-        arena_free(p);
+        gnc_arena_free(p);
     }
     return q;
 }
@@ -336,9 +336,9 @@ static void test_klu_in_fixed_arena(void)
     const struct SuiteSparse_config_struct saved = SuiteSparse_config;
     memset(&arena, 0, sizeof arena);
     SuiteSparse_config.malloc_func = arena_malloc;
-    SuiteSparse_config.calloc_func = arena_calloc;
-    SuiteSparse_config.realloc_func = arena_realloc;
-    SuiteSparse_config.free_func = arena_free;
+    SuiteSparse_config.calloc_func = gnc_arena_calloc;
+    SuiteSparse_config.realloc_func = gnc_arena_realloc;
+    SuiteSparse_config.free_func = gnc_arena_free;
 
     klu_factor_refactor_solve();
 

@@ -57,18 +57,18 @@ void free(void *ptr)
 #define HEAP_COUNTING 0
 #endif
 
-static sdre_state_t st_a;  // large: static storage
-static sdre_state_t st_b;
+static gnc_sdre_state_t st_a;  // large: static storage
+static gnc_sdre_state_t st_b;
 static double out_a[SDRE_GOLDEN_CYCLES * SDRE_GOLDEN_OUT];
 static double out_b[SDRE_GOLDEN_CYCLES * SDRE_GOLDEN_OUT];
 
 static void test_elerm_two_body_limit_is_hcw(void)
 {
     // No Earth, omega_li = [0, -n, 0], r on -z: A_rr = diag(0, -n^2, 3 n^2), A_rv = [0 0 2n; 0 0 0; -2n 0 0].
-    sdre_config_t cfg = sdre_config_default();
+    gnc_sdre_config_t cfg = gnc_sdre_config_default();
     cfg.gm_earth_m3s2 = 0.0;
-    sdre_inputs_t in;
-    sdre_example_inputs(&in);
+    gnc_sdre_inputs_t in;
+    gnc_sdre_example_inputs(&in);
     const double r = 7.0e6;
     const double n = sqrt(cfg.gm_moon_m3s2 / (r * r * r));
     memset(in.omega_li_radps, 0, sizeof(in.omega_li_radps));
@@ -77,23 +77,23 @@ static void test_elerm_two_body_limit_is_hcw(void)
     in.r_target_moon_m[0] = 0.0;
     in.r_target_moon_m[1] = 0.0;
     in.r_target_moon_m[2] = -r;
-    static sdre_problem_t p;
-    CHECK(sdre_build_problem(&cfg, cos(cfg.cone_half_angle_rad), &in, &p));
+    static gnc_sdre_problem_t p;
+    CHECK(gnc_sdre_build_problem(&cfg, cos(cfg.cone_half_angle_rad), &in, &p));
     const double want_rr[9] = {0, 0, 0, 0, -n * n, 0, 0, 0, 3 * n * n};
     const double want_rv[9] = {0, 0, 2 * n, 0, 0, 0, -2 * n, 0, 0};
     for (unsigned i = 0U; i < 3U; i++) {
-        CHECK_NEAR(p.a[i * SDRE_NX + 3U + i], 1.0, 0.0);
+        CHECK_NEAR(p.a[i * GNC_SDRE_NX + 3U + i], 1.0, 0.0);
         for (unsigned j = 0U; j < 3U; j++) {
-            CHECK_NEAR(p.a[(3U + i) * SDRE_NX + j], want_rr[i * 3U + j], 1e-12 * n * n);
-            CHECK_NEAR(p.a[(3U + i) * SDRE_NX + 3U + j], want_rv[i * 3U + j], 1e-15);
+            CHECK_NEAR(p.a[(3U + i) * GNC_SDRE_NX + j], want_rr[i * 3U + j], 1e-12 * n * n);
+            CHECK_NEAR(p.a[(3U + i) * GNC_SDRE_NX + 3U + j], want_rv[i * 3U + j], 1e-15);
         }
-        CHECK_NEAR(p.b[(3U + i) * SDRE_NU + i], 1.0, 0.0);
-        CHECK_NEAR(p.b[(9U + i) * SDRE_NU + 3U + i], 1.0 / cfg.inertia_kgm2[i], 0.0);
+        CHECK_NEAR(p.b[(3U + i) * GNC_SDRE_NU + i], 1.0, 0.0);
+        CHECK_NEAR(p.b[(9U + i) * GNC_SDRE_NU + 3U + i], 1.0 / cfg.inertia_kgm2[i], 0.0);
     }
     // Attitude: xi_dot = 1/2 (eta I + [xi]x) omega; omega_dot = -J^-1 [omega]x J omega.
     const double eta = in.q_err[0];
-    CHECK_NEAR(p.a[6U * SDRE_NX + 9U], 0.5 * eta, 1e-15);
-    CHECK_NEAR(p.a[6U * SDRE_NX + 10U], -0.5 * in.q_err[3], 1e-15);
+    CHECK_NEAR(p.a[6U * GNC_SDRE_NX + 9U], 0.5 * eta, 1e-15);
+    CHECK_NEAR(p.a[6U * GNC_SDRE_NX + 10U], -0.5 * in.q_err[3], 1e-15);
     double w_dot[3];
     const double *w = in.omega_radps;
     const double *jj = cfg.inertia_kgm2;
@@ -102,7 +102,7 @@ static void test_elerm_two_body_limit_is_hcw(void)
     for (unsigned i = 0U; i < 3U; i++) {
         w_dot[i] = 0.0;
         for (unsigned j = 0U; j < 3U; j++) {
-            w_dot[i] += p.a[(9U + i) * SDRE_NX + 9U + j] * w[j];
+            w_dot[i] += p.a[(9U + i) * GNC_SDRE_NX + 9U + j] * w[j];
         }
         CHECK_NEAR(w_dot[i], -wxjw[i] / jj[i], 1e-18);
     }
@@ -110,63 +110,63 @@ static void test_elerm_two_body_limit_is_hcw(void)
 
 static void test_cone_weight(void)
 {
-    sdre_config_t cfg = sdre_config_default();
+    gnc_sdre_config_t cfg = gnc_sdre_config_default();
     cfg.range_scale_m = 0.0;  // constant weights here; the range schedule has its own test
-    sdre_inputs_t in;
-    sdre_example_inputs(&in);
+    gnc_sdre_inputs_t in;
+    gnc_sdre_example_inputs(&in);
     const double id[4] = {1, 0, 0, 0};
     memcpy(in.q_tl, id, sizeof(id));
-    static sdre_problem_t p;
+    static gnc_sdre_problem_t p;
     const double cb = cos(cfg.cone_half_angle_rad);
     // On the axis: inside (l < 0), zero distance from the axis, W_z = 0, Q_bar = Q.
     const double on_axis[3] = {-30, 0, 0};
     memcpy(in.rho_m, on_axis, sizeof(on_axis));
-    CHECK(sdre_build_problem(&cfg, cb, &in, &p));
+    CHECK(gnc_sdre_build_problem(&cfg, cb, &in, &p));
     CHECK_NEAR(p.cone_l_m, -30.0 + 30.0 * cb, 1e-12);
     CHECK_NEAR(p.cone_wz, 0.0, 0.0);
-    CHECK_NEAR(p.q[3U * SDRE_NX + 3U], cfg.q_diag[3], 0.0);
+    CHECK_NEAR(p.q[3U * GNC_SDRE_NX + 3U], cfg.q_diag[3], 0.0);
     // 45 deg off the axis at 10 m lateral: outside, W_z = w0 (10/d_ref)^2, Q_bar - Q = W_z g g'.
     const double off[3] = {-10, 0, -10};
     memcpy(in.rho_m, off, sizeof(off));
-    CHECK(sdre_build_problem(&cfg, cb, &in, &p));
+    CHECK(gnc_sdre_build_problem(&cfg, cb, &in, &p));
     CHECK(p.cone_l_m > 0.0);
     CHECK_NEAR(p.cone_wz, cfg.cone_w0 * (10.0 / cfg.cone_d_ref_m) * (10.0 / cfg.cone_d_ref_m), 1e-12);
     const double rn = sqrt(200.0);
     const double g[3] = {1.0 + cb * (-10.0 / rn), 0.0, cb * (-10.0 / rn)};  // -p + cos(b) rho/|rho|
     for (unsigned i = 0U; i < 3U; i++) {
         for (unsigned j = 0U; j < 3U; j++) {
-            const double dq = p.q[(3U + i) * SDRE_NX + 3U + j] - ((i == j) ? cfg.q_diag[3U + i] : 0.0);
+            const double dq = p.q[(3U + i) * GNC_SDRE_NX + 3U + j] - ((i == j) ? cfg.q_diag[3U + i] : 0.0);
             CHECK_NEAR(dq, p.cone_wz * g[i] * g[j], 1e-12);
         }
     }
     // Bad inputs are refused.
     in.rho_m[1] = NAN;
-    CHECK(!sdre_build_problem(&cfg, cb, &in, &p));
+    CHECK(!gnc_sdre_build_problem(&cfg, cb, &in, &p));
 }
 
 static void test_gain_drives_towards_target_and_holds_on_failure(void)
 {
     (void)test_shared_arena();
-    const sdre_config_t cfg = sdre_config_default();
-    sdre_inputs_t in;
-    sdre_example_inputs(&in);
-    CHECK(sdre_reset(&cfg, &st_a, &in) == SDRE_RESET_OK);
-    sdre_output_t o;
+    const gnc_sdre_config_t cfg = gnc_sdre_config_default();
+    gnc_sdre_inputs_t in;
+    gnc_sdre_example_inputs(&in);
+    CHECK(gnc_sdre_reset(&cfg, &st_a, &in) == GNC_SDRE_RESET_OK);
+    gnc_sdre_output_t o;
     const double far[3] = {-30, 0, 0};
     memcpy(in.rho_m, far, sizeof(far));
     memset(in.rho_dot_mps, 0, sizeof(in.rho_dot_mps));
-    sdre_update(&cfg, &st_a, &in, &o);
-    CHECK(o.solver_status == RICCATI_CONVERGED);
+    gnc_sdre_update(&cfg, &st_a, &in, &o);
+    CHECK(o.solver_status == GNC_RICCATI_CONVERGED);
     CHECK(!o.fault && !o.gain_held);
     CHECK(o.u[0] > 0.0);  // accelerate along +x, towards the target
     CHECK(o.residual < 1e-10);
     // An input the solver rejects (R so small that G overflows): the last good gain is held for
     // hold_cycles_max cycles, then the fault flag is raised and u = 0.
-    sdre_config_t bad = cfg;
+    gnc_sdre_config_t bad = cfg;
     bad.r_diag[0] = 1e-300;
     for (uint32_t k = 1U; k <= cfg.hold_cycles_max + 2U; k++) {
-        sdre_update(&bad, &st_a, &in, &o);
-        CHECK(o.solver_status != RICCATI_CONVERGED);
+        gnc_sdre_update(&bad, &st_a, &in, &o);
+        CHECK(o.solver_status != GNC_RICCATI_CONVERGED);
         if (k <= cfg.hold_cycles_max) {
             CHECK(o.gain_held && !o.fault);
             CHECK(o.u[0] > 0.0);
@@ -174,22 +174,22 @@ static void test_gain_drives_towards_target_and_holds_on_failure(void)
             CHECK(o.fault && !o.gain_held);
             CHECK_NEAR(o.u[0], 0.0, 0.0);
         }
-        CHECK(mat_all_finite(o.u, SDRE_NU));
+        CHECK(gnc_mat_all_finite(o.u, GNC_SDRE_NU));
     }
-    sdre_update(&cfg, &st_a, &in, &o);
-    CHECK(o.solver_status == RICCATI_CONVERGED && !o.fault);
-    const sdre_counters_t c = sdre_counters(&st_a);
+    gnc_sdre_update(&cfg, &st_a, &in, &o);
+    CHECK(o.solver_status == GNC_RICCATI_CONVERGED && !o.fault);
+    const gnc_sdre_counters_t c = gnc_sdre_counters(&st_a);
     CHECK(c.held_cycles == cfg.hold_cycles_max);
     CHECK(c.fault_cycles == 2U);
     // NaN navigation input: fault at once (no state to apply a gain to), never NaN out.
     in.q_err[2] = NAN;
-    sdre_update(&cfg, &st_a, &in, &o);
-    CHECK(o.fault && (o.solver_status == RICCATI_INVALID_INPUT));
-    CHECK(mat_all_finite(o.u, SDRE_NU));
+    gnc_sdre_update(&cfg, &st_a, &in, &o);
+    CHECK(o.fault && (o.solver_status == GNC_RICCATI_INVALID_INPUT));
+    CHECK(gnc_mat_all_finite(o.u, GNC_SDRE_NU));
     // Reset refuses a bad configuration.
     bad = cfg;
     bad.inertia_kgm2[1] = -1.0;
-    CHECK(sdre_reset(&bad, &st_a, NULL) == SDRE_RESET_BAD_CONFIG);
+    CHECK(gnc_sdre_reset(&bad, &st_a, NULL) == GNC_SDRE_RESET_BAD_CONFIG);
 }
 
 // The range schedule scales the position weights by s^2 = (1 + r/r_s)^-2, and with it the gain
@@ -197,30 +197,30 @@ static void test_gain_drives_towards_target_and_holds_on_failure(void)
 // speed growing with range (~100 m/s at 10 km), the schedule keeps it ~ 0.01 r_s far out.
 static void test_range_schedule_bounds_the_cruise_speed(void)
 {
-    sdre_config_t cfg = sdre_config_default();
-    sdre_inputs_t in;
-    sdre_example_inputs(&in);
-    static sdre_problem_t p;
+    gnc_sdre_config_t cfg = gnc_sdre_config_default();
+    gnc_sdre_inputs_t in;
+    gnc_sdre_example_inputs(&in);
+    static gnc_sdre_problem_t p;
     const double cb = cos(cfg.cone_half_angle_rad);
     const double far[3] = {-10000.0, 0.0, 0.0};
     memcpy(in.rho_m, far, sizeof(far));
-    CHECK(sdre_build_problem(&cfg, cb, &in, &p));
+    CHECK(gnc_sdre_build_problem(&cfg, cb, &in, &p));
     const double s = 1.0 / (1.0 + (10000.0 / cfg.range_scale_m));
     CHECK_NEAR(p.q[0], cfg.q_diag[0] * s * s, 1e-18);
-    CHECK(p.q[3U * SDRE_NX + 3U] >= cfg.q_diag[3]);  // velocity weights not scaled (plus the cone term)
-    static riccati_solver_t solver;
-    static double x[SDRE_NX * SDRE_NX];
-    static double k[SDRE_NU * SDRE_NX];
-    riccati_config_t rc = riccati_config_default(SDRE_NX, SDRE_NU);
-    rc.backend = RICCATI_BACKEND_DENSE;  // the gain is the same on KLU (test_riccati); no arena needed
+    CHECK(p.q[3U * GNC_SDRE_NX + 3U] >= cfg.q_diag[3]);  // velocity weights not scaled (plus the cone term)
+    static gnc_riccati_solver_t solver;
+    static double x[GNC_SDRE_NX * GNC_SDRE_NX];
+    static double k[GNC_SDRE_NU * GNC_SDRE_NX];
+    gnc_riccati_config_t rc = gnc_riccati_config_default(GNC_SDRE_NX, GNC_SDRE_NU);
+    rc.backend = GNC_RICCATI_BACKEND_DENSE;  // the gain is the same on KLU (test_riccati); no arena needed
     double speed[2];
     for (int pass = 0; pass < 2; pass++) {
         cfg.range_scale_m = (pass == 0) ? 100.0 : 0.0;
-        CHECK(sdre_build_problem(&cfg, cb, &in, &p));
-        CHECK(riccati_init(&solver, &rc, NULL, NULL) == RICCATI_INIT_OK);
-        riccati_result_t res;
-        CHECK(riccati_solve(&solver, p.a, p.b, p.q, p.r, NULL, x, k, &res) == RICCATI_CONVERGED);
-        riccati_release(&solver);
+        CHECK(gnc_sdre_build_problem(&cfg, cb, &in, &p));
+        CHECK(gnc_riccati_init(&solver, &rc, NULL, NULL) == GNC_RICCATI_INIT_OK);
+        gnc_riccati_result_t res;
+        CHECK(gnc_riccati_solve(&solver, p.a, p.b, p.q, p.r, NULL, x, k, &res) == GNC_RICCATI_CONVERGED);
+        gnc_riccati_release(&solver);
         speed[pass] = 10000.0 * fabs(k[0] / k[3]);  // x-axis: K_rho,x / K_v,x times the range
         printf("  sdre range schedule: cruise speed at 10 km %.3f m/s (scale %.0f m)\n", speed[pass], cfg.range_scale_m);
     }
@@ -238,9 +238,9 @@ static void test_golden_replay_bit_identical(void)
     CHECK_DIGEST("sdre.golden", out_a, SDRE_GOLDEN_CYCLES * SDRE_GOLDEN_OUT);
     // Agreement with the host reference: 1e-9 of each channel's largest magnitude (a target's
     // libm or rounding may shift the last Newton step; the residual tolerance is 1e-12).
-    double scale[SDRE_NU] = {0};
+    double scale[GNC_SDRE_NU] = {0};
     for (unsigned k = 0U; k < SDRE_GOLDEN_CYCLES; k++) {
-        for (unsigned i = 0U; i < SDRE_NU; i++) {
+        for (unsigned i = 0U; i < GNC_SDRE_NU; i++) {
             const double v = fabs(sdre_golden_expected[k * SDRE_GOLDEN_OUT + i]);
             scale[i] = (v > scale[i]) ? v : scale[i];
         }
@@ -248,11 +248,11 @@ static void test_golden_replay_bit_identical(void)
     double worst = 0.0;
     bool all_converged = true;
     for (unsigned k = 0U; k < SDRE_GOLDEN_CYCLES; k++) {
-        for (unsigned i = 0U; i < SDRE_NU; i++) {
+        for (unsigned i = 0U; i < GNC_SDRE_NU; i++) {
             const double d = fabs(out_a[k * SDRE_GOLDEN_OUT + i] - sdre_golden_expected[k * SDRE_GOLDEN_OUT + i]);
             worst = (d / scale[i] > worst) ? d / scale[i] : worst;
         }
-        all_converged = all_converged && (out_a[k * SDRE_GOLDEN_OUT + 7U] == (double)RICCATI_CONVERGED);
+        all_converged = all_converged && (out_a[k * SDRE_GOLDEN_OUT + 7U] == (double)GNC_RICCATI_CONVERGED);
     }
     CHECK(all_converged);
     CHECK(worst <= 1e-9);
@@ -261,12 +261,12 @@ static void test_golden_replay_bit_identical(void)
 static void test_no_heap_after_reset_1e5_cycles(void)
 {
     arena_t *arena = test_shared_arena();
-    const sdre_config_t cfg = sdre_config_default();
-    sdre_inputs_t in;
+    const gnc_sdre_config_t cfg = gnc_sdre_config_default();
+    gnc_sdre_inputs_t in;
     sdre_golden_row(0U, &in);
-    CHECK(sdre_reset(&cfg, &st_a, &in) == SDRE_RESET_OK);
-    const arena_stats_t before = arena_stats(arena);
-    const uint32_t full_before = riccati_counters(&st_a.solver).full_factors;
+    CHECK(gnc_sdre_reset(&cfg, &st_a, &in) == GNC_SDRE_RESET_OK);
+    const gnc_arena_stats_t before = gnc_arena_stats(arena);
+    const uint32_t full_before = gnc_riccati_counters(&st_a.solver).full_factors;
 #if HEAP_COUNTING
     // The counter itself works: one malloc and one free are two calls.
     const unsigned long probe = heap_calls;
@@ -282,21 +282,21 @@ static void test_no_heap_after_reset_1e5_cycles(void)
         const uint32_t period = 2U * (SDRE_GOLDEN_CYCLES - 1U);
         const uint32_t ph = c % period;
         const unsigned k = (ph < SDRE_GOLDEN_CYCLES) ? ph : (period - ph);
-        sdre_output_t o;
+        gnc_sdre_output_t o;
         sdre_golden_row(k, &in);
-        sdre_update(&cfg, &st_a, &in, &o);
-        not_converged += (o.solver_status == RICCATI_CONVERGED) ? 0U : 1U;
+        gnc_sdre_update(&cfg, &st_a, &in, &o);
+        not_converged += (o.solver_status == GNC_RICCATI_CONVERGED) ? 0U : 1U;
         iterations += o.iterations;
     }
 #if HEAP_COUNTING
     CHECK(heap_calls == heap_before);
 #endif
-    const arena_stats_t after = arena_stats(arena);
+    const gnc_arena_stats_t after = gnc_arena_stats(arena);
     CHECK(after.requests == before.requests);
     CHECK(after.frees == before.frees);
     CHECK(after.in_use_bytes == before.in_use_bytes);
     CHECK(not_converged == 0U);
-    CHECK(riccati_counters(&st_a.solver).full_factors == full_before);
+    CHECK(gnc_riccati_counters(&st_a.solver).full_factors == full_before);
     CHECK(iterations < 100000U * 8U);
 }
 

@@ -37,7 +37,7 @@
 /// is not acted on, and both count toward the mode manager's persistent-bad-input rule.
 ///
 /// Memory: the state holds the SDRE (and its Riccati solver): make it static. gnc_mission_reset()
-/// needs the SuiteSparse arena installed (arena_install()) and is the only call that allocates
+/// needs the SuiteSparse arena installed (gnc_arena_install()) and is the only call that allocates
 /// (from the arena, through klu_analyze / klu_factor); gnc_mission_update() allocates nothing.
 #ifndef GNC_MISSION_H
 #define GNC_MISSION_H
@@ -58,7 +58,7 @@ typedef struct {
     gnc_nav_config_t nav;
     gnc_guid_config_t guid;
     gnc_modes_config_t modes;
-    sdre_config_t sdre;
+    gnc_sdre_config_t sdre;
     gnc_attitude_config_t att;
     gnc_target_att_config_t tgt_att;
     gnc_cam_config_t cam;           ///< SAFE's collision avoidance manoeuvre (speeds and acceleration
@@ -121,7 +121,7 @@ typedef struct {
     double accel_lvlh_mps2[3];      ///< the translational command it came from, LVLH [m/s^2]
     uint8_t mode;                   ///< GNC_STATUS.mode (gnc_mode_t)
     uint8_t reason;                 ///< GNC_STATUS.reason (gnc_reason_t)
-    uint8_t solver;                 ///< GNC_STATUS.solver (riccati_status_t; NOT_RUN outside FINAL)
+    uint8_t solver;                 ///< GNC_STATUS.solver (gnc_riccati_status_t; NOT_RUN outside FINAL)
     uint32_t sdre_iter;             ///< Newton steps this cycle (the node saturates it to the ICD's 15)
     uint32_t hp_index;              ///< current / destination hold point
     double nav_x[6];                ///< estimate [m, m/s]
@@ -157,13 +157,13 @@ typedef struct {
     gnc_nav_state_t nav;
     gnc_modes_state_t modes;
     gnc_guid_state_t guid;
-    sdre_state_t sdre;
+    gnc_sdre_state_t sdre;
     gnc_attitude_state_t att;
     gnc_target_att_state_t tgt_att;
     gnc_attitude_ref_t att_ref;
     double att_profile_q[GNC_HP_COUNT][4];  ///< cfg->att_profile_euler_rad as q_d/l, formed at reset
     gnc_guid_output_t guid_prev;
-    sdre_output_t sdre_out;
+    gnc_sdre_output_t sdre_out;
     bool sdre_fault;
     double accel_prev[3];
     gnc_ephem_t ephem;
@@ -204,7 +204,7 @@ bool gnc_mission_config_ok(const gnc_mission_config_t *cfg);
 typedef enum {
     GNC_MISSION_RESET_OK = 0,
     GNC_MISSION_RESET_BAD_CONFIG = -1,
-    GNC_MISSION_RESET_SDRE = -2      ///< sdre_reset failed (arena not installed or too small)
+    GNC_MISSION_RESET_SDRE = -2      ///< gnc_sdre_reset failed (arena not installed or too small)
 } gnc_mission_reset_result_t;
 
 /// Resets every module (mode INIT). The only call that allocates (from the installed arena).

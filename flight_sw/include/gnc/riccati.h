@@ -8,12 +8,12 @@
 /// in half-vectorised Kronecker form: the n(n+1)/2 unknowns N_ij (i <= j), one
 /// equation per (i, j), i <= j. The operator is a sparse matrix whose pattern
 /// follows from the structural pattern of Acl (pattern of A, the rows reached by
-/// B, and the diagonal) and is fixed at riccati_init(): symbolic analysis and a
+/// B, and the diagonal) and is fixed at gnc_riccati_init(): symbolic analysis and a
 /// first factor there, klu_refactor + klu_solve per step, a singular-status and
 /// reciprocal-pivot-growth check after every refactor with a full klu_factor as
 /// a counted fallback. All SuiteSparse memory comes from the arena installed by
-/// arena_install() (see gnc/arena.h); install it before riccati_init().
-/// A dense-LU backend (same API, RICCATI_BACKEND_DENSE) is kept for comparison.
+/// gnc_arena_install() (see gnc/arena.h); install it before gnc_riccati_init().
+/// A dense-LU backend (same API, GNC_RICCATI_BACKEND_DENSE) is kept for comparison.
 ///
 /// Scaling: every solve first balances the Hamiltonian [A -G; -Q -A'] by a
 /// symplectic diagonal similarity diag(D, D^-1), D = diag(2^e_i) (Parlett-Reinsch
@@ -24,7 +24,7 @@
 /// Start: the caller's X0 (warm start, e.g. the previous GNC cycle). Without one
 /// (or when it fails and `cold_fallback` is set), in this order:
 ///  1. Matrix sign function of the balanced Hamiltonian (Newton, Frobenius-norm
-///     scaling, dense 2n x 2n LU, at most RICCATI_SIGN_ITER_MAX steps); X from
+///     scaling, dense 2n x 2n LU, at most GNC_RICCATI_SIGN_ITER_MAX steps); X from
 ///     the least-squares system [W12; W22 + I] X = -[W11 + I; W21] (Householder
 ///     QR). It exists whenever the stabilising solution does (stabilisable pair,
 ///     no imaginary-axis Hamiltonian eigenvalue) and is already accurate for
@@ -59,12 +59,12 @@
 /// X > 0 and M = Q + XGX > 0 give Re lambda(Acl) <= -1/(2 ||X||_F ||M^-1||_F);
 /// else (or if that margin is small) Acl'P + P Acl = -I with P > 0 gives
 /// Re lambda(Acl) <= -1/(2 ||P||_F). The better bound is reported
-/// (`cl_abscissa_bound`); a certified margin below RICCATI_MARGINAL_REL
+/// (`cl_abscissa_bound`); a certified margin below GNC_RICCATI_MARGINAL_REL
 /// max(1, ||A_bal||_F) sets `marginal` (a slow but stable pole, e.g. -1e-7): still
 /// CONVERGED. Only a failed certificate is NOT_CONVERGED. A failed warm start
 /// retries cold once (config).
 ///
-/// Memory: everything is inside riccati_solver_t, sized by RICCATI_N_MAX at
+/// Memory: everything is inside gnc_riccati_solver_t, sized by GNC_RICCATI_N_MAX at
 /// compile time; the caller owns it (make it static: it is large). Not
 /// re-entrant per instance; separate instances are independent apart from the
 /// shared arena.
@@ -78,37 +78,37 @@
 #include <klu.h>
 
 /// Largest state dimension n (override with -DRICCATI_N_MAX=...; at least 12 for the SDRE).
-#ifndef RICCATI_N_MAX
-#define RICCATI_N_MAX 16
+#ifndef GNC_RICCATI_N_MAX
+#define GNC_RICCATI_N_MAX 16
 #endif
 /// Largest input dimension m.
-#define RICCATI_M_MAX RICCATI_N_MAX
+#define GNC_RICCATI_M_MAX GNC_RICCATI_N_MAX
 /// Unknowns of the half-vectorised Lyapunov operator.
-#define RICCATI_NH_MAX ((RICCATI_N_MAX * (RICCATI_N_MAX + 1)) / 2)
+#define GNC_RICCATI_NH_MAX ((GNC_RICCATI_N_MAX * (GNC_RICCATI_N_MAX + 1)) / 2)
 /// Bound on the operator's nonzeros (each equation couples at most 2n unknowns).
-#define RICCATI_NNZ_MAX (RICCATI_NH_MAX * 2 * RICCATI_N_MAX)
+#define GNC_RICCATI_NNZ_MAX (GNC_RICCATI_NH_MAX * 2 * GNC_RICCATI_N_MAX)
 /// Hard bound on Newton steps per solve (config max_iter is clipped to it).
-#define RICCATI_ITER_MAX 100U
+#define GNC_RICCATI_ITER_MAX 100U
 /// Bound on matrix-sign-function steps of the cold start.
-#define RICCATI_SIGN_ITER_MAX 60U
+#define GNC_RICCATI_SIGN_ITER_MAX 60U
 /// Certified closed-loop margin, relative to max(1, ||A_bal||_F), below which a result is `marginal`.
-#define RICCATI_MARGINAL_REL 1e-6
+#define GNC_RICCATI_MARGINAL_REL 1e-6
 
 /// Solver status. The values are the ICD's (icd/gnc_icd.dbc, GNC_STATUS.solver).
 typedef enum {
-    RICCATI_NOT_RUN = 0,              ///< no solve yet
-    RICCATI_CONVERGED = 1,            ///< X solves the CARE to tolerance and is stabilising
-    RICCATI_NOT_CONVERGED = 2,        ///< iteration bound reached, or converged to a non-stabilising X
-    RICCATI_NO_STABILISING_START = 3, ///< (A, B) not stabilisable (name kept for the ICD; see below)
-    RICCATI_SINGULAR = 4,             ///< the Lyapunov operator was singular even after a full factor
-    RICCATI_INVALID_INPUT = 5         ///< NaN/inf, wrong sizes, R not positive definite, off-pattern entry
-} riccati_status_t;
+    GNC_RICCATI_NOT_RUN = 0,              ///< no solve yet
+    GNC_RICCATI_CONVERGED = 1,            ///< X solves the CARE to tolerance and is stabilising
+    GNC_RICCATI_NOT_CONVERGED = 2,        ///< iteration bound reached, or converged to a non-stabilising X
+    GNC_RICCATI_NO_STABILISING_START = 3, ///< (A, B) not stabilisable (name kept for the ICD; see below)
+    GNC_RICCATI_SINGULAR = 4,             ///< the Lyapunov operator was singular even after a full factor
+    GNC_RICCATI_INVALID_INPUT = 5         ///< NaN/inf, wrong sizes, R not positive definite, off-pattern entry
+} gnc_riccati_status_t;
 
 /// Status 3 under its meaning: an unstable mode of A is not reachable from B
 /// (proven by the Bass construction, see the file comment). Name "not_stabilisable".
-#define GNC_RICCATI_NOT_STABILISABLE RICCATI_NO_STABILISING_START
+#define GNC_RICCATI_NOT_STABILISABLE GNC_RICCATI_NO_STABILISING_START
 
-/// Which start produced the accepted X (riccati_result_t.start).
+/// Which start produced the accepted X (gnc_riccati_result_t.start).
 typedef enum {
     GNC_RICCATI_START_NONE = 0,  ///< no X accepted
     GNC_RICCATI_START_WARM = 1,  ///< the caller's X0
@@ -118,26 +118,26 @@ typedef enum {
 
 /// Linear-algebra backend for the Lyapunov steps.
 typedef enum {
-    RICCATI_BACKEND_KLU = 0,   ///< sparse LU, SuiteSparse KLU (flight default)
-    RICCATI_BACKEND_DENSE = 1  ///< dense LU with partial pivoting (comparison)
-} riccati_backend_t;
+    GNC_RICCATI_BACKEND_KLU = 0,   ///< sparse LU, SuiteSparse KLU (flight default)
+    GNC_RICCATI_BACKEND_DENSE = 1  ///< dense LU with partial pivoting (comparison)
+} gnc_riccati_backend_t;
 
 /// Configuration (all dimensionless unless stated).
 typedef struct {
-    size_t n;                   ///< state dimension, 1..RICCATI_N_MAX
-    size_t m;                   ///< input dimension, 1..RICCATI_M_MAX
-    riccati_backend_t backend;  ///< KLU or dense
-    uint32_t max_iter;          ///< Newton steps per solve attempt (<= RICCATI_ITER_MAX)
+    size_t n;                   ///< state dimension, 1..GNC_RICCATI_N_MAX
+    size_t m;                   ///< input dimension, 1..GNC_RICCATI_M_MAX
+    gnc_riccati_backend_t backend;  ///< KLU or dense
+    uint32_t max_iter;          ///< Newton steps per solve attempt (<= GNC_RICCATI_ITER_MAX)
     double tol;                 ///< relative residual accepted as converged
     double rgrowth_min;         ///< reciprocal pivot growth below which a full factor is redone
     bool factor_reuse;          ///< allow simplified-Newton steps on the last factor
     double reuse_ratio;         ///< a reused-factor step must cut the residual by this factor (0..1)
     bool cold_fallback;         ///< retry from the stabilising start when a warm start fails
-} riccati_config_t;
+} gnc_riccati_config_t;
 
-/// Outcome of one riccati_solve().
+/// Outcome of one gnc_riccati_solve().
 typedef struct {
-    riccati_status_t status;
+    gnc_riccati_status_t status;
     uint32_t iterations;    ///< Newton steps taken (all attempts)
     uint32_t refactors;     ///< operator factorisations (refactor or dense LU) this solve
     uint32_t full_factors;  ///< KLU full-factor fallbacks this solve (allocate from the arena)
@@ -150,7 +150,7 @@ typedef struct {
     double cl_abscissa_bound;  ///< every closed-loop eigenvalue has Re <= this (< 0); NaN if not certified
     uint32_t sign_steps;    ///< matrix-sign-function steps (cold start)
     gnc_riccati_start_t start;  ///< start of the accepted X
-} riccati_result_t;
+} gnc_riccati_result_t;
 
 /// Error counters, cumulative over the solver's life.
 typedef struct {
@@ -164,103 +164,103 @@ typedef struct {
     uint32_t warm_failures;     ///< warm starts that did not converge
     uint32_t sign_failures;     ///< cold starts where the sign iteration failed (Bass used)
     uint32_t marginal;          ///< CONVERGED results flagged marginal
-} riccati_counters_t;
+} gnc_riccati_counters_t;
 
 /// Solver instance; fields are private. Zero-initialise before the first
-/// riccati_init() (static storage is).
+/// gnc_riccati_init() (static storage is).
 typedef struct {
     uint32_t magic;
-    riccati_config_t cfg;
+    gnc_riccati_config_t cfg;
     size_t nh;
     // Structural patterns (1 = may be nonzero): of A and B as declared, and of Acl.
-    uint8_t pat_a[RICCATI_N_MAX * RICCATI_N_MAX];
-    uint8_t pat_b[RICCATI_N_MAX * RICCATI_M_MAX];
-    uint8_t pat_acl[RICCATI_N_MAX * RICCATI_N_MAX];
+    uint8_t pat_a[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    uint8_t pat_b[GNC_RICCATI_N_MAX * GNC_RICCATI_M_MAX];
+    uint8_t pat_acl[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
     // Operator assembly: value Ax[pos[c]] += Acl[src[c]] for every contribution c.
     size_t ncontrib;
-    int32_t contrib_pos[RICCATI_NNZ_MAX];
-    uint16_t contrib_src[RICCATI_NNZ_MAX];
+    int32_t contrib_pos[GNC_RICCATI_NNZ_MAX];
+    uint16_t contrib_src[GNC_RICCATI_NNZ_MAX];
     // KLU (compressed column, structural zeros kept explicit).
     int32_t nnz;
-    int ap[RICCATI_NH_MAX + 1];
-    int ai[RICCATI_NNZ_MAX];
-    double ax[RICCATI_NNZ_MAX];
+    int ap[GNC_RICCATI_NH_MAX + 1];
+    int ai[GNC_RICCATI_NNZ_MAX];
+    double ax[GNC_RICCATI_NNZ_MAX];
     klu_symbolic *symbolic;
     klu_numeric *numeric;
     klu_common common;
     // Dense backend (also used for the stabilising start).
-    double dense[RICCATI_NH_MAX * RICCATI_NH_MAX];
-    size_t dpiv[RICCATI_NH_MAX];
+    double dense[GNC_RICCATI_NH_MAX * GNC_RICCATI_NH_MAX];
+    size_t dpiv[GNC_RICCATI_NH_MAX];
     bool factor_valid;  ///< the backend holds a usable factor (reusable)
     // Work matrices.
-    double g[RICCATI_N_MAX * RICCATI_N_MAX];   ///< G, balanced
-    double qs[RICCATI_N_MAX * RICCATI_N_MAX];  ///< symmetrised Q of the current solve, balanced
+    double g[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];   ///< G, balanced
+    double qs[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];  ///< symmetrised Q of the current solve, balanced
     double q_norm;                             ///< ||Q||_F, balanced
-    double y[RICCATI_M_MAX * RICCATI_N_MAX];   ///< W'X, W = B L^-T (balanced)
-    double rchol[RICCATI_M_MAX * RICCATI_M_MAX];
-    double x[2][RICCATI_N_MAX * RICCATI_N_MAX];
-    double gx[2][RICCATI_N_MAX * RICCATI_N_MAX];
-    double res[2][RICCATI_N_MAX * RICCATI_N_MAX];
-    double acl[RICCATI_N_MAX * RICCATI_N_MAX];
-    double step[RICCATI_N_MAX * RICCATI_N_MAX];
-    double t1[RICCATI_N_MAX * RICCATI_N_MAX];
-    double t2[RICCATI_N_MAX * RICCATI_N_MAX];
-    double bw[RICCATI_N_MAX * RICCATI_M_MAX];
-    double rhs[RICCATI_NH_MAX];
+    double y[GNC_RICCATI_M_MAX * GNC_RICCATI_N_MAX];   ///< W'X, W = B L^-T (balanced)
+    double rchol[GNC_RICCATI_M_MAX * GNC_RICCATI_M_MAX];
+    double x[2][GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double gx[2][GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double res[2][GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double acl[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double step[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double t1[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double t2[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double bw[GNC_RICCATI_N_MAX * GNC_RICCATI_M_MAX];
+    double rhs[GNC_RICCATI_NH_MAX];
     // Balancing (exponents of D) and the unbalanced data for the final check.
-    int bal_exp[RICCATI_N_MAX];
+    int bal_exp[GNC_RICCATI_N_MAX];
     bool bal_valid;  ///< bal_exp is of an earlier solve (kept by warm starts)
-    double as[RICCATI_N_MAX * RICCATI_N_MAX];   ///< D^-1 A D
-    double bw0[RICCATI_N_MAX * RICCATI_M_MAX];  ///< W = B L^-T, unbalanced
-    double q0[RICCATI_N_MAX * RICCATI_N_MAX];   ///< symmetrised Q, unbalanced
+    double as[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];   ///< D^-1 A D
+    double bw0[GNC_RICCATI_N_MAX * GNC_RICCATI_M_MAX];  ///< W = B L^-T, unbalanced
+    double q0[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];   ///< symmetrised Q, unbalanced
     double q0_norm;
-    double xbest[RICCATI_N_MAX * RICCATI_N_MAX];
-    double gxbest[RICCATI_N_MAX * RICCATI_N_MAX];
+    double xbest[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double gxbest[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
     // Cold start: sign function (2n x 2n) and the Bass eigenvectors.
-    double hw[4 * RICCATI_N_MAX * RICCATI_N_MAX];
-    double hi[4 * RICCATI_N_MAX * RICCATI_N_MAX];
-    double hlu[4 * RICCATI_N_MAX * RICCATI_N_MAX];
-    size_t hpiv[2 * RICCATI_N_MAX];
-    double ev[RICCATI_N_MAX * RICCATI_N_MAX];
-    double eval[RICCATI_N_MAX];
-    riccati_counters_t counters;
-} riccati_solver_t;
+    double hw[4 * GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double hi[4 * GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double hlu[4 * GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    size_t hpiv[2 * GNC_RICCATI_N_MAX];
+    double ev[GNC_RICCATI_N_MAX * GNC_RICCATI_N_MAX];
+    double eval[GNC_RICCATI_N_MAX];
+    gnc_riccati_counters_t counters;
+} gnc_riccati_solver_t;
 
 /// Defaults for an n-state, m-input problem: KLU, 40 steps, tol 1e-12,
 /// rgrowth_min 1e-10, factor reuse on with ratio 0.1, cold fallback on.
-riccati_config_t riccati_config_default(size_t n, size_t m);
+gnc_riccati_config_t gnc_riccati_config_default(size_t n, size_t m);
 
-/// Result codes of riccati_init().
+/// Result codes of gnc_riccati_init().
 typedef enum {
-    RICCATI_INIT_OK = 0,
-    RICCATI_INIT_BAD_CONFIG = -1,  ///< sizes, tolerances or backend out of range
-    RICCATI_INIT_NO_ARENA = -2,    ///< KLU backend but no arena installed
-    RICCATI_INIT_KLU = -3          ///< klu_analyze / klu_factor failed (e.g. arena too small)
-} riccati_init_result_t;
+    GNC_RICCATI_INIT_OK = 0,
+    GNC_RICCATI_INIT_BAD_CONFIG = -1,  ///< sizes, tolerances or backend out of range
+    GNC_RICCATI_INIT_NO_ARENA = -2,    ///< KLU backend but no arena installed
+    GNC_RICCATI_INIT_KLU = -3          ///< klu_analyze / klu_factor failed (e.g. arena too small)
+} gnc_riccati_init_result_t;
 
 /// Prepares a solver: fixes the structural patterns of A (n x n) and B (n x m),
 /// row-major, nonzero = may be nonzero (NULL = dense), builds the operator
 /// pattern and, for KLU, runs klu_analyze and a first klu_factor on
 /// representative values. Re-initialising releases the previous KLU objects.
-riccati_init_result_t riccati_init(riccati_solver_t *s, const riccati_config_t *cfg, const uint8_t *pattern_a,
+gnc_riccati_init_result_t gnc_riccati_init(gnc_riccati_solver_t *s, const gnc_riccati_config_t *cfg, const uint8_t *pattern_a,
                                    const uint8_t *pattern_b);
 
 /// Returns the KLU objects to the arena; the solver must be re-initialised before use.
-void riccati_release(riccati_solver_t *s);
+void gnc_riccati_release(gnc_riccati_solver_t *s);
 
 /// Solves the CARE. A n x n, B n x m, Q n x n symmetric >= 0, R m x m symmetric
 /// > 0, all row-major; X0 (n x n) a warm start or NULL. On CONVERGED writes
 /// X (n x n) and, if not NULL, K = R^-1 B' X (m x n); otherwise leaves them
 /// untouched. Entries of A or B outside the declared patterns are INVALID_INPUT.
 /// `result` may be NULL. Never allocates except the counted KLU fallback.
-riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const double *b, const double *q,
+gnc_riccati_status_t gnc_riccati_solve(gnc_riccati_solver_t *s, const double *a, const double *b, const double *q,
                                const double *r, const double *x0, double *x, double *k,
-                               riccati_result_t *result);
+                               gnc_riccati_result_t *result);
 
 /// Cumulative counters.
-riccati_counters_t riccati_counters(const riccati_solver_t *s);
+gnc_riccati_counters_t gnc_riccati_counters(const gnc_riccati_solver_t *s);
 
 /// Lower-case name of a status ("converged", "not_converged", ...).
-const char *riccati_status_name(riccati_status_t status);
+const char *gnc_riccati_status_name(gnc_riccati_status_t status);
 
 #endif

@@ -26,14 +26,14 @@
 /// [B21] Table 6 approach from 10.8 km without saturating; near the berthing point s ~ 1.
 ///
 /// Each update solves the CARE by Newton–Kleinman (gnc/riccati.h), warm-started from the
-/// previous solution; the first solution comes from sdre_reset() at a nominal point (the LQR
+/// previous solution; the first solution comes from gnc_sdre_reset() at a nominal point (the LQR
 /// of the ELERM at the hold point). On a solver failure the last good gain is held for at most
 /// `hold_cycles_max` cycles, then `fault` is raised (u = 0) for the mode manager. The output
 /// never contains NaN: a non-finite command is a fault.
 ///
 /// Basilisk style: const config (units in comments), caller-owned state (large: make it
-/// static), sdre_reset() then sdre_update() once per cycle. Deterministic, no allocation after
-/// reset (the arena of gnc/arena.h must be installed before sdre_reset()).
+/// static), gnc_sdre_reset() then gnc_sdre_update() once per cycle. Deterministic, no allocation after
+/// reset (the arena of gnc/arena.h must be installed before gnc_sdre_reset()).
 #ifndef GNC_SDRE_H
 #define GNC_SDRE_H
 
@@ -42,13 +42,13 @@
 
 #include "gnc/riccati.h"
 
-#define SDRE_NX 12U
-#define SDRE_NU 6U
+#define GNC_SDRE_NX 12U
+#define GNC_SDRE_NU 6U
 
 /// Configuration. SI units throughout.
 typedef struct {
-    double q_diag[SDRE_NX];       ///< state weights: 1/m^2 (rho), s^2/m^2 (rho_dot), - (xi), s^2/rad^2 (omega)
-    double r_diag[SDRE_NU];       ///< input weights: s^4/m^2 (acceleration), 1/(N m)^2 (torque)
+    double q_diag[GNC_SDRE_NX];       ///< state weights: 1/m^2 (rho), s^2/m^2 (rho_dot), - (xi), s^2/rad^2 (omega)
+    double r_diag[GNC_SDRE_NU];       ///< input weights: s^4/m^2 (acceleration), 1/(N m)^2 (torque)
     double inertia_kgm2[3];       ///< chaser principal inertia J (body axes) [kg m^2]
     double gm_moon_m3s2;          ///< Moon gravitational parameter [m^3/s^2]
     double gm_earth_m3s2;         ///< Earth gravitational parameter [m^3/s^2]
@@ -60,10 +60,10 @@ typedef struct {
     double accel_max_mps2;        ///< per-axis limit of the commanded acceleration [m/s^2]
     double torque_max_nm;         ///< per-axis limit of the commanded torque [N m]
     uint32_t hold_cycles_max;     ///< failed cycles that may reuse the last good gain [-]
-    riccati_backend_t backend;    ///< KLU (flight) or dense (comparison)
-    bool factor_reuse;            ///< see riccati_config_t
+    gnc_riccati_backend_t backend;    ///< KLU (flight) or dense (comparison)
+    bool factor_reuse;            ///< see gnc_riccati_config_t
     uint32_t max_iter;            ///< Newton steps per solve
-} sdre_config_t;
+} gnc_sdre_config_t;
 
 /// Inputs of one cycle (navigation state and target/LVLH geometry). SI units.
 typedef struct {
@@ -76,13 +76,13 @@ typedef struct {
     double r_target_moon_m[3];    ///< target position w.r.t. the Moon, LVLH [m]
     double r_earth_moon_m[3];     ///< Earth position w.r.t. the Moon, LVLH [m]
     double q_tl[4];               ///< target attitude w.r.t. LVLH, scalar first (cone axis) [-]
-} sdre_inputs_t;
+} gnc_sdre_inputs_t;
 
 /// Output of one cycle.
 typedef struct {
-    double u[SDRE_NU];            ///< command: acceleration LVLH [m/s^2] (3), torque body [N m] (3)
-    double k[SDRE_NU * SDRE_NX];  ///< gain used this cycle (row-major 6 x 12), u = -K x before limits
-    riccati_status_t solver_status;
+    double u[GNC_SDRE_NU];            ///< command: acceleration LVLH [m/s^2] (3), torque body [N m] (3)
+    double k[GNC_SDRE_NU * GNC_SDRE_NX];  ///< gain used this cycle (row-major 6 x 12), u = -K x before limits
+    gnc_riccati_status_t solver_status;
     uint32_t iterations;          ///< Newton steps this cycle
     double residual;              ///< relative CARE residual this cycle (NaN if not formed)
     bool gain_held;               ///< the solver failed and the last good gain was used
@@ -90,9 +90,9 @@ typedef struct {
     bool saturated;               ///< at least one axis was limited
     double cone_l_m;              ///< l(x) [m]; > 0 means outside the cone
     double cone_wz;               ///< W_z used this cycle [s^2/m^2]
-} sdre_output_t;
+} gnc_sdre_output_t;
 
-/// Counters, cumulative since sdre_reset().
+/// Counters, cumulative since gnc_sdre_reset().
 typedef struct {
     uint32_t cycles;
     uint32_t solver_failures;
@@ -100,70 +100,70 @@ typedef struct {
     uint32_t fault_cycles;
     uint32_t invalid_inputs;
     uint32_t saturations;
-} sdre_counters_t;
+} gnc_sdre_counters_t;
 
 /// One SDRE problem (A, B, Q_bar, R), row-major.
 typedef struct {
-    double a[SDRE_NX * SDRE_NX];
-    double b[SDRE_NX * SDRE_NU];
-    double q[SDRE_NX * SDRE_NX];
-    double r[SDRE_NU * SDRE_NU];
-    double x[SDRE_NX];            ///< the state the matrices were formed at
+    double a[GNC_SDRE_NX * GNC_SDRE_NX];
+    double b[GNC_SDRE_NX * GNC_SDRE_NU];
+    double q[GNC_SDRE_NX * GNC_SDRE_NX];
+    double r[GNC_SDRE_NU * GNC_SDRE_NU];
+    double x[GNC_SDRE_NX];            ///< the state the matrices were formed at
     double cone_l_m;
     double cone_wz;
-} sdre_problem_t;
+} gnc_sdre_problem_t;
 
-/// Module state; private. Zero-initialise before the first sdre_reset() (static storage is).
+/// Module state; private. Zero-initialise before the first gnc_sdre_reset() (static storage is).
 typedef struct {
-    riccati_solver_t solver;
-    sdre_problem_t prob;
-    double x_prev[SDRE_NX * SDRE_NX];
-    double x_new[SDRE_NX * SDRE_NX];
-    double k_new[SDRE_NU * SDRE_NX];
-    double k_good[SDRE_NU * SDRE_NX];
+    gnc_riccati_solver_t solver;
+    gnc_sdre_problem_t prob;
+    double x_prev[GNC_SDRE_NX * GNC_SDRE_NX];
+    double x_new[GNC_SDRE_NX * GNC_SDRE_NX];
+    double k_new[GNC_SDRE_NU * GNC_SDRE_NX];
+    double k_good[GNC_SDRE_NU * GNC_SDRE_NX];
     bool have_x;
     bool have_gain;
     uint32_t fail_streak;
     double cos_beta;
-    sdre_counters_t counters;
-} sdre_state_t;
+    gnc_sdre_counters_t counters;
+} gnc_sdre_state_t;
 
 /// Defaults: HERACLES LAE inertia (seed notes G8), Bryson-rule weights for the final
 /// approach (10 m, 0.1 m/s, 1 deg, 0.01 rad/s; 0.02 m/s^2, 1 N m), beta = 25 deg,
 /// w0 = 100 s^2/m^2, d_ref = 10 m, range scale 100 m (cruise ~1 m/s far out), limits 0.04 m/s^2
 /// and 30 N m, hold 5 cycles.
-sdre_config_t sdre_config_default(void);
+gnc_sdre_config_t gnc_sdre_config_default(void);
 
-/// Result of sdre_reset().
+/// Result of gnc_sdre_reset().
 typedef enum {
-    SDRE_RESET_OK = 0,
-    SDRE_RESET_BAD_CONFIG = -1,   ///< a weight, inertia, limit or angle out of range
-    SDRE_RESET_SOLVER = -2,       ///< riccati_init failed (no arena installed, arena too small)
-    SDRE_RESET_NOMINAL = -3       ///< the nominal problem had no converged solution
-} sdre_reset_result_t;
+    GNC_SDRE_RESET_OK = 0,
+    GNC_SDRE_RESET_BAD_CONFIG = -1,   ///< a weight, inertia, limit or angle out of range
+    GNC_SDRE_RESET_SOLVER = -2,       ///< gnc_riccati_init failed (no arena installed, arena too small)
+    GNC_SDRE_RESET_NOMINAL = -3       ///< the nominal problem had no converged solution
+} gnc_sdre_reset_result_t;
 
 /// Resets the module and, if `nominal` is not NULL, solves the CARE there (cold start) so
 /// that the first update is warm-started and a good gain exists.
-sdre_reset_result_t sdre_reset(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t *nominal);
+gnc_sdre_reset_result_t gnc_sdre_reset(const gnc_sdre_config_t *cfg, gnc_sdre_state_t *st, const gnc_sdre_inputs_t *nominal);
 
 /// One control cycle: forms A(x), B, Q_bar(x), R, solves, applies the gain and limits.
-void sdre_update(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t *in, sdre_output_t *out);
+void gnc_sdre_update(const gnc_sdre_config_t *cfg, gnc_sdre_state_t *st, const gnc_sdre_inputs_t *in, gnc_sdre_output_t *out);
 
 /// Forms the SDRE problem of one cycle (no solve). False if an input is not finite or
 /// degenerate (zero quaternion, target at the Moon's centre).
-bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_inputs_t *in, sdre_problem_t *p);
+bool gnc_sdre_build_problem(const gnc_sdre_config_t *cfg, double cos_beta, const gnc_sdre_inputs_t *in, gnc_sdre_problem_t *p);
 
 /// Structural patterns of A (12 x 12) and B (12 x 6) used by the solver (1 = may be nonzero).
-void sdre_patterns(uint8_t *pattern_a, uint8_t *pattern_b);
+void gnc_sdre_patterns(uint8_t *pattern_a, uint8_t *pattern_b);
 
 /// Counters since the last reset.
-sdre_counters_t sdre_counters(const sdre_state_t *st);
+gnc_sdre_counters_t gnc_sdre_counters(const gnc_sdre_state_t *st);
 
 /// A representative final-approach operating point (30 m out, NRHO near aposelene, Table 6
 /// target attitude), for tools and tests.
-void sdre_example_inputs(sdre_inputs_t *in);
+void gnc_sdre_example_inputs(gnc_sdre_inputs_t *in);
 
-/// The SDRE problem at sdre_example_inputs() with sdre_config_default(). False on failure.
-bool sdre_example_problem(sdre_problem_t *p);
+/// The SDRE problem at gnc_sdre_example_inputs() with gnc_sdre_config_default(). False on failure.
+bool gnc_sdre_example_problem(gnc_sdre_problem_t *p);
 
 #endif

@@ -189,7 +189,7 @@ static void evaluate(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, can
     const double a_rr = norm2_bound(in->a, 3U, 0U);
     const double a_rv = norm2_bound(in->a, 3U, 3U);
     double phi[36];
-    mat_identity(phi, NX);
+    gnc_mat_identity(phi, NX);
     const uint32_t steps = (uint32_t)ceil(cfg->horizon_s / cfg->step_s) + (FINE - 1U);
     double t = 0.0;
     for (uint32_t k = 1U; (k <= steps) && (k <= GNC_CAM_STEPS_MAX); k++) {
@@ -220,7 +220,7 @@ static void evaluate(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, can
 
 static bool input_ok(const gnc_cam_input_t *in)
 {
-    return mat_all_finite(in->x, NX) && mat_all_finite(in->p_diag, NX) && mat_all_finite(in->a, 36U) &&
+    return gnc_mat_all_finite(in->x, NX) && gnc_mat_all_finite(in->p_diag, NX) && gnc_mat_all_finite(in->a, 36U) &&
            (gnc_v3_norm(in->x) > 1e-6) && (isfinite(in->keepout_m) != 0) && (in->keepout_m >= 0.0);
 }
 

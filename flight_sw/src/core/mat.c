@@ -6,7 +6,7 @@
 
 #include "gnc/gnc_assert.h"
 
-void mat_zero(double *a, size_t rows, size_t cols)
+void gnc_mat_zero(double *a, size_t rows, size_t cols)
 {
     GNC_ASSERT(a != NULL);
     for (size_t i = 0U; i < rows * cols; i++) {
@@ -14,15 +14,15 @@ void mat_zero(double *a, size_t rows, size_t cols)
     }
 }
 
-void mat_identity(double *a, size_t n)
+void gnc_mat_identity(double *a, size_t n)
 {
-    mat_zero(a, n, n);
+    gnc_mat_zero(a, n, n);
     for (size_t i = 0U; i < n; i++) {
         a[i * n + i] = 1.0;
     }
 }
 
-void mat_copy(double *dst, const double *src, size_t rows, size_t cols)
+void gnc_mat_copy(double *dst, const double *src, size_t rows, size_t cols)
 {
     GNC_ASSERT((dst != NULL) && (src != NULL));
     if (dst != src) {
@@ -32,7 +32,7 @@ void mat_copy(double *dst, const double *src, size_t rows, size_t cols)
     }
 }
 
-void mat_transpose(double *at, const double *a, size_t rows, size_t cols)
+void gnc_mat_transpose(double *at, const double *a, size_t rows, size_t cols)
 {
     GNC_ASSERT((at != NULL) && (a != NULL) && (at != a));
     for (size_t i = 0U; i < rows; i++) {
@@ -42,10 +42,10 @@ void mat_transpose(double *at, const double *a, size_t rows, size_t cols)
     }
 }
 
-void mat_mul(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k, size_t n)
+void gnc_mat_mul(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k, size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
-    mat_zero(c, m, n);
+    gnc_mat_zero(c, m, n);
     // i-p-j order: the inner loop runs along contiguous rows of b and c. Zero factors are
     // skipped (the GNC matrices are sparse); with finite b that changes no result bit
     // except the sign of an exact zero.
@@ -62,16 +62,16 @@ void mat_mul(double *restrict c, const double *restrict a, const double *restric
     }
 }
 
-void mat_mul_at_b(double *restrict c, const double *restrict a, const double *restrict b, size_t k, size_t m,
+void gnc_mat_mul_at_b(double *restrict c, const double *restrict a, const double *restrict b, size_t k, size_t m,
                   size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
-    mat_zero(c, m, n);
+    gnc_mat_zero(c, m, n);
     for (size_t p = 0U; p < k; p++) {
         for (size_t i = 0U; i < m; i++) {
             const double api = a[p * m + i];
             if (api == 0.0) {
-                continue;  // as in mat_mul
+                continue;  // as in gnc_mat_mul
             }
             for (size_t j = 0U; j < n; j++) {
                 c[i * n + j] += api * b[p * n + j];
@@ -80,7 +80,7 @@ void mat_mul_at_b(double *restrict c, const double *restrict a, const double *re
     }
 }
 
-void mat_mul_a_bt(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k,
+void gnc_mat_mul_a_bt(double *restrict c, const double *restrict a, const double *restrict b, size_t m, size_t k,
                   size_t n)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL) && (c != a) && (c != b));
@@ -95,7 +95,7 @@ void mat_mul_a_bt(double *restrict c, const double *restrict a, const double *re
     }
 }
 
-void mat_add(double *c, const double *a, const double *b, size_t rows, size_t cols)
+void gnc_mat_add(double *c, const double *a, const double *b, size_t rows, size_t cols)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL));
     for (size_t i = 0U; i < rows * cols; i++) {
@@ -103,7 +103,7 @@ void mat_add(double *c, const double *a, const double *b, size_t rows, size_t co
     }
 }
 
-void mat_sub(double *c, const double *a, const double *b, size_t rows, size_t cols)
+void gnc_mat_sub(double *c, const double *a, const double *b, size_t rows, size_t cols)
 {
     GNC_ASSERT((c != NULL) && (a != NULL) && (b != NULL));
     for (size_t i = 0U; i < rows * cols; i++) {
@@ -111,7 +111,7 @@ void mat_sub(double *c, const double *a, const double *b, size_t rows, size_t co
     }
 }
 
-void mat_scale(double *a, double s, size_t rows, size_t cols)
+void gnc_mat_scale(double *a, double s, size_t rows, size_t cols)
 {
     GNC_ASSERT(a != NULL);
     for (size_t i = 0U; i < rows * cols; i++) {
@@ -119,7 +119,7 @@ void mat_scale(double *a, double s, size_t rows, size_t cols)
     }
 }
 
-void mat_axpy(double *y, double alpha, const double *x, size_t count)
+void gnc_mat_axpy(double *y, double alpha, const double *x, size_t count)
 {
     GNC_ASSERT((y != NULL) && (x != NULL));
     for (size_t i = 0U; i < count; i++) {
@@ -127,7 +127,7 @@ void mat_axpy(double *y, double alpha, const double *x, size_t count)
     }
 }
 
-void mat_symmetrize(double *a, size_t n)
+void gnc_mat_symmetrize(double *a, size_t n)
 {
     GNC_ASSERT(a != NULL);
     for (size_t i = 0U; i < n; i++) {
@@ -139,7 +139,7 @@ void mat_symmetrize(double *a, size_t n)
     }
 }
 
-double mat_max_asymmetry(const double *a, size_t n)
+double gnc_mat_max_asymmetry(const double *a, size_t n)
 {
     GNC_ASSERT(a != NULL);
     double worst = 0.0;
@@ -153,7 +153,7 @@ double mat_max_asymmetry(const double *a, size_t n)
     return worst;
 }
 
-double mat_dot(const double *a, const double *b, size_t count)
+double gnc_mat_dot(const double *a, const double *b, size_t count)
 {
     GNC_ASSERT((a != NULL) && (b != NULL));
     double s = 0.0;
@@ -163,7 +163,7 @@ double mat_dot(const double *a, const double *b, size_t count)
     return s;
 }
 
-double mat_norm_fro(const double *a, size_t rows, size_t cols)
+double gnc_mat_norm_fro(const double *a, size_t rows, size_t cols)
 {
     GNC_ASSERT(a != NULL);
     // Plain sum of squares first; only if it overflowed or underflowed, a second pass
@@ -191,7 +191,7 @@ double mat_norm_fro(const double *a, size_t rows, size_t cols)
     return amax * sqrt(s);
 }
 
-double mat_norm_inf(const double *a, size_t rows, size_t cols)
+double gnc_mat_norm_inf(const double *a, size_t rows, size_t cols)
 {
     GNC_ASSERT(a != NULL);
     double worst = 0.0;
@@ -207,7 +207,7 @@ double mat_norm_inf(const double *a, size_t rows, size_t cols)
     return worst;
 }
 
-bool mat_all_finite(const double *a, size_t count)
+bool gnc_mat_all_finite(const double *a, size_t count)
 {
     GNC_ASSERT(a != NULL);
     bool ok = true;
@@ -217,7 +217,7 @@ bool mat_all_finite(const double *a, size_t count)
     return ok;
 }
 
-bool mat_lu_factor(double *a, size_t *piv, size_t n)
+bool gnc_mat_lu_factor(double *a, size_t *piv, size_t n)
 {
     GNC_ASSERT((a != NULL) && (piv != NULL));
     for (size_t k = 0U; k < n; k++) {
@@ -255,7 +255,7 @@ bool mat_lu_factor(double *a, size_t *piv, size_t n)
     return true;
 }
 
-void mat_lu_solve(const double *lu, const size_t *piv, double *b, size_t n)
+void gnc_mat_lu_solve(const double *lu, const size_t *piv, double *b, size_t n)
 {
     GNC_ASSERT((lu != NULL) && (piv != NULL) && (b != NULL));
     for (size_t k = 0U; k < n; k++) {
@@ -284,7 +284,7 @@ void mat_lu_solve(const double *lu, const size_t *piv, double *b, size_t n)
     }
 }
 
-bool mat_chol_factor(double *a, size_t n)
+bool gnc_mat_chol_factor(double *a, size_t n)
 {
     GNC_ASSERT(a != NULL);
     for (size_t j = 0U; j < n; j++) {
@@ -311,7 +311,7 @@ bool mat_chol_factor(double *a, size_t n)
     return true;
 }
 
-void mat_chol_forward(const double *l, double *b, size_t n)
+void gnc_mat_chol_forward(const double *l, double *b, size_t n)
 {
     GNC_ASSERT((l != NULL) && (b != NULL));
     for (size_t i = 0U; i < n; i++) {
@@ -323,9 +323,9 @@ void mat_chol_forward(const double *l, double *b, size_t n)
     }
 }
 
-void mat_chol_solve(const double *l, double *b, size_t n)
+void gnc_mat_chol_solve(const double *l, double *b, size_t n)
 {
-    mat_chol_forward(l, b, n);
+    gnc_mat_chol_forward(l, b, n);
     for (size_t ii = 0U; ii < n; ii++) {
         const size_t i = n - 1U - ii;
         double s = b[i];

@@ -178,7 +178,7 @@ void gnc_fdir_update(const gnc_fdir_config_t *cfg, gnc_fdir_state_t *st, const g
         }
         for (size_t j = 0U; j < NT; j++) {
             const double t = (double)in->on_ticks[j] * GNC_ALLOC_TICK_S;
-            delivered[j] = ((st->iso_mask >> j) & 1U) ? 0.0 : delivered_s(cfg, st, t, period);
+            delivered[j] = ((((uint32_t)st->iso_mask) >> j) & 1U) != 0U ? 0.0 : delivered_s(cfg, st, t, period);
             for (size_t i = 0U; i < 3U; i++) {
                 const double a = st->tau_nm[j][i] * delivered[j] / inertia[i];
                 const double b = st->f_n[j][i] * delivered[j] / cfg->mass_kg;
@@ -234,7 +234,7 @@ void gnc_fdir_update(const gnc_fdir_config_t *cfg, gnc_fdir_state_t *st, const g
         double best_off_s = 0.0;
         for (uint32_t h = 0U; h < GNC_FDIR_HYPOTHESES; h++) {
             const uint32_t j = h % NT;
-            if ((((st->iso_mask | st->tried_mask) >> j) & 1U) != 0U) {
+            if (((((uint32_t)st->iso_mask | (uint32_t)st->tried_mask) >> j) & 1U) != 0U) {
                 continue;  // isolated, or cleared once already
             }
             double n = 0.0;

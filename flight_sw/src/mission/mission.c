@@ -22,7 +22,7 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->nav.thrust_sigma_frac = 0.2;
     cfg->guid = gnc_guid_config_default();
     cfg->modes = gnc_modes_config_default();
-    cfg->sdre = sdre_config_default();
+    cfg->sdre = gnc_sdre_config_default();
     cfg->mass_kg = GNC_VEHICLE_MASS_KG;
     cfg->force_max_n = 30.0;
     cfg->torque_max_nm = 30.0;
@@ -115,7 +115,7 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     }
     // The SDRE keeps its solver (and KLU objects) across resets: release them before clearing.
     if (st->sdre.solver.magic != 0U) {
-        riccati_release(&st->sdre.solver);
+        gnc_riccati_release(&st->sdre.solver);
     }
     (void)memset(st, 0, sizeof(*st));
     gnc_nav_reset(&st->nav);
@@ -131,13 +131,13 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     // First solution at a nominal hand-over point (the SDRE's example NRHO geometry, at rest 10 m out
     // on the approach axis): FINAL then starts warm, and KLU's pivot sequence comes from a
     // representative operator (a refactor far from it could need the allocating full factor).
-    sdre_inputs_t nominal;
-    sdre_example_inputs(&nominal);
+    gnc_sdre_inputs_t nominal;
+    gnc_sdre_example_inputs(&nominal);
     gnc_v3_sub(cfg->guid.plan->node[cfg->guid.plan->node_count - 1U].rho_m, cfg->guid.berth_rho_m, nominal.rho_m);
     gnc_v3_set(nominal.rho_dot_mps, 0.0, 0.0, 0.0);
     gnc_q_identity(nominal.q_err);
     gnc_v3_set(nominal.omega_radps, 0.0, 0.0, 0.0);
-    if (sdre_reset(&cfg->sdre, &st->sdre, &nominal) != SDRE_RESET_OK) {
+    if (gnc_sdre_reset(&cfg->sdre, &st->sdre, &nominal) != GNC_SDRE_RESET_OK) {
         return GNC_MISSION_RESET_SDRE;
     }
     return GNC_MISSION_RESET_OK;
@@ -275,7 +275,7 @@ static bool limit_vec(double v[3], double lim)
 // Contact needs the guidance's position/speed conditions AND the attitude and rate errors of this
 // cycle's SDRE inputs inside their tolerances, all held for berth_dwell_cycles: a single noisy
 // estimate inside the box is not a capture. The mode manager sees the result next cycle.
-static void berth_conditions(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const sdre_inputs_t *si)
+static void berth_conditions(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_sdre_inputs_t *si)
 {
     const bool inside = st->guid_prev.berthed && !st->sdre_fault &&
                         (gnc_q_angle(si->q_err) <= cfg->berth_att_tol_rad) &&
@@ -288,7 +288,7 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
                      bool eph_ok, const gnc_target_att_output_t *est, const double berth_l[3], const double w_c_l[3],
                      gnc_mission_output_t *out)
 {
-    sdre_inputs_t si;
+    gnc_sdre_inputs_t si;
     (void)memset(&si, 0, sizeof(si));
     gnc_v3_sub(nav->x, berth_l, si.rho_m);
     gnc_v3_copy(&nav->x[3], si.rho_dot_mps);
@@ -309,7 +309,7 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
         gnc_v3_copy(st->ephem.r_target_moon_m, si.r_target_moon_m);
         gnc_v3_copy(st->ephem.r_earth_moon_m, si.r_earth_moon_m);
     }
-    sdre_update(&cfg->sdre, &st->sdre, &si, &st->sdre_out);
+    gnc_sdre_update(&cfg->sdre, &st->sdre, &si, &st->sdre_out);
     st->sdre_fault = st->sdre_out.fault;
     out->solver = (uint8_t)st->sdre_out.solver_status;
     out->sdre_iter = st->sdre_out.iterations;

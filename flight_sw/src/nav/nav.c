@@ -117,7 +117,7 @@ static bool add_gravity_gradient(double a21[9], const double u[3], double gm)
 
 static void double_integrator(double a[36])
 {
-    mat_zero(a, NX, NX);
+    gnc_mat_zero(a, NX, NX);
     for (size_t i = 0U; i < 3U; i++) {
         a[i * NX + 3U + i] = 1.0;
     }
@@ -132,8 +132,8 @@ bool gnc_nav_elerm_matrix(const gnc_nav_config_t *cfg, const gnc_ephem_t *ephem,
     }
     const double *w = ephem->omega_li_radps;
     const double *wd = ephem->omega_li_dot_radps2;
-    const bool finite = mat_all_finite(w, 3U) && mat_all_finite(wd, 3U) &&
-                        mat_all_finite(ephem->r_target_moon_m, 3U) && mat_all_finite(ephem->r_earth_moon_m, 3U);
+    const bool finite = gnc_mat_all_finite(w, 3U) && gnc_mat_all_finite(wd, 3U) &&
+                        gnc_mat_all_finite(ephem->r_target_moon_m, 3U) && gnc_mat_all_finite(ephem->r_earth_moon_m, 3U);
     if (!finite) {
         return false;
     }
@@ -141,7 +141,7 @@ bool gnc_nav_elerm_matrix(const gnc_nav_config_t *cfg, const gnc_ephem_t *ephem,
     const double wx[9] = {0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0};
     const double wdx[9] = {0.0, -wd[2], wd[1], wd[2], 0.0, -wd[0], -wd[1], wd[0], 0.0};
     double a21[9];
-    mat_mul(a21, wx, wx, 3U, 3U, 3U);
+    gnc_mat_mul(a21, wx, wx, 3U, 3U, 3U);
     for (size_t i = 0U; i < 9U; i++) {
         a21[i] = -a21[i] - wdx[i];
     }
@@ -169,8 +169,8 @@ void gnc_nav_discretise(const double a[36], double dt_s, double phi[36], double 
     double a2[36];
     double a3[36];
     double g[36];  // I dt + A dt^2/2 + A^2 dt^3/6, its right half times B = [0; I] is Gamma
-    mat_mul(a2, a, a, NX, NX, NX);
-    mat_mul(a3, a2, a, NX, NX, NX);
+    gnc_mat_mul(a2, a, a, NX, NX, NX);
+    gnc_mat_mul(a3, a2, a, NX, NX, NX);
     const double dt2 = dt_s * dt_s;
     const double dt3 = dt2 * dt_s;
     for (size_t i = 0U; i < NX * NX; i++) {
@@ -203,12 +203,12 @@ static void predict_step(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const
     double xn[NX];
     double t1[36];
     gnc_nav_discretise(a, dt, phi, gamma);
-    mat_mul(xn, phi, st->x, NX, NX, 1U);
+    gnc_mat_mul(xn, phi, st->x, NX, NX, 1U);
     double gu[NX];
-    mat_mul(gu, gamma, u, NX, 3U, 1U);
-    mat_add(st->x, xn, gu, NX, 1U);
-    mat_mul(t1, phi, st->p, NX, NX, NX);
-    mat_mul_a_bt(st->p, t1, phi, NX, NX, NX);
+    gnc_mat_mul(gu, gamma, u, NX, 3U, 1U);
+    gnc_mat_add(st->x, xn, gu, NX, 1U);
+    gnc_mat_mul(t1, phi, st->p, NX, NX, NX);
+    gnc_mat_mul_a_bt(st->p, t1, phi, NX, NX, NX);
     const double un = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     const double q = cfg->q_acc_psd + (cfg->thrust_sigma_frac * un) * (cfg->thrust_sigma_frac * un) * dt;
     for (size_t i = 0U; i < 3U; i++) {
@@ -217,7 +217,7 @@ static void predict_step(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const
         st->p[(3U + i) * NX + i] += q * dt * dt / 2.0;
         st->p[(3U + i) * NX + 3U + i] += q * dt;
     }
-    mat_symmetrize(st->p, NX);
+    gnc_mat_symmetrize(st->p, NX);
 }
 
 // Scalar Joseph update of component `k` with measurement z and variance r.
@@ -233,18 +233,18 @@ static void joseph_scalar(gnc_nav_state_t *st, size_t k, double z, double r)
     // P = (I - K h) P (I - K h)' + K r K', h = e_k.
     double m[36];
     double t1[36];
-    mat_identity(m, NX);
+    gnc_mat_identity(m, NX);
     for (size_t i = 0U; i < NX; i++) {
         m[i * NX + k] -= kg[i];
     }
-    mat_mul(t1, m, st->p, NX, NX, NX);
-    mat_mul_a_bt(st->p, t1, m, NX, NX, NX);
+    gnc_mat_mul(t1, m, st->p, NX, NX, NX);
+    gnc_mat_mul_a_bt(st->p, t1, m, NX, NX, NX);
     for (size_t i = 0U; i < NX; i++) {
         for (size_t j = 0U; j < NX; j++) {
             st->p[i * NX + j] += kg[i] * r * kg[j];
         }
     }
-    mat_symmetrize(st->p, NX);
+    gnc_mat_symmetrize(st->p, NX);
 }
 
 // nu' S^-1 nu for the 3-block at offset `o` (0 position, 3 velocity); S = P_oo + diag(r).
@@ -260,17 +260,17 @@ static double nis3(const gnc_nav_state_t *st, size_t o, const double z[3], doubl
         nu[i] = z[i] - st->x[o + i];
         y[i] = nu[i];
     }
-    if (!mat_chol_factor(s, 3U)) {
+    if (!gnc_mat_chol_factor(s, 3U)) {
         return INFINITY;
     }
-    mat_chol_solve(s, y, 3U);
+    gnc_mat_chol_solve(s, y, 3U);
     return nu[0] * y[0] + nu[1] * y[1] + nu[2] * y[2];
 }
 
 static void initialise_from(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_nav_meas_t *m,
                             bool use_vel, double sp, double sv)
 {
-    mat_zero(st->p, NX, NX);
+    gnc_mat_zero(st->p, NX, NX);
     for (size_t i = 0U; i < 3U; i++) {
         st->x[i] = m->rho_m[i];
         st->x[3U + i] = use_vel ? m->rho_dot_mps[i] : 0.0;
@@ -285,7 +285,7 @@ static void initialise_from(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, co
 
 static bool state_healthy(const gnc_nav_state_t *st)
 {
-    if (!mat_all_finite(st->x, NX) || !mat_all_finite(st->p, NX * NX)) {
+    if (!gnc_mat_all_finite(st->x, NX) || !gnc_mat_all_finite(st->p, NX * NX)) {
         return false;
     }
     for (size_t i = 0U; i < NX; i++) {
@@ -310,7 +310,7 @@ static gnc_nav_reject_t check_position(const gnc_nav_config_t *cfg, const gnc_na
     if (!m->pos_valid || !m->pos_fresh) {
         return GNC_NAV_REJ_MISSING;
     }
-    if (!mat_all_finite(m->rho_m, 3U)) {
+    if (!gnc_mat_all_finite(m->rho_m, 3U)) {
         return GNC_NAV_REJ_NONFINITE;
     }
     if ((m->suite == (uint8_t)GNC_SUITE_NONE) || (m->suite >= (uint8_t)GNC_SUITE_COUNT)) {
@@ -338,7 +338,7 @@ static void propagate(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gn
         st->counters.model_fallbacks++;
     }
     double u[3] = {0.0, 0.0, 0.0};
-    if (mat_all_finite(in->accel_applied_mps2, 3U)) {
+    if (gnc_mat_all_finite(in->accel_applied_mps2, 3U)) {
         u[0] = in->accel_applied_mps2[0];
         u[1] = in->accel_applied_mps2[1];
         u[2] = in->accel_applied_mps2[2];
@@ -361,7 +361,7 @@ static gnc_nav_reject_t fuse_velocity(const gnc_nav_config_t *cfg, gnc_nav_state
     if (!m->vel_valid || !m->vel_fresh) {
         return GNC_NAV_REJ_MISSING;
     }
-    if (!mat_all_finite(m->rho_dot_mps, 3U)) {
+    if (!gnc_mat_all_finite(m->rho_dot_mps, 3U)) {
         return GNC_NAV_REJ_NONFINITE;
     }
     if (nis3(st, 3U, m->rho_dot_mps, sv * sv) > cfg->gate_chi2) {
@@ -428,7 +428,7 @@ void gnc_nav_update(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_
         const bool restart = !st->initialised || suite_change || gap ||
                              (st->innovation_streak >= cfg->reacquire_rejects);
         if (restart) {
-            const bool vel_ok = in->meas.vel_valid && in->meas.vel_fresh && mat_all_finite(in->meas.rho_dot_mps, 3U);
+            const bool vel_ok = in->meas.vel_valid && in->meas.vel_fresh && gnc_mat_all_finite(in->meas.rho_dot_mps, 3U);
             initialise_from(cfg, st, &in->meas, vel_ok, sp, sv);
             st->counters.suite_changes += suite_change ? 1U : 0U;
             st->suite = in->meas.suite;

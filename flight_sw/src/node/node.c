@@ -75,11 +75,11 @@ bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 // The installed arena, installing node.c's own if none is (first init of the process).
 static bool arena_ready(void)
 {
-    if (arena_installed() != NULL) {
+    if (gnc_arena_installed() != NULL) {
         return true;  // ours from an earlier init, or the caller's (the unit tests share one)
     }
-    return arena_init(&node_arena, node_arena_buf, sizeof node_arena_buf) &&
-           (arena_install(&node_arena) == ARENA_INSTALL_OK);
+    return gnc_arena_init(&node_arena, node_arena_buf, sizeof node_arena_buf) &&
+           (gnc_arena_install(&node_arena) == GNC_ARENA_INSTALL_OK);
 }
 
 bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)

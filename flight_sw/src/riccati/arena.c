@@ -2,9 +2,9 @@
 //
 // Layout: the buffer is a sequence of blocks that exactly tile it. Each block
 // starts with a header holding its total size (header included, a multiple of
-// ARENA_ALIGN), the size of the block before it (0 for the first) and a used
+// GNC_ARENA_ALIGN), the size of the block before it (0 for the first) and a used
 // flag. Neighbours are found by address arithmetic, so free() coalesces in O(1)
-// and allocation walks at most capacity / ARENA_ALIGN blocks.
+// and allocation walks at most capacity / GNC_ARENA_ALIGN blocks.
 #include "gnc/arena.h"
 
 #include <string.h>
@@ -19,8 +19,8 @@ typedef struct {
     size_t used;       // 1 when handed out
 } block_t;
 
-#define HDR (((sizeof(block_t) + ARENA_ALIGN - 1U) / ARENA_ALIGN) * ARENA_ALIGN)
-#define MIN_BLOCK (HDR + ARENA_ALIGN)
+#define HDR (((sizeof(block_t) + GNC_ARENA_ALIGN - 1U) / GNC_ARENA_ALIGN) * GNC_ARENA_ALIGN)
+#define MIN_BLOCK (HDR + GNC_ARENA_ALIGN)
 
 static block_t *block_at(const arena_t *a, size_t off) { return (block_t *)(void *)(a->base + off); }
 
@@ -33,10 +33,10 @@ static size_t offset_of(const arena_t *a, const block_t *b)
 static size_t block_size_for(size_t payload)
 {
     const size_t p = (payload == 0U) ? 1U : payload;
-    if (p > ((size_t)-1) - HDR - ARENA_ALIGN) {
+    if (p > ((size_t)-1) - HDR - GNC_ARENA_ALIGN) {
         return 0U;
     }
-    return HDR + (((p + ARENA_ALIGN - 1U) / ARENA_ALIGN) * ARENA_ALIGN);
+    return HDR + (((p + GNC_ARENA_ALIGN - 1U) / GNC_ARENA_ALIGN) * GNC_ARENA_ALIGN);
 }
 
 static void set_next_prev(arena_t *a, const block_t *b)
@@ -82,7 +82,7 @@ static block_t *block_of(const arena_t *a, const void *ptr)
         return NULL;
     }
     const size_t off = (size_t)(p - a->base) - HDR;
-    if ((off % ARENA_ALIGN) != 0U) {
+    if ((off % GNC_ARENA_ALIGN) != 0U) {
         return NULL;
     }
     block_t *b = block_at(a, off);
@@ -90,19 +90,19 @@ static block_t *block_of(const arena_t *a, const void *ptr)
     return sane ? b : NULL;
 }
 
-bool arena_init(arena_t *arena, void *buffer, size_t size)
+bool gnc_arena_init(arena_t *arena, void *buffer, size_t size)
 {
     if ((arena == NULL) || (buffer == NULL)) {
         return false;
     }
     const uintptr_t addr = (uintptr_t)buffer;
-    const size_t skip = (size_t)((ARENA_ALIGN - (addr % ARENA_ALIGN)) % ARENA_ALIGN);
+    const size_t skip = (size_t)((GNC_ARENA_ALIGN - (addr % GNC_ARENA_ALIGN)) % GNC_ARENA_ALIGN);
     if (size < (skip + MIN_BLOCK)) {
         return false;
     }
     (void)memset(arena, 0, sizeof(*arena));
     arena->base = (unsigned char *)buffer + skip;
-    arena->capacity = ((size - skip) / ARENA_ALIGN) * ARENA_ALIGN;
+    arena->capacity = ((size - skip) / GNC_ARENA_ALIGN) * GNC_ARENA_ALIGN;
     block_t *first = block_at(arena, 0U);
     first->size = arena->capacity;
     first->prev_size = 0U;
@@ -116,7 +116,7 @@ static void *alloc_block(arena_t *a, size_t payload)
 {
     const size_t need = block_size_for(payload);
     size_t off = 0U;
-    const size_t max_steps = a->capacity / ARENA_ALIGN;
+    const size_t max_steps = a->capacity / GNC_ARENA_ALIGN;
     for (size_t step = 0U; (need != 0U) && (step < max_steps) && (off < a->capacity); step++) {
         block_t *b = block_at(a, off);
         if ((b->used == 0U) && (b->size >= need)) {
@@ -131,14 +131,14 @@ static void *alloc_block(arena_t *a, size_t payload)
     return NULL;
 }
 
-void *arena_alloc(arena_t *arena, size_t size)
+void *gnc_arena_alloc(arena_t *arena, size_t size)
 {
     GNC_ASSERT((arena != NULL) && (arena->base != NULL));
     arena->stats.requests++;
     return alloc_block(arena, size);
 }
 
-void *arena_calloc(arena_t *arena, size_t count, size_t size)
+void *gnc_arena_calloc(arena_t *arena, size_t count, size_t size)
 {
     GNC_ASSERT((arena != NULL) && (arena->base != NULL));
     arena->stats.requests++;
@@ -171,7 +171,7 @@ static void free_block(arena_t *a, block_t *b)
     set_next_prev(a, b);
 }
 
-void arena_free(arena_t *arena, void *ptr)
+void gnc_arena_free(arena_t *arena, void *ptr)
 {
     GNC_ASSERT((arena != NULL) && (arena->base != NULL));
     if (ptr == NULL) {
@@ -186,11 +186,11 @@ void arena_free(arena_t *arena, void *ptr)
     free_block(arena, b);
 }
 
-void *arena_realloc(arena_t *arena, void *ptr, size_t size)
+void *gnc_arena_realloc(arena_t *arena, void *ptr, size_t size)
 {
     GNC_ASSERT((arena != NULL) && (arena->base != NULL));
     if (ptr == NULL) {
-        return arena_alloc(arena, size);
+        return gnc_arena_alloc(arena, size);
     }
     arena->stats.requests++;
     block_t *b = block_of(arena, ptr);
@@ -220,7 +220,7 @@ void *arena_realloc(arena_t *arena, void *ptr, size_t size)
     return moved;
 }
 
-arena_stats_t arena_stats(const arena_t *arena)
+gnc_arena_stats_t gnc_arena_stats(const arena_t *arena)
 {
     GNC_ASSERT(arena != NULL);
     return arena->stats;
@@ -230,21 +230,21 @@ arena_stats_t arena_stats(const arena_t *arena)
 
 static arena_t *g_installed = NULL;
 
-static void *ss_malloc(size_t size) { return arena_alloc(g_installed, size); }
-static void *ss_calloc(size_t count, size_t size) { return arena_calloc(g_installed, count, size); }
-static void *ss_realloc(void *ptr, size_t size) { return arena_realloc(g_installed, ptr, size); }
-static void ss_free(void *ptr) { arena_free(g_installed, ptr); }
+static void *ss_malloc(size_t size) { return gnc_arena_alloc(g_installed, size); }
+static void *ss_calloc(size_t count, size_t size) { return gnc_arena_calloc(g_installed, count, size); }
+static void *ss_realloc(void *ptr, size_t size) { return gnc_arena_realloc(g_installed, ptr, size); }
+static void ss_free(void *ptr) { gnc_arena_free(g_installed, ptr); }
 
-arena_install_result_t arena_install(arena_t *arena)
+gnc_arena_install_result_t gnc_arena_install(arena_t *arena)
 {
     if ((arena == NULL) || (arena->base == NULL)) {
-        return ARENA_INSTALL_BAD_ARG;
+        return GNC_ARENA_INSTALL_BAD_ARG;
     }
     if (g_installed == arena) {
-        return ARENA_INSTALL_OK;
+        return GNC_ARENA_INSTALL_OK;
     }
     if (g_installed != NULL) {
-        return ARENA_INSTALL_OTHER;
+        return GNC_ARENA_INSTALL_OTHER;
     }
     SuiteSparse_start();  // resets the hooks to the C library: set ours right after, once
     SuiteSparse_config.malloc_func = ss_malloc;
@@ -252,7 +252,7 @@ arena_install_result_t arena_install(arena_t *arena)
     SuiteSparse_config.realloc_func = ss_realloc;
     SuiteSparse_config.free_func = ss_free;
     g_installed = arena;
-    return ARENA_INSTALL_OK;
+    return GNC_ARENA_INSTALL_OK;
 }
 
-arena_t *arena_installed(void) { return g_installed; }
+arena_t *gnc_arena_installed(void) { return g_installed; }

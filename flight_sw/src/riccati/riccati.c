@@ -16,12 +16,12 @@
 // ---------------------------------------------------------------------------------------------
 // Configuration and indexing
 
-riccati_config_t riccati_config_default(size_t n, size_t m)
+gnc_riccati_config_t gnc_riccati_config_default(size_t n, size_t m)
 {
-    riccati_config_t c;
+    gnc_riccati_config_t c;
     c.n = n;
     c.m = m;
-    c.backend = RICCATI_BACKEND_KLU;
+    c.backend = GNC_RICCATI_BACKEND_KLU;
     c.max_iter = 40U;
     c.tol = 1e-12;
     c.rgrowth_min = 1e-10;
@@ -31,15 +31,15 @@ riccati_config_t riccati_config_default(size_t n, size_t m)
     return c;
 }
 
-const char *riccati_status_name(riccati_status_t status)
+const char *gnc_riccati_status_name(gnc_riccati_status_t status)
 {
     switch (status) {
-    case RICCATI_NOT_RUN: return "not_run";
-    case RICCATI_CONVERGED: return "converged";
-    case RICCATI_NOT_CONVERGED: return "not_converged";
-    case RICCATI_NO_STABILISING_START: return "not_stabilisable";
-    case RICCATI_SINGULAR: return "singular";
-    case RICCATI_INVALID_INPUT: return "invalid_input";
+    case GNC_RICCATI_NOT_RUN: return "not_run";
+    case GNC_RICCATI_CONVERGED: return "converged";
+    case GNC_RICCATI_NOT_CONVERGED: return "not_converged";
+    case GNC_RICCATI_NO_STABILISING_START: return "not_stabilisable";
+    case GNC_RICCATI_SINGULAR: return "singular";
+    case GNC_RICCATI_INVALID_INPUT: return "invalid_input";
     default: return "unknown";
     }
 }
@@ -52,10 +52,10 @@ static size_t hidx(size_t a, size_t b, size_t n)
     return ((i * ((2U * n) - i + 1U)) / 2U) + (j - i);
 }
 
-static bool config_ok(const riccati_config_t *c)
+static bool config_ok(const gnc_riccati_config_t *c)
 {
-    return (c->n >= 1U) && (c->n <= RICCATI_N_MAX) && (c->m >= 1U) && (c->m <= RICCATI_M_MAX) &&
-           ((c->backend == RICCATI_BACKEND_KLU) || (c->backend == RICCATI_BACKEND_DENSE)) && (c->max_iter >= 1U) &&
+    return (c->n >= 1U) && (c->n <= GNC_RICCATI_N_MAX) && (c->m >= 1U) && (c->m <= GNC_RICCATI_M_MAX) &&
+           ((c->backend == GNC_RICCATI_BACKEND_KLU) || (c->backend == GNC_RICCATI_BACKEND_DENSE)) && (c->max_iter >= 1U) &&
            (c->tol > 0.0) && (c->tol < 1.0) && (c->rgrowth_min >= 0.0) && (c->rgrowth_min < 1.0) &&
            (c->reuse_ratio > 0.0) && (c->reuse_ratio < 1.0);
 }
@@ -65,7 +65,7 @@ static bool config_ok(const riccati_config_t *c)
 //   sum_k Acl[k][i] N[k][j] + sum_k Acl[k][j] N[i][k].
 // Contributions are enumerated in one fixed order, used twice (mark, then locate).
 
-static void build_acl_pattern(riccati_solver_t *s)
+static void build_acl_pattern(gnc_riccati_solver_t *s)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
@@ -82,7 +82,7 @@ static void build_acl_pattern(riccati_solver_t *s)
 }
 
 // pass 0: mark (row, col) in the nh x nh scratch; pass 1: record each contribution's position.
-static void enumerate_contributions(riccati_solver_t *s, int pass)
+static void enumerate_contributions(gnc_riccati_solver_t *s, int pass)
 {
     const size_t n = s->cfg.n;
     const size_t nh = s->nh;
@@ -97,7 +97,7 @@ static void enumerate_contributions(riccati_solver_t *s, int pass)
                         continue;
                     }
                     const size_t col = (term == 0U) ? hidx(k, j, n) : hidx(i, k, n);
-                    GNC_ASSERT(c < RICCATI_NNZ_MAX);
+                    GNC_ASSERT(c < GNC_RICCATI_NNZ_MAX);
                     if (pass == 0) {
                         s->dense[e * nh + col] = 1.0;
                     } else {
@@ -112,10 +112,10 @@ static void enumerate_contributions(riccati_solver_t *s, int pass)
     s->ncontrib = c;
 }
 
-static void build_operator_pattern(riccati_solver_t *s)
+static void build_operator_pattern(gnc_riccati_solver_t *s)
 {
     const size_t nh = s->nh;
-    mat_zero(s->dense, nh, nh);
+    gnc_mat_zero(s->dense, nh, nh);
     enumerate_contributions(s, 0);
     // Compressed columns; the scratch then maps (row, col) -> position in ax.
     int32_t nnz = 0;
@@ -141,7 +141,7 @@ static void build_operator_pattern(riccati_solver_t *s)
 
 typedef enum { FACTOR_OK = 0, FACTOR_SINGULAR = 1, FACTOR_KLU_ERROR = 2 } factor_result_t;
 
-static void assemble_klu(riccati_solver_t *s, const double *mop)
+static void assemble_klu(gnc_riccati_solver_t *s, const double *mop)
 {
     for (int32_t p = 0; p < s->nnz; p++) {
         s->ax[p] = 0.0;  // structural zeros stay explicit
@@ -151,7 +151,7 @@ static void assemble_klu(riccati_solver_t *s, const double *mop)
     }
 }
 
-static factor_result_t klu_full_factor(riccati_solver_t *s)
+static factor_result_t klu_full_factor(gnc_riccati_solver_t *s)
 {
     if (s->numeric != NULL) {
         (void)klu_free_numeric(&s->numeric, &s->common);
@@ -164,7 +164,7 @@ static factor_result_t klu_full_factor(riccati_solver_t *s)
     return (s->common.status == KLU_SINGULAR) ? FACTOR_SINGULAR : FACTOR_OK;
 }
 
-static factor_result_t factor_klu(riccati_solver_t *s, const double *mop, riccati_result_t *r)
+static factor_result_t factor_klu(gnc_riccati_solver_t *s, const double *mop, gnc_riccati_result_t *r)
 {
     assemble_klu(s, mop);
     bool need_full = (s->numeric == NULL);
@@ -194,10 +194,10 @@ static factor_result_t factor_klu(riccati_solver_t *s, const double *mop, riccat
 
 // Dense k x k operator (k <= n) with every coefficient (no pattern), for the dense backend
 // and the start constructions.
-static bool factor_dense_k(riccati_solver_t *s, const double *mop, size_t k)
+static bool factor_dense_k(gnc_riccati_solver_t *s, const double *mop, size_t k)
 {
     const size_t kh = (k * (k + 1U)) / 2U;
-    mat_zero(s->dense, kh, kh);
+    gnc_mat_zero(s->dense, kh, kh);
     for (size_t i = 0U; i < k; i++) {
         for (size_t j = i; j < k; j++) {
             double *row = &s->dense[hidx(i, j, k) * kh];
@@ -207,17 +207,17 @@ static bool factor_dense_k(riccati_solver_t *s, const double *mop, size_t k)
             }
         }
     }
-    return mat_lu_factor(s->dense, s->dpiv, kh);
+    return gnc_mat_lu_factor(s->dense, s->dpiv, kh);
 }
 
-static bool factor_dense(riccati_solver_t *s, const double *mop) { return factor_dense_k(s, mop, s->cfg.n); }
+static bool factor_dense(gnc_riccati_solver_t *s, const double *mop) { return factor_dense_k(s, mop, s->cfg.n); }
 
 // Factor with the configured backend; the factor becomes reusable on success.
-static factor_result_t backend_factor(riccati_solver_t *s, const double *mop, riccati_result_t *r)
+static factor_result_t backend_factor(gnc_riccati_solver_t *s, const double *mop, gnc_riccati_result_t *r)
 {
     r->refactors++;
     factor_result_t fr;
-    if (s->cfg.backend == RICCATI_BACKEND_KLU) {
+    if (s->cfg.backend == GNC_RICCATI_BACKEND_KLU) {
         fr = factor_klu(s, mop, r);
     } else {
         fr = factor_dense(s, mop) ? FACTOR_OK : FACTOR_SINGULAR;
@@ -228,7 +228,7 @@ static factor_result_t backend_factor(riccati_solver_t *s, const double *mop, ri
 
 // out = L^-1(c) for symmetric k x k c, with the backend's current factor or the dense one
 // (k < n only with the dense factor of factor_dense_k).
-static bool operator_solve_k(riccati_solver_t *s, bool use_dense, const double *c, double *out, size_t k)
+static bool operator_solve_k(gnc_riccati_solver_t *s, bool use_dense, const double *c, double *out, size_t k)
 {
     const size_t kh = (k * (k + 1U)) / 2U;
     for (size_t i = 0U; i < k; i++) {
@@ -237,7 +237,7 @@ static bool operator_solve_k(riccati_solver_t *s, bool use_dense, const double *
         }
     }
     if (use_dense) {
-        mat_lu_solve(s->dense, s->dpiv, s->rhs, kh);
+        gnc_mat_lu_solve(s->dense, s->dpiv, s->rhs, kh);
     } else {
         const int ok = klu_solve(s->symbolic, s->numeric, (int)s->nh, 1, s->rhs, &s->common);
         if (ok == 0) {
@@ -252,23 +252,23 @@ static bool operator_solve_k(riccati_solver_t *s, bool use_dense, const double *
             out[j * k + i] = v;
         }
     }
-    return mat_all_finite(out, k * k);
+    return gnc_mat_all_finite(out, k * k);
 }
 
-static bool operator_solve(riccati_solver_t *s, bool use_dense, const double *c, double *out)
+static bool operator_solve(gnc_riccati_solver_t *s, bool use_dense, const double *c, double *out)
 {
     return operator_solve_k(s, use_dense, c, out, s->cfg.n);
 }
 
-static bool backend_solve(riccati_solver_t *s, const double *c, double *out)
+static bool backend_solve(gnc_riccati_solver_t *s, const double *c, double *out)
 {
-    return operator_solve(s, s->cfg.backend == RICCATI_BACKEND_DENSE, c, out);
+    return operator_solve(s, s->cfg.backend == GNC_RICCATI_BACKEND_DENSE, c, out);
 }
 
 // Dense k x k Lyapunov solve mop' P + P mop = c (start constructions). Invalidates a dense factor.
-static bool dense_lyapunov_k(riccati_solver_t *s, const double *mop, const double *c, double *out, size_t k)
+static bool dense_lyapunov_k(gnc_riccati_solver_t *s, const double *mop, const double *c, double *out, size_t k)
 {
-    if (s->cfg.backend == RICCATI_BACKEND_DENSE) {
+    if (s->cfg.backend == GNC_RICCATI_BACKEND_DENSE) {
         s->factor_valid = false;
     }
     return factor_dense_k(s, mop, k) && operator_solve_k(s, true, c, out, k);
@@ -277,7 +277,7 @@ static bool dense_lyapunov_k(riccati_solver_t *s, const double *mop, const doubl
 // ---------------------------------------------------------------------------------------------
 // Init
 
-void riccati_release(riccati_solver_t *s)
+void gnc_riccati_release(gnc_riccati_solver_t *s)
 {
     GNC_ASSERT(s != NULL);
     if (s->magic == RICCATI_MAGIC) {
@@ -293,17 +293,17 @@ void riccati_release(riccati_solver_t *s)
     s->magic = 0U;
 }
 
-static riccati_init_result_t init_klu(riccati_solver_t *s)
+static gnc_riccati_init_result_t init_klu(gnc_riccati_solver_t *s)
 {
-    if (arena_installed() == NULL) {
-        return RICCATI_INIT_NO_ARENA;
+    if (gnc_arena_installed() == NULL) {
+        return GNC_RICCATI_INIT_NO_ARENA;
     }
     (void)klu_defaults(&s->common);
     s->common.scale = 2;             // fixed for life: klu_refactor allocates only if scaling changes
     s->common.halt_if_singular = 0;  // keep the Numeric object on a zero pivot; we check status
     s->symbolic = klu_analyze((int)s->nh, s->ap, s->ai, &s->common);
     if (s->symbolic == NULL) {
-        return RICCATI_INIT_KLU;
+        return GNC_RICCATI_INIT_KLU;
     }
     // First factor on representative values: a Hurwitz, diagonally dominant Acl on the pattern.
     const size_t n = s->cfg.n;
@@ -313,23 +313,23 @@ static riccati_init_result_t init_klu(riccati_solver_t *s)
         }
     }
     assemble_klu(s, s->acl);
-    return (klu_full_factor(s) == FACTOR_OK) ? RICCATI_INIT_OK : RICCATI_INIT_KLU;
+    return (klu_full_factor(s) == FACTOR_OK) ? GNC_RICCATI_INIT_OK : GNC_RICCATI_INIT_KLU;
 }
 
-riccati_init_result_t riccati_init(riccati_solver_t *s, const riccati_config_t *cfg, const uint8_t *pattern_a,
+gnc_riccati_init_result_t gnc_riccati_init(gnc_riccati_solver_t *s, const gnc_riccati_config_t *cfg, const uint8_t *pattern_a,
                                    const uint8_t *pattern_b)
 {
     if (s == NULL) {
-        return RICCATI_INIT_BAD_CONFIG;
+        return GNC_RICCATI_INIT_BAD_CONFIG;
     }
-    riccati_release(s);  // a failed init leaves the solver unusable, never half-configured
+    gnc_riccati_release(s);  // a failed init leaves the solver unusable, never half-configured
     if ((cfg == NULL) || !config_ok(cfg)) {
-        return RICCATI_INIT_BAD_CONFIG;
+        return GNC_RICCATI_INIT_BAD_CONFIG;
     }
     (void)memset(s, 0, sizeof(*s));
     s->cfg = *cfg;
-    if (s->cfg.max_iter > RICCATI_ITER_MAX) {
-        s->cfg.max_iter = RICCATI_ITER_MAX;
+    if (s->cfg.max_iter > GNC_RICCATI_ITER_MAX) {
+        s->cfg.max_iter = GNC_RICCATI_ITER_MAX;
     }
     const size_t n = cfg->n;
     const size_t m = cfg->m;
@@ -343,18 +343,18 @@ riccati_init_result_t riccati_init(riccati_solver_t *s, const riccati_config_t *
     build_acl_pattern(s);
     build_operator_pattern(s);
     s->magic = RICCATI_MAGIC;
-    riccati_init_result_t res = RICCATI_INIT_OK;
-    if (cfg->backend == RICCATI_BACKEND_KLU) {
+    gnc_riccati_init_result_t res = GNC_RICCATI_INIT_OK;
+    if (cfg->backend == GNC_RICCATI_BACKEND_KLU) {
         res = init_klu(s);
-        if (res != RICCATI_INIT_OK) {
-            riccati_release(s);
+        if (res != GNC_RICCATI_INIT_OK) {
+            gnc_riccati_release(s);
         }
     }
     s->factor_valid = false;  // the init factor is not of any real problem: never reuse it
     return res;
 }
 
-riccati_counters_t riccati_counters(const riccati_solver_t *s)
+gnc_riccati_counters_t gnc_riccati_counters(const gnc_riccati_solver_t *s)
 {
     GNC_ASSERT(s != NULL);
     return s->counters;
@@ -374,11 +374,11 @@ static bool within_pattern(const double *v, const uint8_t *pat, size_t count)
 
 static bool symmetric_enough(const double *v, size_t n)
 {
-    const double scale = mat_norm_fro(v, n, n);
-    return mat_max_asymmetry(v, n) <= (1e-10 * scale);
+    const double scale = gnc_mat_norm_fro(v, n, n);
+    return gnc_mat_max_asymmetry(v, n) <= (1e-10 * scale);
 }
 
-static bool inputs_ok(const riccati_solver_t *s, const double *a, const double *b, const double *q, const double *r,
+static bool inputs_ok(const gnc_riccati_solver_t *s, const double *a, const double *b, const double *q, const double *r,
                       const double *x0)
 {
     const size_t n = s->cfg.n;
@@ -386,28 +386,28 @@ static bool inputs_ok(const riccati_solver_t *s, const double *a, const double *
     if ((a == NULL) || (b == NULL) || (q == NULL) || (r == NULL)) {
         return false;
     }
-    bool ok = mat_all_finite(a, n * n) && mat_all_finite(b, n * m) && mat_all_finite(q, n * n) &&
-              mat_all_finite(r, m * m) && ((x0 == NULL) || mat_all_finite(x0, n * n));
+    bool ok = gnc_mat_all_finite(a, n * n) && gnc_mat_all_finite(b, n * m) && gnc_mat_all_finite(q, n * n) &&
+              gnc_mat_all_finite(r, m * m) && ((x0 == NULL) || gnc_mat_all_finite(x0, n * n));
     ok = ok && within_pattern(a, s->pat_a, n * n) && within_pattern(b, s->pat_b, n * m);
     ok = ok && symmetric_enough(q, n) && symmetric_enough(r, m) && ((x0 == NULL) || symmetric_enough(x0, n));
     return ok;
 }
 
 // G = (B L^-T)(B L^-T)' with R = L L'; computed as a Gram matrix, so exactly symmetric. Unbalanced.
-static bool form_g(riccati_solver_t *s, const double *b, const double *r)
+static bool form_g(gnc_riccati_solver_t *s, const double *b, const double *r)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    mat_copy(s->rchol, r, m, m);
-    if (!mat_chol_factor(s->rchol, m)) {
+    gnc_mat_copy(s->rchol, r, m, m);
+    if (!gnc_mat_chol_factor(s->rchol, m)) {
         return false;
     }
     for (size_t i = 0U; i < n; i++) {
-        mat_copy(&s->bw0[i * m], &b[i * m], 1U, m);
-        mat_chol_forward(s->rchol, &s->bw0[i * m], m);
+        gnc_mat_copy(&s->bw0[i * m], &b[i * m], 1U, m);
+        gnc_mat_chol_forward(s->rchol, &s->bw0[i * m], m);
     }
-    mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);
-    return mat_all_finite(s->g, n * n);
+    gnc_mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);
+    return gnc_mat_all_finite(s->g, n * n);
 }
 
 #define BAL_SWEEPS 10U
@@ -419,13 +419,13 @@ static bool form_g(riccati_solver_t *s, const double *b, const double *r)
 // powers of two only: exact and identical on every target. Then A, W, G, Q are balanced.
 // recompute = false keeps the previous D (warm starts: the reused factor stays of the same
 // scaled operator from cycle to cycle; any D is exact, balancing only helps conditioning).
-static void balance(riccati_solver_t *s, const double *a, bool recompute)
+static void balance(gnc_riccati_solver_t *s, const double *a, bool recompute)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    double pw[RICCATI_N_MAX];
-    double ipw[RICCATI_N_MAX];
-    mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);  // unbalanced G
+    double pw[GNC_RICCATI_N_MAX];
+    double ipw[GNC_RICCATI_N_MAX];
+    gnc_mat_mul_a_bt(s->g, s->bw0, s->bw0, n, m, n);  // unbalanced G
     for (size_t i = 0U; i < n; i++) {
         s->bal_exp[i] = recompute ? 0 : s->bal_exp[i];
         pw[i] = ldexp(1.0, s->bal_exp[i]);
@@ -478,11 +478,11 @@ static void balance(riccati_solver_t *s, const double *a, bool recompute)
             s->bw[i * m + j] = s->bw0[i * m + j] * ipw[i];
         }
     }
-    s->q_norm = mat_norm_fro(s->qs, n, n);
+    s->q_norm = gnc_mat_norm_fro(s->qs, n, n);
 }
 
 // out = D^dir in D^dir (dir = +1: to balanced coordinates, -1: back), exact.
-static void scale_sym(const riccati_solver_t *s, const double *in, double *out, int dir)
+static void scale_sym(const gnc_riccati_solver_t *s, const double *in, double *out, int dir)
 {
     const size_t n = s->cfg.n;
     for (size_t i = 0U; i < n; i++) {
@@ -504,29 +504,29 @@ static double relative(resid_t r) { return r.norm / ((r.scale > 0.0) ? r.scale :
 
 // res = A'X + XA - XGX + Q, gx = GX. With G = W W' (W = B L^-T, n x m, as sparse as B):
 // Y = W'X, GX = W Y, XGX = Y'Y: O(n^2 m) instead of O(n^3), and XGX exactly symmetric.
-static resid_t residual_with(riccati_solver_t *s, const double *a, const double *w, const double *qm, double qnorm,
+static resid_t residual_with(gnc_riccati_solver_t *s, const double *a, const double *w, const double *qm, double qnorm,
                              const double *x, double *gx, double *res)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    mat_mul_at_b(s->y, w, x, n, m, n);
-    mat_mul(gx, w, s->y, n, m, n);
-    mat_mul_at_b(s->t1, a, x, n, n, n);
-    mat_mul_at_b(s->t2, s->y, s->y, m, n, n);
+    gnc_mat_mul_at_b(s->y, w, x, n, m, n);
+    gnc_mat_mul(gx, w, s->y, n, m, n);
+    gnc_mat_mul_at_b(s->t1, a, x, n, n, n);
+    gnc_mat_mul_at_b(s->t2, s->y, s->y, m, n, n);
     for (size_t i = 0U; i < n; i++) {
         for (size_t j = 0U; j < n; j++) {
             res[i * n + j] = s->t1[i * n + j] + s->t1[j * n + i] + qm[i * n + j] - s->t2[i * n + j];
         }
     }
-    mat_symmetrize(res, n);
+    gnc_mat_symmetrize(res, n);
     resid_t out;
-    out.norm = mat_norm_fro(res, n, n);
-    out.scale = qnorm + (2.0 * mat_norm_fro(s->t1, n, n)) + mat_norm_fro(s->t2, n, n);
+    out.norm = gnc_mat_norm_fro(res, n, n);
+    out.scale = qnorm + (2.0 * gnc_mat_norm_fro(s->t1, n, n)) + gnc_mat_norm_fro(s->t2, n, n);
     return out;
 }
 
 // On the balanced problem.
-static resid_t residual(riccati_solver_t *s, const double *x, double *gx, double *res)
+static resid_t residual(gnc_riccati_solver_t *s, const double *x, double *gx, double *res)
 {
     return residual_with(s, s->as, s->bw, s->qs, s->q_norm, x, gx, res);
 }
@@ -610,7 +610,7 @@ static double line_search(double al, double be, double ga)
 // Reuse of the last factor is tried only from a warm start and stops for the rest of the solve
 // at the first reused step that does not cut the residual enough. The best iterate is returned
 // in s->x[*cur] (with its GX), its relative residual in r->residual.
-static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, riccati_result_t *r)
+static gnc_riccati_status_t newton(gnc_riccati_solver_t *s, bool warm, size_t *cur, gnc_riccati_result_t *r)
 {
     const size_t n = s->cfg.n;
     const double *a = s->as;
@@ -620,7 +620,7 @@ static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, ricc
     bool best_is_current = true;
     uint32_t no_progress = 0U;
     bool force_fresh = !warm || !s->cfg.factor_reuse;
-    riccati_status_t st = RICCATI_NOT_CONVERGED;
+    gnc_riccati_status_t st = GNC_RICCATI_NOT_CONVERGED;
     r->stagnated = false;
     for (uint32_t it = 0U; it < s->cfg.max_iter; it++) {
         const double rel = relative(rc);
@@ -632,37 +632,37 @@ static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, ricc
         }
         const bool fresh = force_fresh || !s->factor_valid;
         if (fresh) {
-            mat_sub(s->acl, a, s->gx[c], n, n);
+            gnc_mat_sub(s->acl, a, s->gx[c], n, n);
             if (backend_factor(s, s->acl, r) != FACTOR_OK) {
-                st = RICCATI_SINGULAR;
+                st = GNC_RICCATI_SINGULAR;
                 break;
             }
         }
-        mat_scale(s->res[c], -1.0, n, n);
+        gnc_mat_scale(s->res[c], -1.0, n, n);
         const bool solved = backend_solve(s, s->res[c], s->step);
-        mat_scale(s->res[c], -1.0, n, n);
+        gnc_mat_scale(s->res[c], -1.0, n, n);
         r->iterations++;
         if (!solved) {
-            st = RICCATI_SINGULAR;
+            st = GNC_RICCATI_SINGULAR;
             break;
         }
         const size_t o = 1U - c;
         double t = 1.0;
         if (fresh) {
             // Residual along the step: (1-t) Res - t^2 V with V = N G N.
-            mat_mul_at_b(s->y, s->bw, s->step, n, s->cfg.m, n);
-            mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // N G N = (W'N)'(W'N)
-            const double al = mat_dot(s->res[c], s->res[c], n * n);
-            const double be = mat_dot(s->res[c], s->t2, n * n);
-            const double ga = mat_dot(s->t2, s->t2, n * n);
+            gnc_mat_mul_at_b(s->y, s->bw, s->step, n, s->cfg.m, n);
+            gnc_mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // N G N = (W'N)'(W'N)
+            const double al = gnc_mat_dot(s->res[c], s->res[c], n * n);
+            const double be = gnc_mat_dot(s->res[c], s->t2, n * n);
+            const double ga = gnc_mat_dot(s->t2, s->t2, n * n);
             t = (ga > al) ? line_search(al, be, ga) : 1.0;
             // A tiny step means the residual is a poor merit function here (far from X*, e.g.
             // after an aggressive start); the full Kleinman step still decreases X monotonically.
             t = (t < LINE_SEARCH_T_MIN) ? 1.0 : t;
         }
-        mat_copy(s->x[o], s->x[c], n, n);
-        mat_axpy(s->x[o], t, s->step, n * n);
-        mat_symmetrize(s->x[o], n);
+        gnc_mat_copy(s->x[o], s->x[c], n, n);
+        gnc_mat_axpy(s->x[o], t, s->step, n * n);
+        gnc_mat_symmetrize(s->x[o], n);
         const resid_t ro = residual(s, s->x[o], s->gx[o], s->res[o]);
         if (!fresh && !(ro.norm <= (s->cfg.reuse_ratio * rc.norm))) {
             force_fresh = true;  // the old factor no longer fits: discard, take a true Newton step
@@ -670,8 +670,8 @@ static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, ricc
         }
         r->reused_steps += fresh ? 0U : 1U;
         if (best_is_current) {
-            mat_copy(s->xbest, s->x[c], n, n);  // about to leave the best iterate: keep it
-            mat_copy(s->gxbest, s->gx[c], n, n);
+            gnc_mat_copy(s->xbest, s->x[c], n, n);  // about to leave the best iterate: keep it
+            gnc_mat_copy(s->gxbest, s->gx[c], n, n);
         }
         c = o;
         rc = ro;
@@ -686,48 +686,48 @@ static riccati_status_t newton(riccati_solver_t *s, bool warm, size_t *cur, ricc
         }
     }
     if (!best_is_current) {
-        mat_copy(s->x[c], s->xbest, n, n);
-        mat_copy(s->gx[c], s->gxbest, n, n);
+        gnc_mat_copy(s->x[c], s->xbest, n, n);
+        gnc_mat_copy(s->gx[c], s->gxbest, n, n);
     }
     r->residual = best;
     if (best <= s->cfg.tol) {
-        st = RICCATI_CONVERGED;
+        st = GNC_RICCATI_CONVERGED;
     }
     *cur = c;
     return st;
 }
 
 // Acl = A - G X Hurwitz, certified by Lyapunov (see gnc/riccati.h); writes the bound.
-static bool stabilising(riccati_solver_t *s, size_t c, riccati_result_t *r)
+static bool stabilising(gnc_riccati_solver_t *s, size_t c, gnc_riccati_result_t *r)
 {
     const size_t n = s->cfg.n;
     double margin = 0.0;  // certified: every Re lambda(Acl) <= -margin
-    mat_copy(s->t1, s->x[c], n, n);
-    const bool x_pd = mat_chol_factor(s->t1, n);
-    mat_mul_at_b(s->y, s->bw, s->x[c], n, s->cfg.m, n);
-    mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // XGX
-    mat_add(s->t2, s->t2, s->qs, n, n);
-    mat_symmetrize(s->t2, n);
-    if (x_pd && mat_chol_factor(s->t2, n)) {
+    gnc_mat_copy(s->t1, s->x[c], n, n);
+    const bool x_pd = gnc_mat_chol_factor(s->t1, n);
+    gnc_mat_mul_at_b(s->y, s->bw, s->x[c], n, s->cfg.m, n);
+    gnc_mat_mul_at_b(s->t2, s->y, s->y, s->cfg.m, n, n);  // XGX
+    gnc_mat_add(s->t2, s->t2, s->qs, n, n);
+    gnc_mat_symmetrize(s->t2, n);
+    if (x_pd && gnc_mat_chol_factor(s->t2, n)) {
         double inv2 = 0.0;  // ||M^-1||_F^2, column by column
         for (size_t j = 0U; j < n; j++) {
-            mat_zero(s->rhs, n, 1U);
+            gnc_mat_zero(s->rhs, n, 1U);
             s->rhs[j] = 1.0;
-            mat_chol_solve(s->t2, s->rhs, n);
-            inv2 += mat_dot(s->rhs, s->rhs, n);
+            gnc_mat_chol_solve(s->t2, s->rhs, n);
+            inv2 += gnc_mat_dot(s->rhs, s->rhs, n);
         }
-        margin = 1.0 / (2.0 * mat_norm_fro(s->x[c], n, n) * sqrt(inv2));
+        margin = 1.0 / (2.0 * gnc_mat_norm_fro(s->x[c], n, n) * sqrt(inv2));
     }
-    const double an = mat_norm_fro(s->as, n, n);
-    const double thresh = RICCATI_MARGINAL_REL * ((an > 1.0) ? an : 1.0);
+    const double an = gnc_mat_norm_fro(s->as, n, n);
+    const double thresh = GNC_RICCATI_MARGINAL_REL * ((an > 1.0) ? an : 1.0);
     if (!(margin >= thresh)) {
-        mat_sub(s->acl, s->as, s->gx[c], n, n);
+        gnc_mat_sub(s->acl, s->as, s->gx[c], n, n);
         if (backend_factor(s, s->acl, r) == FACTOR_OK) {
-            mat_identity(s->t1, n);
-            mat_scale(s->t1, -1.0, n, n);
+            gnc_mat_identity(s->t1, n);
+            gnc_mat_scale(s->t1, -1.0, n, n);
             if (backend_solve(s, s->t1, s->t2)) {
-                const double pn = mat_norm_fro(s->t2, n, n);
-                if (mat_chol_factor(s->t2, n)) {
+                const double pn = gnc_mat_norm_fro(s->t2, n, n);
+                if (gnc_mat_chol_factor(s->t2, n)) {
                     const double m2 = 1.0 / (2.0 * pn);
                     margin = (m2 > margin) ? m2 : margin;
                 }
@@ -805,23 +805,23 @@ static bool gauss_jordan_inverse(double *a, size_t *piv, size_t k)
     return true;
 }
 
-static bool sign_iterate(riccati_solver_t *s, riccati_result_t *r)
+static bool sign_iterate(gnc_riccati_solver_t *s, gnc_riccati_result_t *r)
 {
     const size_t n2 = 2U * s->cfg.n;
     double *w = s->hw;
     double *wi = s->hi;
     bool scaling = true;
     double prev = INFINITY;
-    for (uint32_t it = 0U; it < RICCATI_SIGN_ITER_MAX; it++) {
-        mat_copy(wi, w, n2, n2);
+    for (uint32_t it = 0U; it < GNC_RICCATI_SIGN_ITER_MAX; it++) {
+        gnc_mat_copy(wi, w, n2, n2);
         if (!gauss_jordan_inverse(wi, s->hpiv, n2)) {
             return false;  // eigenvalue at 0: on the imaginary axis
         }
-        if (!mat_all_finite(wi, n2 * n2)) {
+        if (!gnc_mat_all_finite(wi, n2 * n2)) {
             return false;
         }
         // Frobenius-norm scaling (Higham): only sqrt, so identical on every target.
-        const double gam = scaling ? sqrt(mat_norm_fro(wi, n2, n2) / mat_norm_fro(w, n2, n2)) : 1.0;
+        const double gam = scaling ? sqrt(gnc_mat_norm_fro(wi, n2, n2) / gnc_mat_norm_fro(w, n2, n2)) : 1.0;
         double diff = 0.0;
         double size = 0.0;
         for (size_t e = 0U; e < n2 * n2; e++) {
@@ -846,14 +846,14 @@ static bool sign_iterate(riccati_solver_t *s, riccati_result_t *r)
 
 // X from [W12; W22 + I] X = -[W11 + I; W21] by Householder QR (2n x n, full column rank iff the
 // stable invariant subspace is a graph [I; X]).
-static bool sign_solve_x(riccati_solver_t *s)
+static bool sign_solve_x(gnc_riccati_solver_t *s)
 {
     const size_t n = s->cfg.n;
     const size_t n2 = 2U * n;
     const double *w = s->hw;
     double *mm = s->hlu;  // 2n x n
     double *rr = s->hi;   // 2n x n
-    double v[2U * RICCATI_N_MAX];
+    double v[2U * GNC_RICCATI_N_MAX];
     for (size_t i = 0U; i < n2; i++) {
         for (size_t j = 0U; j < n; j++) {
             const double id = ((i >= n) && ((i - n) == j)) ? 1.0 : 0.0;
@@ -916,11 +916,11 @@ static bool sign_solve_x(riccati_solver_t *s)
             x[k * n + j] = acc / mm[k * n + k];
         }
     }
-    mat_symmetrize(x, n);
-    return mat_all_finite(x, n * n);
+    gnc_mat_symmetrize(x, n);
+    return gnc_mat_all_finite(x, n * n);
 }
 
-static bool sign_start(riccati_solver_t *s, riccati_result_t *r)
+static bool sign_start(gnc_riccati_solver_t *s, gnc_riccati_result_t *r)
 {
     const size_t n = s->cfg.n;
     const size_t n2 = 2U * n;
@@ -946,7 +946,7 @@ static bool sign_start(riccati_solver_t *s, riccati_result_t *r)
 // (Cholesky), then a margin of 0.1 sqrt(||G|| ||Q||) (the LQR bandwidth scale) keeps the operator
 // away from singular.
 #define SHIFT_BISECTIONS 60U
-static double bass_shift(riccati_solver_t *s, const double *a)
+static double bass_shift(gnc_riccati_solver_t *s, const double *a)
 {
     const size_t n = s->cfg.n;
     double hi = 0.0;  // Gershgorin: S + hi I is positive definite
@@ -966,14 +966,14 @@ static double bass_shift(riccati_solver_t *s, const double *a)
                 s->t2[i * n + j] = (0.5 * (a[i * n + j] + a[j * n + i])) + ((i == j) ? mid : 0.0);
             }
         }
-        if (mat_chol_factor(s->t2, n)) {
+        if (gnc_mat_chol_factor(s->t2, n)) {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    const double bw = sqrt(mat_norm_fro(s->g, n, n) * mat_norm_fro(s->qs, n, n));
-    const double margin = (0.1 * bw) + (1e-6 * (1.0 + mat_norm_inf(a, n, n)));
+    const double bw = sqrt(gnc_mat_norm_fro(s->g, n, n) * gnc_mat_norm_fro(s->qs, n, n));
+    const double margin = (0.1 * bw) + (1e-6 * (1.0 + gnc_mat_norm_inf(a, n, n)));
     return (1.01 * hi) + margin;
 }
 
@@ -981,12 +981,12 @@ static double bass_shift(riccati_solver_t *s, const double *a)
 #define BASS_RANK_TOL 1e-10  // eigenvalues of Z below this times the largest: uncontrollable
 
 // Cyclic Jacobi: z (n x n symmetric, destroyed) = V diag(ev) V'; V columns in s->ev, values in s->eval.
-static void jacobi(riccati_solver_t *s, double *z)
+static void jacobi(gnc_riccati_solver_t *s, double *z)
 {
     const size_t n = s->cfg.n;
     double *v = s->ev;
-    mat_identity(v, n);
-    const double total = mat_norm_fro(z, n, n);
+    gnc_mat_identity(v, n);
+    const double total = gnc_mat_norm_fro(z, n, n);
     for (uint32_t sweep = 0U; sweep < JACOBI_SWEEPS; sweep++) {
         double off = 0.0;
         for (size_t p = 0U; p < n; p++) {
@@ -1036,7 +1036,7 @@ static void jacobi(riccati_solver_t *s, double *z)
 }
 
 // Is U2' A U2 Hurwitz (U2: the columns of V not kept)? A'P + PA = -I with P > 0.
-static bool uncontrollable_part_stable(riccati_solver_t *s, const bool *keep, size_t k2)
+static bool uncontrollable_part_stable(gnc_riccati_solver_t *s, const bool *keep, size_t k2)
 {
     const size_t n = s->cfg.n;
     const double *a = s->as;
@@ -1065,34 +1065,34 @@ static bool uncontrollable_part_stable(riccati_solver_t *s, const bool *keep, si
         }
         r++;
     }
-    mat_identity(s->gx[0], k2);
-    mat_scale(s->gx[0], -1.0, k2, k2);
-    return dense_lyapunov_k(s, a22, s->gx[0], s->gx[1], k2) && mat_chol_factor(s->gx[1], k2);
+    gnc_mat_identity(s->gx[0], k2);
+    gnc_mat_scale(s->gx[0], -1.0, k2, k2);
+    return dense_lyapunov_k(s, a22, s->gx[0], s->gx[1], k2) && gnc_mat_chol_factor(s->gx[1], k2);
 }
 
-static riccati_status_t bass_start(riccati_solver_t *s, riccati_result_t *res)
+static gnc_riccati_status_t bass_start(gnc_riccati_solver_t *s, gnc_riccati_result_t *res)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
     const double *a = s->as;
     double *z = s->x[1];
     const double beta = bass_shift(s, a);
-    mat_transpose(s->acl, a, n, n);
+    gnc_mat_transpose(s->acl, a, n, n);
     for (size_t i = 0U; i < n; i++) {
         s->acl[i * n + i] += beta;  // mop = (A + bI)': mop' Z + Z mop = (A+bI) Z + Z (A+bI)'
     }
-    mat_copy(s->t1, s->g, n, n);
-    mat_scale(s->t1, 2.0, n, n);
+    gnc_mat_copy(s->t1, s->g, n, n);
+    gnc_mat_scale(s->t1, 2.0, n, n);
     if (!dense_lyapunov_k(s, s->acl, s->t1, z, n)) {
-        return RICCATI_SINGULAR;
+        return GNC_RICCATI_SINGULAR;
     }
-    mat_copy(s->res[1], z, n, n);
+    gnc_mat_copy(s->res[1], z, n, n);
     jacobi(s, s->res[1]);
     double lmax = 0.0;
     for (size_t i = 0U; i < n; i++) {
         lmax = (s->eval[i] > lmax) ? s->eval[i] : lmax;
     }
-    bool keep[RICCATI_N_MAX];
+    bool keep[GNC_RICCATI_N_MAX];
     size_t k2 = 0U;
     for (size_t i = 0U; i < n; i++) {
         keep[i] = s->eval[i] > (BASS_RANK_TOL * lmax);
@@ -1103,7 +1103,7 @@ static riccati_status_t bass_start(riccati_solver_t *s, riccati_result_t *res)
     }
     // Z^+ = sum over kept eigenpairs of v v' / lambda.
     double *zp = s->step;
-    mat_zero(zp, n, n);
+    gnc_mat_zero(zp, n, n);
     for (size_t k = 0U; k < n; k++) {
         if (!keep[k]) {
             continue;
@@ -1115,129 +1115,129 @@ static riccati_status_t bass_start(riccati_solver_t *s, riccati_result_t *res)
             }
         }
     }
-    mat_symmetrize(zp, n);
+    gnc_mat_symmetrize(zp, n);
     // Acl0 = A - G Z^+; X1 from Acl0' X + X Acl0 = -(Q + Z^+ G Z^+), Z^+ G Z^+ = (Z^+ W)(Z^+ W)'.
-    mat_mul(s->t2, s->g, zp, n, n, n);
-    mat_sub(s->acl, a, s->t2, n, n);
-    mat_mul(s->hw, zp, s->bw, n, n, m);
-    mat_mul_a_bt(s->t1, s->hw, s->hw, n, m, n);
-    mat_add(s->t1, s->t1, s->qs, n, n);
-    mat_symmetrize(s->t1, n);
-    mat_scale(s->t1, -1.0, n, n);
+    gnc_mat_mul(s->t2, s->g, zp, n, n, n);
+    gnc_mat_sub(s->acl, a, s->t2, n, n);
+    gnc_mat_mul(s->hw, zp, s->bw, n, n, m);
+    gnc_mat_mul_a_bt(s->t1, s->hw, s->hw, n, m, n);
+    gnc_mat_add(s->t1, s->t1, s->qs, n, n);
+    gnc_mat_symmetrize(s->t1, n);
+    gnc_mat_scale(s->t1, -1.0, n, n);
     if (backend_factor(s, s->acl, res) != FACTOR_OK) {
-        return RICCATI_SINGULAR;
+        return GNC_RICCATI_SINGULAR;
     }
     res->iterations++;
     if (!backend_solve(s, s->t1, s->x[0])) {
-        return RICCATI_SINGULAR;
+        return GNC_RICCATI_SINGULAR;
     }
-    return RICCATI_CONVERGED;  // meaning: a start exists
+    return GNC_RICCATI_CONVERGED;  // meaning: a start exists
 }
 
 // ---------------------------------------------------------------------------------------------
 // Solve
 
-static void count_outcome(riccati_solver_t *s, riccati_status_t st, const riccati_result_t *r)
+static void count_outcome(gnc_riccati_solver_t *s, gnc_riccati_status_t st, const gnc_riccati_result_t *r)
 {
     s->counters.solves++;
-    s->counters.invalid_inputs += (st == RICCATI_INVALID_INPUT) ? 1U : 0U;
-    s->counters.no_start += (st == RICCATI_NO_STABILISING_START) ? 1U : 0U;
-    s->counters.not_converged += (st == RICCATI_NOT_CONVERGED) ? 1U : 0U;
-    s->counters.singular += (st == RICCATI_SINGULAR) ? 1U : 0U;
-    s->counters.marginal += ((st == RICCATI_CONVERGED) && r->marginal) ? 1U : 0U;
+    s->counters.invalid_inputs += (st == GNC_RICCATI_INVALID_INPUT) ? 1U : 0U;
+    s->counters.no_start += (st == GNC_RICCATI_NO_STABILISING_START) ? 1U : 0U;
+    s->counters.not_converged += (st == GNC_RICCATI_NOT_CONVERGED) ? 1U : 0U;
+    s->counters.singular += (st == GNC_RICCATI_SINGULAR) ? 1U : 0U;
+    s->counters.marginal += ((st == GNC_RICCATI_CONVERGED) && r->marginal) ? 1U : 0U;
 }
 
 // An attempt's outcome: converged on the balanced problem, X finite and stabilising, and the
 // residual recomputed on the caller's data within tol. The unbalanced X is left in s->xbest.
-static riccati_status_t accept(riccati_solver_t *s, const double *a, riccati_status_t st, size_t c,
-                               riccati_result_t *r)
+static gnc_riccati_status_t accept(gnc_riccati_solver_t *s, const double *a, gnc_riccati_status_t st, size_t c,
+                               gnc_riccati_result_t *r)
 {
-    if (st != RICCATI_CONVERGED) {
+    if (st != GNC_RICCATI_CONVERGED) {
         return st;
     }
     const size_t n = s->cfg.n;
-    if (!mat_all_finite(s->x[c], n * n) || !stabilising(s, c, r)) {
+    if (!gnc_mat_all_finite(s->x[c], n * n) || !stabilising(s, c, r)) {
         r->cl_abscissa_bound = NAN;
         r->marginal = false;
-        return RICCATI_NOT_CONVERGED;
+        return GNC_RICCATI_NOT_CONVERGED;
     }
     scale_sym(s, s->x[c], s->xbest, -1);
     const resid_t ro = residual_with(s, a, s->bw0, s->q0, s->q0_norm, s->xbest, s->gxbest, s->step);
     r->residual = relative(ro);
-    return (r->residual <= s->cfg.tol) ? RICCATI_CONVERGED : RICCATI_NOT_CONVERGED;
+    return (r->residual <= s->cfg.tol) ? GNC_RICCATI_CONVERGED : GNC_RICCATI_NOT_CONVERGED;
 }
 
 // K = R^-1 B' X (m x n) for the unbalanced X; false if not finite.
-static bool form_gain(riccati_solver_t *s, const double *b, const double *xo, double *k)
+static bool form_gain(gnc_riccati_solver_t *s, const double *b, const double *xo, double *k)
 {
     const size_t n = s->cfg.n;
     const size_t m = s->cfg.m;
-    mat_mul_at_b(s->t1, b, xo, n, m, n);
+    gnc_mat_mul_at_b(s->t1, b, xo, n, m, n);
     for (size_t j = 0U; j < n; j++) {
         for (size_t i = 0U; i < m; i++) {
             s->rhs[i] = s->t1[i * n + j];
         }
-        mat_chol_solve(s->rchol, s->rhs, m);
+        gnc_mat_chol_solve(s->rchol, s->rhs, m);
         for (size_t i = 0U; i < m; i++) {
             s->t2[i * n + j] = s->rhs[i];
         }
     }
-    if (!mat_all_finite(s->t2, m * n)) {
+    if (!gnc_mat_all_finite(s->t2, m * n)) {
         return false;
     }
     if (k != NULL) {
-        mat_copy(k, s->t2, m, n);
+        gnc_mat_copy(k, s->t2, m, n);
     }
     return true;
 }
 
-riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const double *b, const double *q,
+gnc_riccati_status_t gnc_riccati_solve(gnc_riccati_solver_t *s, const double *a, const double *b, const double *q,
                                const double *r, const double *x0, double *x, double *k,
-                               riccati_result_t *result)
+                               gnc_riccati_result_t *result)
 {
-    riccati_result_t local = {0};  // zeroed again below through res; initialised here for the analysers
-    riccati_result_t *res = (result != NULL) ? result : &local;
+    gnc_riccati_result_t local = {0};  // zeroed again below through res; initialised here for the analysers
+    gnc_riccati_result_t *res = (result != NULL) ? result : &local;
     (void)memset(res, 0, sizeof(*res));
-    res->status = RICCATI_NOT_RUN;
+    res->status = GNC_RICCATI_NOT_RUN;
     res->residual = NAN;
     res->cl_abscissa_bound = NAN;
     res->start = GNC_RICCATI_START_NONE;
     if ((s == NULL) || (s->magic != RICCATI_MAGIC) || (x == NULL)) {
-        res->status = RICCATI_INVALID_INPUT;
+        res->status = GNC_RICCATI_INVALID_INPUT;
         return res->status;
     }
     const size_t n = s->cfg.n;
     if (!inputs_ok(s, a, b, q, r, x0) || !form_g(s, b, r)) {
-        res->status = RICCATI_INVALID_INPUT;
+        res->status = GNC_RICCATI_INVALID_INPUT;
         count_outcome(s, res->status, res);
         return res->status;
     }
-    mat_copy(s->q0, q, n, n);
-    mat_symmetrize(s->q0, n);
-    s->q0_norm = mat_norm_fro(s->q0, n, n);
+    gnc_mat_copy(s->q0, q, n, n);
+    gnc_mat_symmetrize(s->q0, n);
+    s->q0_norm = gnc_mat_norm_fro(s->q0, n, n);
     balance(s, a, (x0 == NULL) || !s->bal_valid);
     s->bal_valid = true;
     size_t c = 0U;
-    riccati_status_t st = RICCATI_NOT_RUN;
+    gnc_riccati_status_t st = GNC_RICCATI_NOT_RUN;
     if (x0 != NULL) {
-        mat_copy(s->t1, x0, n, n);
-        mat_symmetrize(s->t1, n);
+        gnc_mat_copy(s->t1, x0, n, n);
+        gnc_mat_symmetrize(s->t1, n);
         scale_sym(s, s->t1, s->x[0], 1);
         st = newton(s, true, &c, res);  // sequenced: accept() reads the updated c
         st = accept(s, a, st, c, res);
         res->start = GNC_RICCATI_START_WARM;
-        res->warm = (st == RICCATI_CONVERGED);
-        if (st != RICCATI_CONVERGED) {
+        res->warm = (st == GNC_RICCATI_CONVERGED);
+        if (st != GNC_RICCATI_CONVERGED) {
             s->counters.warm_failures++;
         }
     }
-    if ((st != RICCATI_CONVERGED) && ((x0 == NULL) || s->cfg.cold_fallback)) {
+    if ((st != GNC_RICCATI_CONVERGED) && ((x0 == NULL) || s->cfg.cold_fallback)) {
         res->cold_retry = (x0 != NULL);
         if (x0 != NULL) {
             balance(s, a, true);
         }
         c = 0U;
-        st = RICCATI_NOT_RUN;
+        st = GNC_RICCATI_NOT_RUN;
         const uint32_t refactors_before = res->refactors;
         if (sign_start(s, res)) {
             st = newton(s, false, &c, res);
@@ -1247,29 +1247,29 @@ riccati_status_t riccati_solve(riccati_solver_t *s, const double *a, const doubl
             s->counters.sign_failures++;
         }
         const double r_sign = res->residual;
-        if (st != RICCATI_CONVERGED) {
+        if (st != GNC_RICCATI_CONVERGED) {
             c = 0U;
             st = bass_start(s, res);
             res->start = GNC_RICCATI_START_BASS;
-            if (st == RICCATI_CONVERGED) {
+            if (st == GNC_RICCATI_CONVERGED) {
                 st = newton(s, false, &c, res);
             st = accept(s, a, st, c, res);
             }
         }
-        if ((st == RICCATI_NOT_CONVERGED) && (r_sign < res->residual)) {
+        if ((st == GNC_RICCATI_NOT_CONVERGED) && (r_sign < res->residual)) {
             res->residual = r_sign;  // report the closest any attempt came
         }
-        if ((st == RICCATI_CONVERGED) && (res->refactors == refactors_before)) {
+        if ((st == GNC_RICCATI_CONVERGED) && (res->refactors == refactors_before)) {
             // The start was exact: factor Acl(X) now (at reset, not in the first warm cycle).
-            mat_sub(s->acl, s->as, s->gx[c], n, n);
+            gnc_mat_sub(s->acl, s->as, s->gx[c], n, n);
             (void)backend_factor(s, s->acl, res);
         }
     }
-    if ((st == RICCATI_CONVERGED) && !form_gain(s, b, s->xbest, k)) {
-        st = RICCATI_NOT_CONVERGED;
+    if ((st == GNC_RICCATI_CONVERGED) && !form_gain(s, b, s->xbest, k)) {
+        st = GNC_RICCATI_NOT_CONVERGED;
     }
-    if (st == RICCATI_CONVERGED) {
-        mat_copy(x, s->xbest, n, n);
+    if (st == GNC_RICCATI_CONVERGED) {
+        gnc_mat_copy(x, s->xbest, n, n);
     } else {
         res->start = GNC_RICCATI_START_NONE;
         res->marginal = false;

@@ -10,16 +10,16 @@
 #include "gnc/vec3.h"
 #include "vehicle_params.h"
 
-#define NX SDRE_NX
-#define NU SDRE_NU
+#define NX GNC_SDRE_NX
+#define NU GNC_SDRE_NU
 #define IX_RHO 0U
 #define IX_VEL 3U
 #define IX_XI 6U
 #define IX_OMG 9U
 
-sdre_config_t sdre_config_default(void)
+gnc_sdre_config_t gnc_sdre_config_default(void)
 {
-    sdre_config_t c;
+    gnc_sdre_config_t c;
     (void)memset(&c, 0, sizeof(c));
     const double deg = 3.14159265358979323846 / 180.0;
     const double xi_ref = sin(0.5 * deg);  // 1 deg attitude error
@@ -44,13 +44,13 @@ sdre_config_t sdre_config_default(void)
     c.accel_max_mps2 = 0.04;
     c.torque_max_nm = 30.0;
     c.hold_cycles_max = 5U;
-    c.backend = RICCATI_BACKEND_KLU;
+    c.backend = GNC_RICCATI_BACKEND_KLU;
     c.factor_reuse = true;
     c.max_iter = 40U;
     return c;
 }
 
-static bool config_ok(const sdre_config_t *c)
+static bool config_ok(const gnc_sdre_config_t *c)
 {
     bool ok = true;
     for (size_t i = 0U; i < NX; i++) {
@@ -68,11 +68,11 @@ static bool config_ok(const sdre_config_t *c)
     ok = ok && (c->cone_w0 >= 0.0) && isfinite(c->cone_w0) && (c->cone_d_ref_m > 0.0) && isfinite(c->cone_d_ref_m);
     ok = ok && (c->range_scale_m >= 0.0) && isfinite(c->range_scale_m);
     ok = ok && (c->cone_min_range_m > 0.0) && (c->accel_max_mps2 > 0.0) && (c->torque_max_nm > 0.0);
-    ok = ok && (c->max_iter >= 1U) && (c->max_iter <= RICCATI_ITER_MAX);
+    ok = ok && (c->max_iter >= 1U) && (c->max_iter <= GNC_RICCATI_ITER_MAX);
     return ok;
 }
 
-void sdre_patterns(uint8_t *pattern_a, uint8_t *pattern_b)
+void gnc_sdre_patterns(uint8_t *pattern_a, uint8_t *pattern_b)
 {
     GNC_ASSERT((pattern_a != NULL) && (pattern_b != NULL));
     (void)memset(pattern_a, 0, NX * NX);
@@ -116,7 +116,7 @@ static void sub_gravity_gradient(double gm, const double p[3], double out[9])
     }
 }
 
-static bool inputs_finite(const sdre_inputs_t *in)
+static bool inputs_finite(const gnc_sdre_inputs_t *in)
 {
     return gnc_v3_is_finite(in->rho_m) && gnc_v3_is_finite(in->rho_dot_mps) && gnc_q_is_finite(in->q_err) &&
            gnc_v3_is_finite(in->omega_radps) && gnc_v3_is_finite(in->omega_li_radps) &&
@@ -124,14 +124,14 @@ static bool inputs_finite(const sdre_inputs_t *in)
            gnc_v3_is_finite(in->r_earth_moon_m) && gnc_q_is_finite(in->q_tl);
 }
 
-static void translation_block(const sdre_config_t *cfg, const sdre_inputs_t *in, const double d[3], double *a)
+static void translation_block(const gnc_sdre_config_t *cfg, const gnc_sdre_inputs_t *in, const double d[3], double *a)
 {
     double w[9];
     double wd[9];
     double arr[9];
     skew(in->omega_li_radps, w);
     skew(in->omega_li_dot_radps2, wd);
-    mat_mul(arr, w, w, 3U, 3U, 3U);  // [w]x^2
+    gnc_mat_mul(arr, w, w, 3U, 3U, 3U);  // [w]x^2
     for (size_t i = 0U; i < 9U; i++) {
         arr[i] = -wd[i] - arr[i];
     }
@@ -146,7 +146,7 @@ static void translation_block(const sdre_config_t *cfg, const sdre_inputs_t *in,
     }
 }
 
-static void attitude_block(const sdre_config_t *cfg, const double q[4], const double omega[3], double *a)
+static void attitude_block(const gnc_sdre_config_t *cfg, const double q[4], const double omega[3], double *a)
 {
     double xs[9];
     double ws[9];
@@ -163,14 +163,14 @@ static void attitude_block(const sdre_config_t *cfg, const double q[4], const do
 }
 
 // Range schedule s(r) = 1 / (1 + r / range_scale_m) (1 when the schedule is off).
-static double range_factor(const sdre_config_t *cfg, const double rho_m[3])
+static double range_factor(const gnc_sdre_config_t *cfg, const double rho_m[3])
 {
     return (cfg->range_scale_m > 0.0) ? (1.0 / (1.0 + (gnc_v3_norm(rho_m) / cfg->range_scale_m))) : 1.0;
 }
 
 // Q_bar = Q + W_z C'C on the rho_dot block; returns l(x) and W_z through p.
-static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_inputs_t *in, const double q_tl[4],
-                        double s_range, sdre_problem_t *p)
+static void cone_weight(const gnc_sdre_config_t *cfg, double cos_beta, const gnc_sdre_inputs_t *in, const double q_tl[4],
+                        double s_range, gnc_sdre_problem_t *p)
 {
     gnc_mat3_t r_tl;
     gnc_q_to_dcm(q_tl, &r_tl);
@@ -201,7 +201,7 @@ static void cone_weight(const sdre_config_t *cfg, double cos_beta, const sdre_in
     }
 }
 
-bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_inputs_t *in, sdre_problem_t *p)
+bool gnc_sdre_build_problem(const gnc_sdre_config_t *cfg, double cos_beta, const gnc_sdre_inputs_t *in, gnc_sdre_problem_t *p)
 {
     GNC_ASSERT((cfg != NULL) && (in != NULL) && (p != NULL));
     double q_err[4];
@@ -214,10 +214,10 @@ bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_in
     if (!(gnc_v3_norm(in->r_target_moon_m) > 1.0) || !(gnc_v3_norm(d) > 1.0)) {
         return false;
     }
-    mat_zero(p->a, NX, NX);
-    mat_zero(p->b, NX, NU);
-    mat_zero(p->q, NX, NX);
-    mat_zero(p->r, NU, NU);
+    gnc_mat_zero(p->a, NX, NX);
+    gnc_mat_zero(p->b, NX, NU);
+    gnc_mat_zero(p->q, NX, NX);
+    gnc_mat_zero(p->r, NU, NU);
     translation_block(cfg, in, d, p->a);
     attitude_block(cfg, q_err, in->omega_radps, p->a);
     for (size_t i = 0U; i < 3U; i++) {
@@ -241,37 +241,37 @@ bool sdre_build_problem(const sdre_config_t *cfg, double cos_beta, const sdre_in
         p->x[IX_XI + i] = q_err[1U + i];
         p->x[IX_OMG + i] = in->omega_radps[i];
     }
-    return mat_all_finite(p->a, NX * NX) && mat_all_finite(p->q, NX * NX);
+    return gnc_mat_all_finite(p->a, NX * NX) && gnc_mat_all_finite(p->q, NX * NX);
 }
 
-static riccati_status_t solve(const sdre_config_t *cfg, sdre_state_t *st, riccati_result_t *res)
+static gnc_riccati_status_t solve(const gnc_sdre_config_t *cfg, gnc_sdre_state_t *st, gnc_riccati_result_t *res)
 {
     (void)cfg;
-    const riccati_status_t s = riccati_solve(&st->solver, st->prob.a, st->prob.b, st->prob.q, st->prob.r,
+    const gnc_riccati_status_t s = gnc_riccati_solve(&st->solver, st->prob.a, st->prob.b, st->prob.q, st->prob.r,
                                              st->have_x ? st->x_prev : NULL, st->x_new, st->k_new, res);
-    if (s == RICCATI_CONVERGED) {
-        mat_copy(st->x_prev, st->x_new, NX, NX);
-        mat_copy(st->k_good, st->k_new, NU, NX);
+    if (s == GNC_RICCATI_CONVERGED) {
+        gnc_mat_copy(st->x_prev, st->x_new, NX, NX);
+        gnc_mat_copy(st->k_good, st->k_new, NU, NX);
         st->have_x = true;
         st->have_gain = true;
     }
     return s;
 }
 
-sdre_reset_result_t sdre_reset(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t *nominal)
+gnc_sdre_reset_result_t gnc_sdre_reset(const gnc_sdre_config_t *cfg, gnc_sdre_state_t *st, const gnc_sdre_inputs_t *nominal)
 {
     if ((cfg == NULL) || (st == NULL) || !config_ok(cfg)) {
-        return SDRE_RESET_BAD_CONFIG;
+        return GNC_SDRE_RESET_BAD_CONFIG;
     }
-    riccati_config_t rc = riccati_config_default(NX, NU);
+    gnc_riccati_config_t rc = gnc_riccati_config_default(NX, NU);
     rc.backend = cfg->backend;
     rc.factor_reuse = cfg->factor_reuse;
     rc.max_iter = cfg->max_iter;
     uint8_t pat_a[NX * NX];
     uint8_t pat_b[NX * NU];
-    sdre_patterns(pat_a, pat_b);
-    if (riccati_init(&st->solver, &rc, pat_a, pat_b) != RICCATI_INIT_OK) {
-        return SDRE_RESET_SOLVER;
+    gnc_sdre_patterns(pat_a, pat_b);
+    if (gnc_riccati_init(&st->solver, &rc, pat_a, pat_b) != GNC_RICCATI_INIT_OK) {
+        return GNC_SDRE_RESET_SOLVER;
     }
     st->have_x = false;
     st->have_gain = false;
@@ -279,13 +279,13 @@ sdre_reset_result_t sdre_reset(const sdre_config_t *cfg, sdre_state_t *st, const
     st->cos_beta = cos(cfg->cone_half_angle_rad);
     (void)memset(&st->counters, 0, sizeof(st->counters));
     if (nominal != NULL) {
-        riccati_result_t res;
-        if (!sdre_build_problem(cfg, st->cos_beta, nominal, &st->prob) ||
-            (solve(cfg, st, &res) != RICCATI_CONVERGED)) {
-            return SDRE_RESET_NOMINAL;
+        gnc_riccati_result_t res;
+        if (!gnc_sdre_build_problem(cfg, st->cos_beta, nominal, &st->prob) ||
+            (solve(cfg, st, &res) != GNC_RICCATI_CONVERGED)) {
+            return GNC_SDRE_RESET_NOMINAL;
         }
     }
-    return SDRE_RESET_OK;
+    return GNC_SDRE_RESET_OK;
 }
 
 static double clamp(double v, double lim, bool *hit)
@@ -301,16 +301,16 @@ static double clamp(double v, double lim, bool *hit)
     return v;
 }
 
-void sdre_update(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t *in, sdre_output_t *out)
+void gnc_sdre_update(const gnc_sdre_config_t *cfg, gnc_sdre_state_t *st, const gnc_sdre_inputs_t *in, gnc_sdre_output_t *out)
 {
     GNC_ASSERT((cfg != NULL) && (st != NULL) && (in != NULL) && (out != NULL));
     (void)memset(out, 0, sizeof(*out));
     out->residual = NAN;
     st->counters.cycles++;
-    riccati_result_t res;
+    gnc_riccati_result_t res;
     (void)memset(&res, 0, sizeof(res));
-    riccati_status_t s = RICCATI_INVALID_INPUT;
-    const bool built = sdre_build_problem(cfg, st->cos_beta, in, &st->prob);
+    gnc_riccati_status_t s = GNC_RICCATI_INVALID_INPUT;
+    const bool built = gnc_sdre_build_problem(cfg, st->cos_beta, in, &st->prob);
     if (built) {
         s = solve(cfg, st, &res);
     } else {
@@ -321,7 +321,7 @@ void sdre_update(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t
     out->residual = built ? res.residual : NAN;
     out->cone_l_m = built ? st->prob.cone_l_m : 0.0;
     out->cone_wz = built ? st->prob.cone_wz : 0.0;
-    if (s == RICCATI_CONVERGED) {
+    if (s == GNC_RICCATI_CONVERGED) {
         st->fail_streak = 0U;
     } else {
         st->counters.solver_failures++;
@@ -331,9 +331,9 @@ void sdre_update(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t
         st->counters.held_cycles += out->gain_held ? 1U : 0U;
     }
     if (!out->fault) {
-        mat_copy(out->k, st->k_good, NU, NX);
+        gnc_mat_copy(out->k, st->k_good, NU, NX);
         double u[NU];
-        mat_mul(u, st->k_good, st->prob.x, NU, NX, 1U);
+        gnc_mat_mul(u, st->k_good, st->prob.x, NU, NX, 1U);
         bool hit = false;
         for (size_t i = 0U; i < NU; i++) {
             const double lim = (i < 3U) ? cfg->accel_max_mps2 : cfg->torque_max_nm;
@@ -341,23 +341,23 @@ void sdre_update(const sdre_config_t *cfg, sdre_state_t *st, const sdre_inputs_t
         }
         out->saturated = hit;
         st->counters.saturations += hit ? 1U : 0U;
-        out->fault = !mat_all_finite(out->u, NU);
+        out->fault = !gnc_mat_all_finite(out->u, NU);
     }
     if (out->fault) {
-        mat_zero(out->u, NU, 1U);
-        mat_zero(out->k, NU, NX);
+        gnc_mat_zero(out->u, NU, 1U);
+        gnc_mat_zero(out->k, NU, NX);
         out->gain_held = false;
         st->counters.fault_cycles++;
     }
 }
 
-sdre_counters_t sdre_counters(const sdre_state_t *st)
+gnc_sdre_counters_t gnc_sdre_counters(const gnc_sdre_state_t *st)
 {
     GNC_ASSERT(st != NULL);
     return st->counters;
 }
 
-void sdre_example_inputs(sdre_inputs_t *in)
+void gnc_sdre_example_inputs(gnc_sdre_inputs_t *in)
 {
     GNC_ASSERT(in != NULL);
     (void)memset(in, 0, sizeof(*in));
@@ -376,10 +376,10 @@ void sdre_example_inputs(sdre_inputs_t *in)
     (void)gnc_q_normalize(qt, in->q_tl);
 }
 
-bool sdre_example_problem(sdre_problem_t *p)
+bool gnc_sdre_example_problem(gnc_sdre_problem_t *p)
 {
-    const sdre_config_t cfg = sdre_config_default();
-    sdre_inputs_t in;
-    sdre_example_inputs(&in);
-    return sdre_build_problem(&cfg, cos(cfg.cone_half_angle_rad), &in, p);
+    const gnc_sdre_config_t cfg = gnc_sdre_config_default();
+    gnc_sdre_inputs_t in;
+    gnc_sdre_example_inputs(&in);
+    return gnc_sdre_build_problem(&cfg, cos(cfg.cone_half_angle_rad), &in, p);
 }

@@ -15,12 +15,12 @@
 
 static unsigned char buf[1U << 20];
 static arena_t arena;
-static sdre_state_t st;
+static gnc_sdre_state_t st;
 static double out[SDRE_GOLDEN_CYCLES * SDRE_GOLDEN_OUT];
 
 int main(void)
 {
-    if (!arena_init(&arena, buf, sizeof(buf)) || (arena_install(&arena) != ARENA_INSTALL_OK)) {
+    if (!gnc_arena_init(&arena, buf, sizeof(buf)) || (gnc_arena_install(&arena) != GNC_ARENA_INSTALL_OK)) {
         return 1;
     }
     if (!sdre_golden_replay(&st, out)) {

@@ -11,7 +11,7 @@
 /// Outputs recorded per cycle: u[6], iterations, solver status.
 #define SDRE_GOLDEN_OUT 8U
 
-static void sdre_golden_row(unsigned k, sdre_inputs_t *in)
+static void sdre_golden_row(unsigned k, gnc_sdre_inputs_t *in)
 {
     const double *r = sdre_golden_inputs[k];
     memcpy(in->rho_m, &r[0], 3U * sizeof(double));
@@ -26,23 +26,23 @@ static void sdre_golden_row(unsigned k, sdre_inputs_t *in)
 }
 
 /// Resets at cycle 0 (the nominal point), replays every cycle; false if any cycle did not converge.
-static bool sdre_golden_replay(sdre_state_t *st, double *out)
+static bool sdre_golden_replay(gnc_sdre_state_t *st, double *out)
 {
-    const sdre_config_t cfg = sdre_config_default();
-    sdre_inputs_t in;
+    const gnc_sdre_config_t cfg = gnc_sdre_config_default();
+    gnc_sdre_inputs_t in;
     sdre_golden_row(0U, &in);
-    if (sdre_reset(&cfg, st, &in) != SDRE_RESET_OK) {
+    if (gnc_sdre_reset(&cfg, st, &in) != GNC_SDRE_RESET_OK) {
         return false;
     }
     bool all = true;
     for (unsigned k = 0U; k < SDRE_GOLDEN_CYCLES; k++) {
-        sdre_output_t o;
+        gnc_sdre_output_t o;
         sdre_golden_row(k, &in);
-        sdre_update(&cfg, st, &in, &o);
-        memcpy(&out[k * SDRE_GOLDEN_OUT], o.u, SDRE_NU * sizeof(double));
+        gnc_sdre_update(&cfg, st, &in, &o);
+        memcpy(&out[k * SDRE_GOLDEN_OUT], o.u, GNC_SDRE_NU * sizeof(double));
         out[k * SDRE_GOLDEN_OUT + 6U] = (double)o.iterations;
         out[k * SDRE_GOLDEN_OUT + 7U] = (double)o.solver_status;
-        all = all && (o.solver_status == RICCATI_CONVERGED) && !o.fault;
+        all = all && (o.solver_status == GNC_RICCATI_CONVERGED) && !o.fault;
     }
     return all;
 }

@@ -13,7 +13,7 @@ FLIGHT_WARN := -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -Wstrict-pr
 # the stack bound in $(BUILD)/size-report.txt (they write .su/.ci next to each .o).
 FLIGHT_CFLAGS := -std=c99 $(FLIGHT_WARN) -O2 -g -ffp-contract=off -fno-strict-aliasing \
                  -fstack-usage -fcallgraph-info=su \
-                 -I$(FSW)/include -I$(FSW)/src -I$(FSW)/tables -Iicd/c
+                 -I$(FSW)/include -I$(FSW)/src -I$(FSW)/src/tables -Iicd/c
 
 ifeq ($(TARGET),host)
 CC := gcc

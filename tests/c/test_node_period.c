@@ -1,5 +1,5 @@
 // Unit tests: the node at another control (= PWM) period (gnc_node_default_config_period), as
-// gnc_flight --period and SIL use it for the 1 Hz runs of issue 7. The range is enforced, every
+// gnc_flight --period and SIL use it for the 1 Hz comparison runs. The range is enforced, every
 // period-dependent field follows the period, 0.5 s reproduces the default configuration, a 1 s node
 // flies on-times up to the full second with every duty in [0, 1].
 #include <math.h>

@@ -28,7 +28,7 @@ SIL_SMOKE_S ?= 60
 CPPCHECK_FLAGS := --std=c99 --enable=warning,style,performance,portability --inline-suppr -q \
                   --suppressions-list=tests/check/cppcheck-suppressions.txt \
                   --template='{file}:{line}: {severity} [{id}] {message}' \
-                  -Iflight_sw/include -Iflight_sw/src -Iflight_sw/tables -Iicd/c
+                  -Iflight_sw/include -Iflight_sw/src -Iflight_sw/src/tables -Iicd/c
 
 CHECK_CORE_OBJ := $(patsubst %.c,$(CHECK_BUILD)/obj/%.o,$(CORE_SRC))
 CHECK_TEST_OBJ := $(patsubst %.c,$(CHECK_BUILD)/obj/%.o,$(TEST_SRC))

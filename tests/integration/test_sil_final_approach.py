@@ -5,11 +5,7 @@ library (build/host/lib/libgnc_sil.so) and the ER3BP truth, then checks the run 
 link, the SDRE active and converged on every FINAL cycle, no approach-cone violation, and the flight
 reaching BERTHED without ever going to SAFE. About 15 s of wall time on this machine.
 
-Known status (see docs/gnc.md, "Closed loop"): the flight reaches BERTHED without SAFE, but the
-truth's relative rate at contact (0.10 deg/s) exceeds the 0.05 deg/s criterion: the target's
-1 deg limit cycle turns at 0.11 deg/s per axis and the WAC's 5 deg relative attitude error does
-not let the chaser estimate that rate. The berthing criteria are therefore not asserted here yet:
-the run's final errors are reported in docs/gnc.md and issue 7 stays open until they hold.
+The truth at contact must meet the scenario's berthing criteria (0.10 m, 0.01 m/s, 1 deg, 0.05 deg/s).
 """
 
 from __future__ import annotations
@@ -23,12 +19,14 @@ from typing import Any
 
 import pytest
 
+from ground_sim.icd import MODES, SOLVER_STATUS
+
 REPO = Path(__file__).resolve().parents[2]
 GROUND_SIM = Path(sys.executable).with_name("ground-sim")
 SCENARIO = "final_approach_short"
-MODE_SAFE = 5
-MODE_FINAL = 4
-SOLVER_CONVERGED = 1
+MODE_SAFE = MODES["SAFE"]
+MODE_FINAL = MODES["FINAL"]
+SOLVER_CONVERGED = SOLVER_STATUS["CONVERGED"]
 
 
 @pytest.fixture(scope="module")
@@ -71,3 +69,12 @@ def test_flight_reaches_berthed_without_safe(run_dir: Path) -> None:
     assert s["reason"] == "flight reports BERTHED (contact)"
     assert all(int(r["mode"]) != MODE_SAFE for r in rows)
     assert s["final"]["pos_err_m"] < 0.2 and s["final"]["speed_mps"] < 0.02   # near contact, slow
+
+
+def test_berthed_within_the_criteria(run_dir: Path) -> None:
+    s = _summary(run_dir)
+    assert s["outcome"] == "berthed", s["reason"]
+    crit, final = s["success"], s["final"]
+    for key in ("pos_err_m", "speed_mps", "att_err_deg", "rate_dps"):
+        assert final[key] <= crit[key], (key, final[key], crit[key])
+

@@ -19,7 +19,7 @@ from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
 ROOT = repo_root(Path(__file__).parent)
 FLIGHT_FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wshadow",
                 "-Wstrict-prototypes", "-Wmissing-prototypes", "-O2", "-ffp-contract=off",
-                f"-I{ROOT}/flight_sw/include", f"-I{ROOT}/flight_sw/src", f"-I{ROOT}/flight_sw/tables"]
+                f"-I{ROOT}/flight_sw/include", f"-I{ROOT}/flight_sw/src", f"-I{ROOT}/flight_sw/src/tables"]
 
 
 def test_c_double_round_trips() -> None:

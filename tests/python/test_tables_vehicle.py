@@ -1,4 +1,4 @@
-"""The vehicle file is the one source of the flight's physical constants (flight_sw/tables/vehicle_params.h).
+"""The vehicle file is the one source of the flight's physical constants (flight_sw/src/tables/vehicle_params.h).
 
 A different mass in the vehicle file reaches the flight's mission configuration through generation; a hand
 edit of the generated header fails the drift check of ``ground-sim tables generate --check``.
@@ -50,7 +50,7 @@ def flight_mass(tmp: Path, header_text: str) -> float:
     (inc / "vehicle_params.h").write_text(header_text)
     (tmp / "h.c").write_text(HARNESS)
     flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-O2", "-ffp-contract=off",
-             f"-I{inc}", f"-I{ROOT}/flight_sw/include", f"-I{ROOT}/flight_sw/src", f"-I{ROOT}/flight_sw/tables",
+             f"-I{inc}", f"-I{ROOT}/flight_sw/include", f"-I{ROOT}/flight_sw/src", f"-I{ROOT}/flight_sw/src/tables",
              f"-I{ROOT}/icd/c", "-I/usr/include/suitesparse"]
     exe = tmp / "h"
     # mission.c from source against the given header; everything else from the flight library.

@@ -96,12 +96,12 @@ void gnc_alloc_realised(const gnc_alloc_geometry_t *geom, const uint16_t on_tick
 /// uses it): 0 for no pulse, 1 for an ideal valve or a pulse through the whole period.
 double gnc_alloc_efficiency(const gnc_alloc_geometry_t *geom, double t_on_s, double t_off_s);
 
-/// The flight thruster geometry (flight_sw/tables/thruster_lut.h) with the calibrated efficiency
+/// The flight thruster geometry (flight_sw/src/tables/thruster_lut.h) with the calibrated efficiency
 /// of the HERACLES RCS (c1 = 5, c2 = 50: 0.61 at 10 ms, 0.95 at 100 ms; the vehicle data file's
 /// thruster characterisation, ground_sim/src/ground_sim/vehicles/heracles_lae.yaml).
 const gnc_alloc_geometry_t *gnc_alloc_flight_geometry(void);
 
-/// The flight table: the generated flight_sw/tables/thruster_lut.h (ground LP, [B21] eq 33).
+/// The flight table: the generated flight_sw/src/tables/thruster_lut.h (ground LP, [B21] eq 33).
 const gnc_alloc_table_t *gnc_alloc_flight_table(void);
 
 #endif

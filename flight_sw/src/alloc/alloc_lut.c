@@ -1,4 +1,4 @@
-// The flight allocation table: a view of the generated look-up table (flight_sw/tables/thruster_lut.h).
+// The flight allocation table: a view of the generated look-up table (flight_sw/src/tables/thruster_lut.h).
 #include "gnc/alloc.h"
 #include "gnc/gnc_assert.h"
 #include "thruster_lut.h"

@@ -1,6 +1,6 @@
 /* HP3 -> HP4 fuel-optimal glideslope plan ([U17] §4.6 with ELERM arcs, seed notes G18).
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
- * Format and field documentation: flight_sw/tables/glideslope_table.h
+ * Format and field documentation: flight_sw/src/tables/glideslope_table.h
  * Generator: ground_sim.tables 1.0.0; data sha256: cdb75419e0fbd5bd8ce3d117a027679fc5afac53b4a6da269cd18a78f6094ca4
  */
 #include "glideslope_table.h"

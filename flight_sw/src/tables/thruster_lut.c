@@ -1,6 +1,6 @@
 /* Thruster allocation look-up table ([B21] eq 33, seed notes G10).
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
- * Format and field documentation: flight_sw/tables/thruster_lut.h
+ * Format and field documentation: flight_sw/src/tables/thruster_lut.h
  * Generator: ground_sim.tables 1.0.0; data sha256: d8fb10ae4ad5f756d42c30943359577eba2bddaa25fd53e2ebbf14e7d772b49a
  */
 #include "thruster_lut.h"

@@ -1,6 +1,6 @@
 /* Thruster allocation look-up tables with one thruster isolated ([B21] eq 33, G10).
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
- * Format and field documentation: flight_sw/tables/thruster_lut_failed.h
+ * Format and field documentation: flight_sw/src/tables/thruster_lut_failed.h
  * Generator: ground_sim.tables 1.0.0; data sha256: ceae8cc67e5c085abad43b555d166d389ddcc3ed328f7ebf06216af32655b4df
  */
 #include "thruster_lut_failed.h"

@@ -1,6 +1,6 @@
 /* Two-impulse hold-point transfers ([B21] A1-A19 adjoint = forward ELERM STM, G11).
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
- * Format and field documentation: flight_sw/tables/transfer_table.h
+ * Format and field documentation: flight_sw/src/tables/transfer_table.h
  * Generator: ground_sim.tables 1.0.0; data sha256: 6c6e78bc5294b02a0425a0d72182b7a55788a2dec6bd6ede9b1cd5f875946457
  */
 #include "transfer_table.h"

@@ -5,7 +5,7 @@ Subcommands:
 * ``glideslope`` -- one glideslope leg by the LP ([U17] GL#3) or Hablani's law (GL#1); prints the plan.
 * ``lut``        -- the thruster look-up table ([B21] eq 33 per signed unit demand) for the vehicle file.
 * ``transfer``   -- two-impulse hold-point transfer data along the scenario's target orbit.
-* ``generate``   -- write the C tables (flight_sw/tables/*.h are hand-written formats; flight_sw/src/tables/*.c
+* ``generate``   -- write the C tables (flight_sw/src/tables/*.h are hand-written formats; flight_sw/src/tables/*.c
                     are generated); ``--check`` compares instead of writing and fails on drift.
 
 Exit codes: 0 plan found, 3 infeasible (JSON still printed), 2 bad arguments.

@@ -90,7 +90,7 @@ def emit_file(*, title: str, header: str, provenance_symbol: str, generator: str
     prov = f"generator={generator} {GENERATOR_VERSION}; inputs={canonical_inputs(inputs)}; sha256={sha}"
     head = (f"/* {title}\n"
             f" * GENERATED FILE - do not edit. Regenerate with: {regenerate_hint}\n"
-            f" * Format and field documentation: flight_sw/tables/{header}\n"
+            f" * Format and field documentation: flight_sw/src/tables/{header}\n"
             f" * Generator: {generator} {GENERATOR_VERSION}; data sha256: {sha}\n"
             f" */\n")
     return (head + f'#include "{header}"\n\n'

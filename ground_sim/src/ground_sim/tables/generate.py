@@ -3,8 +3,8 @@
 ``generate_all()`` returns {repository-relative path: file text} for every generated table; the CLI writes
 them (``ground-sim tables generate``) or compares them with the committed files (``--check``), and the
 drift test does the same into a temporary directory. Formats are the hand-written headers in
-flight_sw/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h); the ICD's choice counts
-(icd/c/gnc_icd_choices.h) and the vehicle's physical constants (flight_sw/tables/vehicle_params.h)
+flight_sw/src/tables/ (thruster_lut.h, glideslope_table.h, transfer_table.h); the ICD's choice counts
+(icd/c/gnc_icd_choices.h) and the vehicle's physical constants (flight_sw/src/tables/vehicle_params.h)
 are generated headers of their own.
 """
 
@@ -206,13 +206,13 @@ def generate_all() -> dict[str, str]:
 
 
 def repo_root(start: Path | None = None) -> Path:
-    """The repository root: the nearest parent holding flight_sw/tables."""
+    """The repository root: the nearest parent holding flight_sw/src/tables."""
     here = (start or Path.cwd()).resolve()
     for p in (here, *here.parents):
-        if (p / "flight_sw" / "tables").is_dir():
+        if (p / "flight_sw" / "src" / "tables").is_dir():
             return p
     pkg = Path(__file__).resolve()
     for p in pkg.parents:
-        if (p / "flight_sw" / "tables").is_dir():
+        if (p / "flight_sw" / "src" / "tables").is_dir():
             return p
-    raise FileNotFoundError("no repository root with flight_sw/tables above the working directory")
+    raise FileNotFoundError("no repository root with flight_sw/src/tables above the working directory")

@@ -1,4 +1,4 @@
-"""The vehicle's physical facts for the flight, as a generated C header (flight_sw/tables/vehicle_params.h).
+"""The vehicle's physical facts for the flight, as a generated C header (flight_sw/src/tables/vehicle_params.h).
 
 The vehicle file (``vehicles/heracles_lae.yaml``, read by :mod:`ground_sim.vehicle.config`) is the one
 source of the chaser's mass, inertia, size, docking port and thrusters, the target's size, port and
@@ -18,7 +18,7 @@ from ground_sim.tables.cgen import c_double, emit_header
 from ground_sim import validate as v
 from ground_sim.vehicle.config import DEFAULT_VEHICLE, VehicleConfig, load_vehicle, load_vehicle_doc
 
-VEHICLE_PATH = "flight_sw/tables/vehicle_params.h"
+VEHICLE_PATH = "flight_sw/src/tables/vehicle_params.h"
 
 
 def _vehicle_bytes(source: str | Path | None) -> bytes:

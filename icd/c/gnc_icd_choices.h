@@ -2,13 +2,13 @@
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
  * The values themselves are the cantools codec's _CHOICE macros (gnc_icd.h);
  * flight_sw/src/io/icd_checks.c checks the flight enums against both.
- * Generator: ground_sim.tables 1.0.0; data sha256: 9cc82c2ebebe7cc9e4cb023fb062acca0ea9aaff22c230c1ddd814f86f70c64a
+ * Generator: ground_sim.tables 1.0.0; data sha256: 5613736cacadfe02c7162374dce9e83105c590f89a5a9ce888124000a0e082a1
  */
 #ifndef GNC_ICD_CHOICES_H
 #define GNC_ICD_CHOICES_H
 
 #define GNC_ICD_CHOICES_PROVENANCE \
-    "generator=ground_sim.tables 1.0.0; inputs={\"dbc\":\"icd/gnc_icd.dbc\",\"value_tables_sha256\":\"fff32dfad7d2e656159afbf4695708ef59db08d2e3e419940b86abd15d274722\"}; sha256=9cc82c2ebebe7cc9e4cb023fb062acca0ea9aaff22c230c1ddd814f86f70c64a"
+    "generator=ground_sim.tables 1.0.0; inputs={\"dbc\":\"icd/gnc_icd.dbc\",\"value_tables_sha256\":\"7a355606a87c2081ac0f76a87e957f177fa5a50448bce523ab5f2e9f6d3f6907\"}; sha256=5613736cacadfe02c7162374dce9e83105c590f89a5a9ce888124000a0e082a1"
 
 /* data: everything below this line is covered by sha256 in the provenance string */
 /* SNS_POS_Z.suite: 0 NONE, 1 ISL, 2 NAC, 3 WAC */
@@ -27,5 +27,9 @@
 #define GNC_ICD_GNC_STATUS_TGT_ATT_CHOICE_COUNT 4u
 /* GNC_TLM_NAV_Z.nav_status: 0 UNINIT, 1 UPDATED, 2 PREDICT, 3 STALE */
 #define GNC_ICD_GNC_TLM_NAV_Z_NAV_STATUS_CHOICE_COUNT 4u
+/* GNC_VALVE.fdir_kind: 0 NONE, 1 STUCK_ON, 2 STUCK_OFF */
+#define GNC_ICD_GNC_VALVE_FDIR_KIND_CHOICE_COUNT 3u
+/* GNC_VALVE.safe_action: 0 STOP, 1 RETREAT, 2 CAM */
+#define GNC_ICD_GNC_VALVE_SAFE_ACTION_CHOICE_COUNT 3u
 
 #endif /* GNC_ICD_CHOICES_H */

@@ -24,7 +24,7 @@ CHECKS = REPO / "flight_sw" / "src" / "io" / "icd_checks.c"
 CANTOOLS = Path(sys.executable).with_name("cantools")
 FLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wconversion", "-Wshadow", "-Wstrict-prototypes",
          "-Wmissing-prototypes", "-fsyntax-only", f"-I{REPO / 'flight_sw' / 'include'}",
-         f"-I{REPO / 'flight_sw' / 'src'}", f"-I{REPO / 'flight_sw' / 'tables'}",
+         f"-I{REPO / 'flight_sw' / 'src'}", f"-I{REPO / 'flight_sw' / 'src' / 'tables'}",
          "-I/usr/include/suitesparse"]  # riccati.h includes klu.h (host KLU_CFLAGS, flight_sw/flight.mk)
 
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")

@@ -7,6 +7,7 @@
 // the build once the codec is regenerated (a renamed or removed choice: "..._CHOICE undeclared"; a
 // changed value or count: "size of array 'gnc_static_assert_<what>' is negative"). It generates no code.
 #include "gnc/attitude.h"
+#include "gnc/fdir.h"
 #include "gnc/gnc_assert.h"
 #include "gnc/modes.h"
 #include "gnc/nav.h"
@@ -81,3 +82,13 @@ SAME(GNC_SUITE_ISL, GNC_ICD_SNS_POS_Z_SUITE_ISL_CHOICE, suite_ISL);
 SAME(GNC_SUITE_NAC, GNC_ICD_SNS_POS_Z_SUITE_NAC_CHOICE, suite_NAC);
 SAME(GNC_SUITE_WAC, GNC_ICD_SNS_POS_Z_SUITE_WAC_CHOICE, suite_WAC);
 SAME(GNC_SUITE_COUNT, GNC_ICD_SNS_POS_Z_SUITE_CHOICE_COUNT, suite_count);
+// GNC_VALVE.fdir_kind
+SAME(GNC_FDIR_NONE, GNC_ICD_GNC_VALVE_FDIR_KIND_NONE_CHOICE, fdir_kind_NONE);
+SAME(GNC_FDIR_STUCK_ON, GNC_ICD_GNC_VALVE_FDIR_KIND_STUCK_ON_CHOICE, fdir_kind_STUCK_ON);
+SAME(GNC_FDIR_STUCK_OFF, GNC_ICD_GNC_VALVE_FDIR_KIND_STUCK_OFF_CHOICE, fdir_kind_STUCK_OFF);
+SAME(GNC_FDIR_STUCK_OFF + 1, GNC_ICD_GNC_VALVE_FDIR_KIND_CHOICE_COUNT, fdir_kind_count);
+// GNC_VALVE.safe_action
+SAME(GNC_SAFE_STOP, GNC_ICD_GNC_VALVE_SAFE_ACTION_STOP_CHOICE, safe_action_STOP);
+SAME(GNC_SAFE_RETREAT, GNC_ICD_GNC_VALVE_SAFE_ACTION_RETREAT_CHOICE, safe_action_RETREAT);
+SAME(GNC_SAFE_CAM, GNC_ICD_GNC_VALVE_SAFE_ACTION_CAM_CHOICE, safe_action_CAM);
+SAME(GNC_SAFE_CAM + 1, GNC_ICD_GNC_VALVE_SAFE_ACTION_CHOICE_COUNT, safe_action_count);

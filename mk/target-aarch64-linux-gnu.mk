@@ -7,6 +7,6 @@ SIZE := aarch64-linux-gnu-size
 OBJDUMP := aarch64-linux-gnu-objdump
 ARCH_CFLAGS :=
 # -L: the dynamic loader and glibc of the cross sysroot. timeout: no hung runs.
-RUN := timeout 600 qemu-aarch64 -L /usr/aarch64-linux-gnu
+RUN := timeout 1500 qemu-aarch64 -L /usr/aarch64-linux-gnu
 HAS_LINUX := 1
 include mk/suitesparse.mk

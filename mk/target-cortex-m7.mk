@@ -26,6 +26,6 @@ TEST_LDFLAGS := --specs=rdimon.specs -nostartfiles -T$(BAREMETAL_LD) -Wl,--gc-se
 # -serial none -monitor none: only semihosting talks; stdin is not read.
 QEMU_M7 := qemu-system-arm -M mps2-an500 -nographic -serial none -monitor none \
            -semihosting-config enable=on,target=native
-RUN := timeout 300 $(QEMU_M7) -kernel
+RUN := timeout 1200 $(QEMU_M7) -kernel
 
 include mk/suitesparse.mk

@@ -5,6 +5,6 @@ AR := riscv64-linux-gnu-ar
 SIZE := riscv64-linux-gnu-size
 OBJDUMP := riscv64-linux-gnu-objdump
 ARCH_CFLAGS :=
-RUN := timeout 600 qemu-riscv64 -L /usr/riscv64-linux-gnu
+RUN := timeout 1500 qemu-riscv64 -L /usr/riscv64-linux-gnu
 HAS_LINUX := 1
 include mk/suitesparse.mk

@@ -97,7 +97,7 @@ static void solve_all(gnc_riccati_backend_t backend, bool print)
         const double resid = care_residual(e, x);
         if (print) {
             printf("  carex %-18s %3zu %9.2e %5u %5u %10.2e %10.2e %11.3e %s%s\n", e->name, e->n, e->kappa,
-                   res.sign_steps, res.iterations, err, resid, res.cl_abscissa_bound, gnc_riccati_status_name(st),
+                   (unsigned)res.sign_steps, (unsigned)res.iterations, err, resid, res.cl_abscissa_bound, gnc_riccati_status_name(st),
                    res.marginal ? " (marginal)" : "");
         }
         if (e->solvable != 0) {

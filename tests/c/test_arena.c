@@ -15,7 +15,7 @@ void suite_arena(void);
 arena_t *test_shared_arena(void);
 
 // Sized for every KLU user in the runner (peak measured: see docs/riccati.md).
-#define SHARED_ARENA_BYTES (2U * 1024U * 1024U)
+#define SHARED_ARENA_BYTES (1536U * 1024U)
 static unsigned char shared_buf[SHARED_ARENA_BYTES];
 static arena_t shared_arena;
 

@@ -96,7 +96,7 @@ static void solve_all(gnc_riccati_backend_t backend, bool print)
         const double err = rel_error(e, x);
         const double resid = care_residual(e, x);
         if (print) {
-            printf("  carex %-18s %3zu %9.2e %5u %5u %10.2e %10.2e %11.3e %s%s\n", e->name, e->n, e->kappa,
+            printf("  carex %-18s %3u %9.2e %5u %5u %10.2e %10.2e %11.3e %s%s\n", e->name, (unsigned)e->n, e->kappa,
                    (unsigned)res.sign_steps, (unsigned)res.iterations, err, resid, res.cl_abscissa_bound, gnc_riccati_status_name(st),
                    res.marginal ? " (marginal)" : "");
         }

@@ -49,7 +49,7 @@ class Spec(BaseModel):
     @classmethod
     def _no_faults(cls, value: list[Any]) -> list[Any]:
         if value:
-            raise ValueError("fault injection is not implemented yet: leave faults empty")
+            raise ValueError("fault families drawn per run are not supported yet: leave faults empty and put fixed faults in the scenario's faults: section")
         return value
 
 

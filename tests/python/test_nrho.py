@@ -49,3 +49,26 @@ def test_mean_anomaly_convention() -> None:
     # M = 113 deg: between perilune and apolune, moving away from the Moon
     s = state_at_mean_anomaly(math.radians(113.0))
     assert float(s[:3] @ s[3:]) > 0.0
+
+
+def test_memoised_orbit_is_the_corrected_orbit_bit_for_bit(tmp_path, monkeypatch):
+    """The per-machine memo of the 9:2 correction gives exactly the bits of a fresh correction."""
+    import ground_sim.dynamics.nrho as nrho
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    nrho.nrho_9_2.cache_clear()
+    try:
+        first = nrho.nrho_9_2()                    # computes and stores
+        files = list((tmp_path / "ground-sim").glob("nrho-9-2-*.json"))
+        assert len(files) == 1
+        nrho.nrho_9_2.cache_clear()
+        again = nrho.nrho_9_2()                    # reads the memo
+        fresh = correct_nrho()
+        for o in (first, again):
+            assert o.state0.tobytes() == fresh.state0.tobytes()
+            assert o.period == fresh.period and o.residual == fresh.residual
+        files[0].write_text("{broken", encoding="ascii")   # a damaged memo is recomputed, not trusted
+        nrho.nrho_9_2.cache_clear()
+        assert nrho.nrho_9_2().state0.tobytes() == fresh.state0.tobytes()
+    finally:
+        nrho.nrho_9_2.cache_clear()

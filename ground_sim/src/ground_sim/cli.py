@@ -3,6 +3,10 @@
 Each subcommand lives in its own module under ``ground_sim.commands`` and
 exposes ``register(subparsers)``, which adds its parser and sets
 ``func(args) -> int`` as the handler. Modules are listed here once.
+
+Only the module of the command given is imported (``ground-sim run`` does
+not pay for the table generators' and the report's imports, ~2 s of every
+campaign run); the top-level help imports them all to list them.
 """
 
 from __future__ import annotations
@@ -15,26 +19,35 @@ from collections.abc import Sequence
 
 from ground_sim import __version__
 
-# Subcommand modules; each registers its own parser and options.
-SUBCOMMANDS: tuple[str, ...] = (
-    "propagate",
-    "tables",
-    "run",
-    "scenarios",
-    "report",
-    "icd",
-    "campaign",
-)
+# Command name -> the module that registers it (a module may register several).
+SUBCOMMANDS: dict[str, str] = {
+    "propagate": "propagate",
+    "tables": "tables",
+    "run": "run",
+    "scenarios": "scenarios",
+    "scenario-schema": "scenarios",
+    "report": "report",
+    "icd": "icd",
+    "campaign": "campaign",
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _modules_for(argv: Sequence[str]) -> list[str]:
+    """The modules to import: the given command's alone, or all of them (help, no or unknown command)."""
+    command = next((a for a in argv if not a.startswith("-")), None)
+    if command in SUBCOMMANDS:
+        return [SUBCOMMANDS[command]]
+    return list(dict.fromkeys(SUBCOMMANDS.values()))
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ground-sim",
         description="HERACLES/Gateway rendezvous ground simulator, HIL/SIL driver and table generators.",
     )
     parser.add_argument("--version", action="version", version=f"ground-sim {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in SUBCOMMANDS:
+    for name in _modules_for(sys.argv[1:] if argv is None else argv):
         try:
             module = importlib.import_module(f"ground_sim.commands.{name}")  # registers one or more
         except ModuleNotFoundError as exc:
@@ -50,7 +63,7 @@ def _terminate(signum: int, frame: object) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
     # SIGTERM ends a run like Ctrl-C: children stopped, the unfinished run directory kept with failure.txt.
     signal.signal(signal.SIGTERM, _terminate)

@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
-"""SIL throughput and memory benchmark (``make bench``): cycles/s of a long hold and of the final approach.
+"""Throughput and memory benchmark (``make bench``): SIL hold and final approach, HIL lockstep, the report.
 
-    scripts/bench.py [--tree DIR] [--baseline DIR] [--hold-cycles N] [--repeat R]
+    scripts/bench.py [--tree DIR] [--baseline DIR] [--hold-cycles N] [--repeat R] [--no-hil]
 
 Runs ``ground-sim run --mode sil`` of each tree (its own ``.venv``) as a child process and reads, per run:
 cycles and loop wall time from ``summary.json``, CPU time from the child's rusage. Workloads:
 
 * hold: ``heracles_full`` cut to ``--hold-cycles`` cycles (the far-range holds are the bulk of the full run);
 * final approach: ``final_approach_short`` (whole scenario, berthing);
+* HIL lockstep: ``attitude_slew`` with ``--mode hil`` (the flight process on the micro-VM's or the host's
+  vcan0; the cycles/s include the bus round trip of every cycle);
+* report: ``ground-sim report`` of each SIL run directory, timed apart from the run (wall and peak RSS);
 * RSS: sampled every second against the telemetry rows written; the loop's peak and its slope after
   2000 cycles (least squares, kB per cycle: flat memory is ~0), apart from the report's peak at the end.
 
@@ -42,6 +45,8 @@ class Sample:
     loop_rss_kb: int      # peak while the loop ran (sampled)
     slope_kb: float       # RSS growth per cycle during the loop after warm-up (least squares on samples)
     sha: str
+    report_s: float = float("nan")     # ``ground-sim report`` of the run directory, wall
+    report_rss_kb: int = 0             # its peak RSS
 
     @property
     def rate(self) -> float:
@@ -76,9 +81,29 @@ def _slope(points: list[tuple[int, int]]) -> float:
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx if sxx > 0 else float("nan")
 
 
-def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: int = 2000) -> Sample:
-    cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "run", "--scenario", scenario, "--mode", "sil",
-           "--out", str(out), "--no-progress"]
+def _report(tree: Path, out: Path) -> tuple[float, int]:
+    """Wall time and peak RSS of ``ground-sim report OUT`` (a child of its own: rusage is its alone)."""
+    t0 = time.monotonic()
+    proc = subprocess.Popen([str(tree / ".venv" / "bin" / "ground-sim"), "report", str(out)], cwd=tree,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.monotonic() - t0
+    if os.waitstatus_to_exitcode(status) != 0:
+        return float("nan"), 0
+    return wall, int(ru.ru_maxrss)
+
+
+def _has_no_report(tree: Path) -> bool:
+    """Older trees (the 9a66e93 baseline) render the report inside the run: no ``--no-report`` there."""
+    helptext = subprocess.run([str(tree / ".venv" / "bin" / "ground-sim"), "run", "--help"], cwd=tree,
+                              capture_output=True, text=True).stdout
+    return "--no-report" in helptext
+
+
+def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: int = 2000,
+        mode: str = "sil") -> Sample:
+    cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "run", "--scenario", scenario, "--mode", mode,
+           "--out", str(out), "--no-progress"] + (["--no-report"] if _has_no_report(tree) else [])
     if duration is not None:
         cmd += ["--duration", repr(duration)]
     err = out.with_name(out.name + ".stderr")
@@ -104,9 +129,10 @@ def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: in
         sys.exit(f"bench: {' '.join(cmd)} wrote no summary (exit {proc.returncode}): "
                  f"{err.read_text(errors='replace')[-400:]}")
     s = json.loads(summary_path.read_text())
+    report_s, report_rss = _report(tree, out) if mode == "sil" else (float("nan"), 0)
     shutil.rmtree(out, ignore_errors=True)
     return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
-                  loop_peak, _slope(points), str(s["telemetry_sha256"]))
+                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss)
 
 
 def main() -> int:
@@ -115,31 +141,35 @@ def main() -> int:
     ap.add_argument("--baseline", type=Path, default=None, help="another checkout (built, with .venv)")
     ap.add_argument("--hold-cycles", type=int, default=20_000)
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--no-hil", action="store_true", help="skip the HIL lockstep workload (boots the micro-VM)")
     args = ap.parse_args()
     trees = {"this": args.tree.resolve()}
     if args.baseline is not None:
         trees["baseline"] = args.baseline.resolve()
-    workloads = {
-        "hold": ("heracles_full", args.hold_cycles * PERIOD_S),
-        "final_approach_short": ("final_approach_short", None),
+    workloads: dict[str, tuple[str, float | None, str]] = {
+        "hold": ("heracles_full", args.hold_cycles * PERIOD_S, "sil"),
+        "final_approach_short": ("final_approach_short", None, "sil"),
     }
+    if not args.no_hil:
+        workloads["hil_attitude_slew"] = ("attitude_slew", None, "hil")
     results: dict[tuple[str, str], list[Sample]] = {}
     load0 = os.getloadavg()
     t0 = time.monotonic()
     with tempfile.TemporaryDirectory(prefix="gnc-bench-") as tmp:
         for rep in range(args.repeat):
-            for wname, (scenario, duration) in workloads.items():
+            for wname, (scenario, duration, mode) in workloads.items():
                 for tname, tree in trees.items():
-                    smp = run(tree, scenario, duration, Path(tmp) / f"{tname}-{wname}-{rep}")
+                    smp = run(tree, scenario, duration, Path(tmp) / f"{tname}-{wname}-{rep}", mode=mode)
                     results.setdefault((tname, wname), []).append(smp)
                     print(f"  {tname:8s} {wname:22s} {smp.cycles:6d} cycles  {smp.rate:8.1f} cycles/s  "
                           f"cpu {smp.cpu_s:7.1f} s  rss loop {smp.loop_rss_kb / 1024:6.1f} MB, "
-                          f"with report {smp.maxrss_kb / 1024:6.1f} MB", flush=True)
+                          f"peak {smp.maxrss_kb / 1024:6.1f} MB; report {smp.report_s:5.1f} s "
+                          f"{smp.report_rss_kb / 1024:6.1f} MB", flush=True)
     load1 = os.getloadavg()
     print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
           f"{load1[2]:.2f}; {os.cpu_count()} CPUs; {time.monotonic() - t0:.0f} s in all")
     print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'loop RSS MB':>11s} "
-          f"{'kB/cycle':>9s}  telemetry sha256")
+          f"{'kB/cycle':>9s} {'report s':>8s}  telemetry sha256")
     med: dict[tuple[str, str], float] = {}
     for (tname, wname), smps in results.items():
         rate = statistics.median(s.rate for s in smps)
@@ -147,11 +177,13 @@ def main() -> int:
         med[(tname, wname)] = rate
         rss = statistics.median(s.loop_rss_kb for s in smps) / 1024
         slope = statistics.median(s.slope_kb for s in smps)
-        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f}  {smps[0].sha[:16]}")
-    print("(cpu cycles/s includes start-up and the report; kB/cycle: RSS slope during the loop after "
-          "2000 cycles)")
+        rep_s = statistics.median(s.report_s for s in smps)
+        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f} {rep_s:8.1f}  "
+              f"{smps[0].sha[:16]}")
+    print("(cpu cycles/s includes start-up; kB/cycle: RSS slope during the loop after 2000 cycles; report: "
+          "`ground-sim report` of the run directory, apart)")
     if "baseline" in trees:
-        for wname in ("hold", "final_approach_short"):
+        for wname in workloads:
             print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x")
         for wname in workloads:
             same = results[("this", wname)][0].sha == results[("baseline", wname)][0].sha

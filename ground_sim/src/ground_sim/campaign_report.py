@@ -29,7 +29,7 @@ def severity(row: Row, criteria: dict[str, float]) -> float:
 
 def _dispersion_columns(table: list[Row]) -> list[str]:
     fixed = {"run", "sim_seed", "outcome", "reason", "cycles", "sim_time_s", "delta_v_mps", "min_range_m",
-             "cone_violations", "wall_time_s", "telemetry_sha256", "safe_entries", *CRITERIA}
+             "cone_violations", "wall_time_s", "telemetry_sha256", "safe_entries", "fault", *CRITERIA}
     return [c for c in table[0] if c not in fixed] if table else []
 
 

@@ -74,7 +74,7 @@ def rows(plan: Plan) -> list[Row]:
     src = disp.read_source(str(plan.scenario_file))
     out: list[Row] = []
     for k in range(plan.spec.runs):
-        _, _, rd = disp.draw_run(src.dispersions, src.doc, src.vehicle_doc, plan.spec.seed, k)
+        _, _, rd = disp.draw_run(src.dispersions, src.doc, src.vehicle_doc, plan.spec.seed, k, src.fault_families)
         row: Row = {"run": k, "sim_seed": rd.sim_seed}
         summary_file = plan.run_dir(k) / "summary.json"
         if summary_file.exists():
@@ -96,6 +96,15 @@ def rows(plan: Plan) -> list[Row]:
         row.update(rd.columns())
         out.append(row)
     return out
+
+
+def _by_fault_type(table: list[Row]) -> dict[str, dict[str, int]]:
+    """Outcome counts per drawn fault type (``none``: the runs that drew no fault)."""
+    out: dict[str, Counter[str]] = {}
+    for r in table:
+        kind = str(r.get("fault", "none")).split(" ", 1)[0]
+        out.setdefault(kind, Counter())[str(r["outcome"])] += 1
+    return {k: dict(sorted(c.items())) for k, c in sorted(out.items())}
 
 
 def _f(x: Any) -> float | None:
@@ -133,6 +142,7 @@ def summarise(plan: Plan, table: list[Row]) -> dict[str, Any]:
         "safe_entries_total": int(sum(safe)) if safe else None,
         "failures": dict(sorted(failures.items(), key=lambda kv: -kv[1]["count"])),
         "dispersed": sorted(plan.dispersions.entries),
+        **({"by_fault_type": _by_fault_type(table)} if plan.fault_families else {}),
         "reproduce": plan.reproduce(0).replace("--dispersion-index 0", "--dispersion-index K")
                                        .replace("repro-00000", "repro-K"),
     }

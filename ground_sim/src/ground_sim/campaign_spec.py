@@ -19,6 +19,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from ground_sim import dispersions as disp
+from ground_sim import fault_families as ff
 from ground_sim import scenario as scn
 from ground_sim.validate import ConfigError
 
@@ -36,20 +37,13 @@ class Spec(BaseModel):
     duration_s: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)   # override the scenario's
     run_timeout_s: float | None = Field(default=None, gt=0.0, allow_inf_nan=False)  # wall limit of one run
     dispersions: dict[str, Any] = Field(default_factory=dict)
-    faults: list[Any] = Field(default_factory=list)
+    faults: list[Any] | None = None   # fault families drawn per run (replace the scenario's fault_families)
 
     @field_validator("runs", "seed", mode="before")
     @classmethod
     def _integer(cls, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int):
             raise ValueError(f"expected an integer, got {value!r}")
-        return value
-
-    @field_validator("faults")
-    @classmethod
-    def _no_faults(cls, value: list[Any]) -> list[Any]:
-        if value:
-            raise ValueError("fault families drawn per run are not supported yet: leave faults empty and put fixed faults in the scenario's faults: section")
         return value
 
 
@@ -99,6 +93,7 @@ class Plan:
     scenario_text: str          # DIR/scenario.yaml: the scenario with the merged dispersions
     scenario_name: str
     dispersions: disp.Dispersions
+    fault_families: ff.Families = ff.Families()
 
     @property
     def scenario_file(self) -> Path:
@@ -130,10 +125,14 @@ def prepare(spec_name: str, out: Path) -> Plan:
     if spec.duration_s is not None:
         doc["duration_s"] = float(spec.duration_s)
     doc["dispersions"] = disp.to_plain(merged)
+    families = (ff.parse(spec.faults, "campaign.faults") if spec.faults is not None else src.fault_families)
+    if families:
+        doc["fault_families"] = families.to_plain()
     text = (f"# Campaign {spec_path.stem}: {src.path} with the campaign's dispersions merged in.\n"
             f"# Run K: ground-sim run --scenario <this file> --seed {spec.seed} --dispersion-index K --mode sil\n"
             + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None, width=110))
-    plan = Plan(spec_path.stem, spec_path.resolve(), spec, out.resolve(), text, str(doc.get("name", "")), merged)
+    plan = Plan(spec_path.stem, spec_path.resolve(), spec, out.resolve(), text, str(doc.get("name", "")), merged,
+                families)
     _check_draws(plan, src, doc)
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", f"{out} exists and is not a directory")
@@ -157,9 +156,16 @@ def _check_draws(plan: Plan, src: disp.Source, doc: dict[str, Any]) -> None:
 
     base = dict(doc)
     base.pop("dispersions")
+    base.pop("fault_families", None)
+    if plan.fault_families:     # every run's fault inside the run, named by run, before anything loads
+        none = disp.Dispersions(entries={})
+        drawn = [disp.draw_run(none, base, {}, plan.spec.seed, k, plan.fault_families)[2].fault
+                 for k in range(plan.spec.runs)]
+        ff.check_runs(plan.fault_families, drawn, float(base.get("duration_s", 0.0)), "campaign.faults")
     scratch = Path(tempfile.mkdtemp(prefix="ground-sim-campaign-check-"))
     try:
-        source = disp.Source(src.path, base, src.vehicle_doc, src.vehicle_ref, plan.dispersions, False)
+        source = disp.Source(src.path, base, src.vehicle_doc, src.vehicle_ref, plan.dispersions, False,
+                             plan.fault_families)
         path, _ = disp.write_run_files(source, plan.spec.seed, 0, scratch)
         scn.load(str(path))
         # The truth loader builds the target's orbit (slow): run 0 only; the vehicle loader is cheap.

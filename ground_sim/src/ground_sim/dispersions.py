@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ground_sim import fault_families as ff
 from ground_sim import scenario as scn
 from ground_sim.validate import ConfigError
 
@@ -104,10 +105,14 @@ class RunDraw:
     sim_seed: int
     draws: dict[str, list[float]]
     values: dict[str, list[float]]
+    fault: dict[str, Any] | None = None   # the fault drawn from the fault families (None: none drawn)
+    family: int = -1                      # its family's index (-1: no fault_families section)
 
-    def columns(self) -> dict[str, float]:
-        """One column per scalar component: ``path`` or ``path[i]``."""
-        out: dict[str, float] = {}
+    def columns(self) -> dict[str, Any]:
+        """One column per scalar component: ``path`` or ``path[i]``; with fault families, ``fault``."""
+        out: dict[str, Any] = {}
+        if self.family >= 0:
+            out["fault"] = ff.describe(self.fault)
         for path, xs in self.draws.items():
             if len(xs) == 1:
                 out[path] = xs[0]
@@ -117,8 +122,10 @@ class RunDraw:
 
 
 def draw_run(d: Dispersions, scenario_doc: Mapping[str, Any], vehicle_doc: Mapping[str, Any],
-             campaign_seed: int, index: int) -> tuple[dict[str, Any], dict[str, Any], RunDraw]:
-    """The dispersed scenario and vehicle documents of run ``index`` and what was drawn."""
+             campaign_seed: int, index: int, families: ff.Families | None = None
+             ) -> tuple[dict[str, Any], dict[str, Any], RunDraw]:
+    """The dispersed scenario and vehicle documents of run ``index`` and what was drawn (with
+    ``families``, the run's fault is appended to the scenario's ``faults:``)."""
     run = run_sequence(campaign_seed, index)
     sim_seed = int(np.random.default_rng(run).integers(0, SEED_MAX))
     sdoc = copy.deepcopy(dict(scenario_doc))
@@ -142,7 +149,10 @@ def draw_run(d: Dispersions, scenario_doc: Mapping[str, Any], vehicle_doc: Mappi
         draws[path] = [float(y) for y in x]
         values[path] = [float(y) for y in new]
     sdoc["seed"] = sim_seed
-    return sdoc, vdoc, RunDraw(index, campaign_seed, sim_seed, draws, values)
+    family, fault = ff.draw(families or ff.Families(), run)
+    if fault is not None:
+        sdoc["faults"] = [*list(sdoc.get("faults") or []), fault]
+    return sdoc, vdoc, RunDraw(index, campaign_seed, sim_seed, draws, values, fault, family)
 
 
 # -- scenario documents and files ------------------------------------------------------------------
@@ -157,6 +167,7 @@ class Source:
     vehicle_ref: str               # the scenario's vehicle field, absolute when it was a relative path
     dispersions: Dispersions
     has_section: bool              # the file has a dispersions key (scenario.load would reject it)
+    fault_families: ff.Families = ff.Families()
 
 
 def read_source(name_or_path: str) -> Source:
@@ -166,8 +177,9 @@ def read_source(name_or_path: str) -> Source:
     if not isinstance(raw, Mapping):
         raise ConfigError("scenario", f"expected a mapping, got {type(raw).__name__}")
     doc = dict(raw)
-    has_section = "dispersions" in doc
+    has_section = "dispersions" in doc or "fault_families" in doc
     disp = parse(doc.pop("dispersions", None), "scenario.dispersions")
+    families = ff.parse(doc.pop("fault_families", None), "scenario.fault_families")
     vehicle = doc.get("vehicle", "heracles_lae")
     if not isinstance(vehicle, str):
         raise ConfigError("scenario.vehicle", f"expected a vehicle name, got {vehicle!r}")
@@ -182,7 +194,7 @@ def read_source(name_or_path: str) -> Source:
     vdoc = scn.read_yaml(vfile, "vehicle")
     if not isinstance(vdoc, Mapping):
         raise ConfigError("vehicle", f"{vfile}: expected a mapping")
-    return Source(path.resolve(), doc, dict(vdoc), vehicle, disp, has_section)
+    return Source(path.resolve(), doc, dict(vdoc), vehicle, disp, has_section, families)
 
 
 def _dump(path: Path, data: Any, header: str) -> None:
@@ -198,7 +210,7 @@ def write_run_files(src: Source, campaign_seed: int, index: int, dest: Path) -> 
     The scenario names ``vehicle.yaml`` beside it, so the folder is a self-contained, ordinary
     scenario: ``ground-sim run --scenario dest/scenario.yaml`` repeats the run without any draws.
     """
-    sdoc, vdoc, rd = draw_run(src.dispersions, src.doc, src.vehicle_doc, campaign_seed, index)
+    sdoc, vdoc, rd = draw_run(src.dispersions, src.doc, src.vehicle_doc, campaign_seed, index, src.fault_families)
     sdoc["vehicle"] = "vehicle.yaml"
     dest.mkdir(parents=True, exist_ok=True)
     note = (f"# Dispersed run {index} of campaign seed {campaign_seed}, drawn from {src.path}\n"
@@ -207,7 +219,7 @@ def write_run_files(src: Source, campaign_seed: int, index: int, dest: Path) -> 
     _dump(dest / "scenario.yaml", sdoc, note)
     (dest / "dispersion.json").write_text(json.dumps({
         "campaign_seed": campaign_seed, "index": index, "sim_seed": rd.sim_seed, "source": str(src.path),
-        "draws": rd.draws, "values": rd.values}, indent=2) + "\n", encoding="utf-8")
+        "draws": rd.draws, "values": rd.values, "fault": rd.fault}, indent=2) + "\n", encoding="utf-8")
     return dest / "scenario.yaml", rd
 
 

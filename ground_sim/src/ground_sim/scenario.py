@@ -171,7 +171,16 @@ def _validate(raw: Any, source: Path) -> tuple[model.ScenarioFile, Path]:
             dispersion_model.parse(raw["dispersions"], "scenario.dispersions")
         except v.ConfigError as exc:
             errors.append((exc.path, str(exc).removeprefix(f"{exc.path}: ")))
-    body = {k: val for k, val in raw.items() if k not in model.RESERVED_SECTIONS and k != "dispersions"}
+    if "fault_families" in raw:
+        # Likewise: one fault per run of a campaign, drawn by ground_sim.fault_families.
+        from ground_sim import fault_families
+
+        try:
+            fault_families.parse(raw["fault_families"], "scenario.fault_families")
+        except v.ConfigError as exc:
+            errors.append((exc.path, str(exc).removeprefix(f"{exc.path}: ")))
+    body = {k: val for k, val in raw.items()
+            if k not in model.RESERVED_SECTIONS and k not in ("dispersions", "fault_families")}
     unknown = sorted(str(k) for k in body if k not in model.ScenarioFile.model_fields)
     allowed = ", ".join(model.ScenarioFile.model_fields)
     for k in unknown:

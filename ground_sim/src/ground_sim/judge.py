@@ -73,7 +73,9 @@ class State:
     w_ct_body_rps: Arr
 
     @staticmethod
-    def of(s: TruthSnapshot) -> State:
+    def of(s: TruthSnapshot | State) -> State:
+        if isinstance(s, State):
+            return s
         w_ct = s.w_cl_body_rps - quat.dcm(s.q_ct) @ s.w_tl_body_rps
         return State(s.t_s, s.rho_m, s.rho_dot_mps, s.q_cl, s.q_tl, s.rho_pp_m, s.rho_pp_dot_mps, w_ct)
 
@@ -108,7 +110,7 @@ def segment_min_range(a: Arr, b: Arr) -> float:
     return float(np.linalg.norm(a + u * d))
 
 
-def outside_corridor(s: State, half_angle_rad: float) -> bool:
+def outside_corridor(s: State | TruthSnapshot, half_angle_rad: float) -> bool:
     """Outside the approach cone about the target's docking axis (-x of the target body), apex at its centre."""
     rho_t = quat.dcm(s.q_tl) @ s.rho_m
     cos_angle = -float(rho_t[0]) / max(float(np.linalg.norm(rho_t)), 1e-12)
@@ -131,9 +133,11 @@ class Judge:
         self.keepout_violations = 0
         self.keepout_first_s: float | None = None
         self.cone_first_s: float | None = None
-        self._prev = first if isinstance(first, State) else State.of(first)
+        # The last instant as given (a snapshot); made a State (relative rate, interpolable) only near
+        # the target, where contact is checked: far away that work is most of the judge's cost.
+        self._prev: TruthSnapshot | State = first
         self.min_range_m = float(np.linalg.norm(first.rho_m))
-        self._check_contact(self._prev)
+        self._check_contact(State.of(first))
 
     def _berthing_errors(self, s: State) -> dict[str, float]:
         w = s.w_ct_body_rps
@@ -161,24 +165,27 @@ class Judge:
 
     def update(self, snap: TruthSnapshot | State, cone_violation: bool = False) -> str | None:
         """The state at the end of a cycle; returns an event ending the run (a collision) or None."""
-        prev, cur = self._prev, snap if isinstance(snap, State) else State.of(snap)
-        self._prev = cur
-        self.min_range_m = min(self.min_range_m, segment_min_range(prev.rho_m, cur.rho_m))
+        prev_given, self._prev = self._prev, snap
+        closest = segment_min_range(prev_given.rho_m, snap.rho_m)
+        self.min_range_m = min(self.min_range_m, closest)
         if cone_violation and self.cone_first_s is None:
-            self.cone_first_s = round(cur.t_s, 6)
-        if float(np.linalg.norm(cur.rho_m)) < self.keepout_radius_m and outside_corridor(cur, self.cone_half_angle_rad):
+            self.cone_first_s = round(snap.t_s, 6)
+        inside = float(np.linalg.norm(snap.rho_m)) < self.keepout_radius_m
+        if inside and outside_corridor(snap, self.cone_half_angle_rad):
             self.keepout_violations += 1
             if self.keepout_first_s is None:
-                self.keepout_first_s = round(cur.t_s, 6)
+                self.keepout_first_s = round(snap.t_s, 6)
         if not self.collision:
             reach = self.hulls.target_radius_m + self.hulls.chaser_bounding_m
-            if segment_min_range(prev.rho_m, cur.rho_m) <= reach:
+            if closest <= reach:
+                prev, cur = State.of(prev_given), State.of(snap)
+                self._prev = cur
                 moved = float(np.linalg.norm(cur.rho_m - prev.rho_m))
                 n = min(MAX_SUBSTEPS, max(1, math.ceil(moved / CONTACT_STEP_M)))
                 for i in range(1, n + 1):
                     if self._check_contact(interpolate(prev, cur, i / n)):
                         break
-        if self.collision and self.collision_s is not None and self.collision_s > prev.t_s - 1e-9:
+        if self.collision and self.collision_s is not None and self.collision_s > prev_given.t_s - 1e-9:
             return f"collision with the target at t = {self.collision_s:.3f} s"
         return None
 

@@ -290,6 +290,7 @@ class FaultInjector:
         self._tick = int(self.db.get_message_by_name("GND_TICK").frame_id)
         self._status = int(self.db.get_message_by_name("GNC_STATUS").frame_id)
         self._thr = _ids_of("thrusters")
+        self._impulse_seen = np.zeros(icd.THRUSTER_COUNT)
 
     # Link protocol (counters are the wrapped link's).
     @property
@@ -344,6 +345,16 @@ class FaultInjector:
                     self._count(i, "cycles_overridden")
                 out[f.thruster] = forced
         return out
+
+    #: The telemetry columns a run with faults adds: the active entries (bit i: entry i), the latch valves
+    #: closed this cycle (bit j: thruster j, as the flight commanded), and the thrusters that gave thrust
+    #: in the truth over the previous period (bit j; a pulse's decay tail counts).
+    COLUMNS: tuple[str, ...] = ("fault_mask", "iso_mask", "fired_mask")
+
+    def columns(self, iso_mask: int, impulse_ns: Arr) -> list[int]:
+        fired = np.asarray(impulse_ns, dtype=float) - self._impulse_seen
+        self._impulse_seen = np.array(impulse_ns, dtype=float)
+        return [self.mask, int(iso_mask), sum(1 << j for j in range(icd.THRUSTER_COUNT) if fired[j] > 0.0)]
 
     # -- frames ----------------------------------------------------------------------------------
     def _rewrite(self, frame: Frame, change: Callable[[dict[str, Any]], None]) -> Frame:
@@ -476,16 +487,62 @@ class FaultInjector:
                 return None
 
     # -- the record --------------------------------------------------------------------------------
-    def summary(self, impulse_ns: Arr | None = None) -> list[dict[str, Any]]:
+    def summary(self, impulse_ns: Arr | None = None, isolated_periods: Any = None) -> list[dict[str, Any]]:
         """``summary.json`` ``faults``: each entry as given (defaults filled) and what it did; a thruster
-        fault also reports its thruster's total impulse of the run (the truth's, N s)."""
+        fault also reports its thruster's total impulse of the run (the truth's, N s) and the periods its
+        latch valve cut a firing (``isolated_periods``: commanded or stuck on, closed upstream)."""
         out = []
         for i, f in enumerate(self.faults):
             entry = f.model_dump(mode="json", exclude_none=True)
             entry["applied"] = dict(self.counts[i])
             if impulse_ns is not None and isinstance(f, (ThrusterStuckOn, ThrusterStuckOff, ThrusterDegraded)):
                 entry["applied"]["impulse_ns"] = float(impulse_ns[f.thruster])
+                if isolated_periods is not None:
+                    entry["applied"]["isolated_periods"] = int(isolated_periods[f.thruster])
             if isinstance(f, FrameDelay):
                 entry["applied"]["frames_never_sent"] = sum(1 for h in self._held if h[1] == i)
             out.append(entry)
         return out
+
+
+# -- what the flight's FDIR reported (GNC_VALVE), for the summary and the telemetry -------------------
+FDIR_KINDS = {0: "none", 1: "stuck_on", 2: "stuck_off"}
+
+
+class ValveLog:
+    """The flight's GNC_VALVE of every cycle: its detections and latch-valve commands, as events.
+
+    ``summary.json`` ``fdir``: ``detections`` (each rise of the detection counter: kind, thruster, time),
+    ``isolations`` (each change of ``iso_mask``: the mask and the time), ``iso_mask`` at the end. The
+    latch valves themselves are the thruster model's (``ThrusterSet.set_isolated``): a lost GNC_VALVE
+    leaves them as they were (a latch valve holds its position without power).
+    """
+
+    def __init__(self) -> None:
+        self.detections: list[dict[str, Any]] = []
+        self.isolations: list[dict[str, Any]] = []
+        self.iso_mask = 0
+        self._count = 0
+        self.stale_cycles_max = 0
+        self.untimed_max = 0
+
+    def note(self, t_s: float, valve: dict[str, Any] | None) -> None:
+        if valve is None:
+            return
+        mask, count = int(valve["iso_mask"]), int(valve["detections"])
+        if count != self._count:
+            # 6-bit counter, saturating on board: a rise is one (or more) new detections
+            self.detections.append({"kind": FDIR_KINDS.get(int(valve["fdir_kind"]), str(valve["fdir_kind"])),
+                                    "thruster": int(valve["fdir_thruster"]), "t_s": round(t_s, 6),
+                                    "count": count})
+            self._count = count
+        if mask != self.iso_mask:
+            self.isolations.append({"iso_mask": mask, "thrusters": [j for j in range(icd.THRUSTER_COUNT)
+                                                                     if mask >> j & 1], "t_s": round(t_s, 6)})
+            self.iso_mask = mask
+        self.stale_cycles_max = max(self.stale_cycles_max, int(valve["stale_cycles"]))
+        self.untimed_max = max(self.untimed_max, int(valve["untimed"]))
+
+    def summary(self) -> dict[str, Any]:
+        return {"detections": self.detections, "isolations": self.isolations, "iso_mask": self.iso_mask,
+                "stale_cycles_max": self.stale_cycles_max, "untimed_max": self.untimed_max}

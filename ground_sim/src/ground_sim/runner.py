@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim.counters import WrappedCounters
-from ground_sim.faults import FaultInjector
+from ground_sim.faults import FaultInjector, ValveLog
 from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
@@ -64,6 +64,7 @@ class CycleOutput:
     timing: dict[str, Any] | None = None
     flight_rejects: dict[str, Any] | None = None
     nav: dict[str, float] = field(default_factory=dict)
+    valve: dict[str, Any] | None = None   # GNC_VALVE: the FDIR's latch-valve command and counters
 
 
 def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
@@ -81,6 +82,8 @@ def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
         out.timing = sig
     elif name == "GNC_TLM_RX":
         out.flight_rejects = sig
+    elif name == "GNC_VALVE":
+        out.valve = sig
     elif name in NAV_FIELDS:
         for key in NAV_FIELDS[name]:
             out.nav[key] = float(sig[key])
@@ -136,11 +139,12 @@ class Runner:
         self.measure_sil_time = measure_sil_time
         self.faults = link if isinstance(link, FaultInjector) else None   # a scenario with faults: the wrapped link
         self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"),
-                                         TELEMETRY_COLUMNS + (("fault_mask",) if self.faults else ()))
+                                         TELEMETRY_COLUMNS + (FaultInjector.COLUMNS if self.faults else ()))
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
         self.result = LoopResult()
         self.actuation = actuation
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them
+        self.valves = ValveLog()
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
@@ -167,8 +171,12 @@ class Runner:
     def _record(self, k: int, out: CycleOutput) -> None:
         st = out.status or {}
         row = self.world.telemetry_row(k, st, out.torque, out.force, out.on_times, out.nav)
+        thr = self.world.truth.thrusters
+        if out.valve is not None:  # the latch valves follow the flight's last GNC_VALVE (a lost one: as they were)
+            thr.set_isolated(int(out.valve["iso_mask"]))
+        self.valves.note(self.world.t, out.valve)
         if self.faults is not None:
-            row.append(self.faults.mask)
+            row.extend(self.faults.columns(thr.isolated, self.world.truth.impulse_ns))
         self.telemetry.write(row)
         if out.timing is not None:
             cyc_us = float(out.timing["cycle_time"]) * 1e6

@@ -241,7 +241,10 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     extra["status_timeouts"] = result.timeouts
     extra["success"] = dataclasses.asdict(sc.success)
     extra["late_status"] = result.late_status
-    extra["faults"] = link.summary(runner.world.truth.impulse_ns) if isinstance(link, FaultInjector) else []
+    thr = runner.world.truth.thrusters
+    extra["faults"] = (link.summary(runner.world.truth.impulse_ns, thr.isolated_periods)
+                       if isinstance(link, FaultInjector) else [])
+    extra["fdir"] = runner.valves.summary()
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)
     print(f"run directory: {final}")

@@ -9,7 +9,10 @@ A command is one on-time per thruster for the control period starting now
   F̄ = F η (1 + δη), δη ~ N(0, σ_η(t_on)²);
 * misalignment about the two axes normal to the nominal direction: external
   (uniform, drawn once per run) plus internal (Gaussian, redrawn every firing);
-* eq (28) rise/fall: first-order lag with unit steady-state gain (A = b) and delay τ.
+* eq (28) rise/fall: first-order lag with unit steady-state gain (A = b) and delay τ;
+* latch valves (``isolated``, bit j: the flight's GNC_VALVE.iso_mask): a closed latch valve cuts the
+  propellant line upstream of thruster j's valve, so j produces nothing, whatever its valve does
+  (a stuck-open valve included); a pulse already in flight keeps its tail.
 
 With ``ideal=True`` all of the above are off: rectangular pulses of exactly F over
 the commanded on-time along the nominal directions.
@@ -130,6 +133,14 @@ class ThrusterSet:
         self.pulses: list[Pulse] = []
         self.dropped_min_on = 0       # commands below the minimum on-time (counted, not fired)
         self.thrust_factor = np.ones(N_THRUSTERS)  # < 1: a degraded thruster (fault injection)
+        self.isolated = 0             # latch valves closed, bit j = thruster j (GNC_VALVE.iso_mask)
+        self.isolated_periods = np.zeros(N_THRUSTERS, dtype=np.int64)  # on-times cut by a closed latch valve
+
+    def set_isolated(self, mask: int) -> None:
+        """Latch valves as the flight last commanded them (bit j closed: thruster j isolated)."""
+        if not 0 <= mask < (1 << N_THRUSTERS):
+            raise ValueError(f"iso_mask: expected 0..{(1 << N_THRUSTERS) - 1}, got {mask!r}")
+        self.isolated = int(mask)
 
     def b_matrix(self) -> Arr:
         """Nominal 6x16 allocation matrix, columns [d_j; p_j × d_j] ([B21] (32))."""
@@ -163,6 +174,9 @@ class ThrusterSet:
         for j in range(N_THRUSTERS):
             if vals[j] == 0.0:
                 continue                # effective_on_time(0) is 0: nothing to fire or count
+            if self.isolated >> j & 1:
+                self.isolated_periods[j] += 1   # no propellant reaches the valve: no pulse, no draw
+                continue
             t_on = self.effective_on_time(min(vals[j], period_s), period_s)
             if t_on <= 0.0:
                 continue

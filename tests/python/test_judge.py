@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ground_sim.judge import Berthing, Hulls, Judge, State, hull_gap_m
+from ground_sim.judge import Berthing, Hulls, Judge, State, hull_gap_m, outside_corridor
 
 # heracles_lae: chaser cylinder r 1.5 m x 0.8 m (port at +0.4 on body x), target sphere of 5 m (port at -2.5).
 HULLS = Hulls(chaser_radius_m=1.5, chaser_half_length_m=0.4, target_radius_m=2.5)
@@ -106,3 +106,17 @@ def test_keepout_entry_outside_the_corridor_counts_and_inside_does_not() -> None
     small = make([-300.0, 0.0, 100.0], [10.0, 0.0, 0.0], keepout=90.0)
     fly(small, [-300.0, 0.0, 100.0], [10.0, 0.0, 0.0], 60.0)
     assert small.summary()["keepout_violations"] == 0
+
+
+def test_default_keepout_sphere_is_entered_by_the_plan_only_in_the_corridor() -> None:
+    """The default radius is HP3's range: HP0..HP2 lie outside it, HP3 (its boundary) and the berthing
+    point on the docking axis, and the scenario's default is the judge's."""
+    from ground_sim.judge import KEEPOUT_DEFAULT_M
+    from ground_sim.scenario_model import SuccessCriteria
+    from ground_sim.timeline import HOLD_POINTS_M
+
+    assert SuccessCriteria.model_fields["keepout_radius_m"].default == KEEPOUT_DEFAULT_M == 100.0
+    for hp in HOLD_POINTS_M[:3]:
+        assert math.dist(hp, (0.0, 0.0, 0.0)) > 10 * KEEPOUT_DEFAULT_M
+    hp3 = state(0.0, list(HOLD_POINTS_M[3]), [0.0, 0.0, 0.0])
+    assert not outside_corridor(hp3, math.radians(25.0))

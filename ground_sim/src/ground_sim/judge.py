@@ -13,9 +13,13 @@ steps of at most ``CONTACT_STEP_M`` of relative motion, so a fast pass cannot ju
   contact in a scenario that does not berth, is a **collision** (the truth has no contact dynamics, so
   the run ends there: summary outcome ``collision``, which wins over every other outcome).
 * **Keep-out violation**: a cycle with the chaser's centre inside the keep-out sphere
-  (``success.keepout_radius_m`` about the target centre, default 200 m as for ISS visiting vehicles)
-  and outside the approach corridor, the cone of the vehicle's ``approach_cone_half_angle_deg`` about the
-  target's docking axis (-x of the target body) with its apex at the target centre.
+  (``success.keepout_radius_m`` about the target centre) and outside the approach corridor, the cone of
+  the vehicle's ``approach_cone_half_angle_deg`` about the target's docking axis (-x of the target body)
+  with its apex at the target centre. The default radius is HP3's range (100 m): a keep-out sphere is
+  entered only along the corridor, and the [B21] plan reaches HP3, the gate of its corridor on V-bar,
+  by an open-loop arc from HP2 (2.2 km, 65 deg off the axis) that enters the cone only at ~133 m
+  (docs/fdir.md, "Keep-out sphere"): a larger sphere (the ISS's 200 m) is crossed outside the cone by the
+  seed's own transfer, a smaller one leaves the glideslope's first metres unjudged.
 * **Cone violation**: the world's existing count (outside the cone within ``success.cone_range_m``);
   the judge adds the time of the first one.
 """
@@ -30,12 +34,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
+from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
 CONTACT_STEP_M = 0.02        # largest relative motion between two interpolated contact checks
 MAX_SUBSTEPS = 10_000
-KEEPOUT_DEFAULT_M = 200.0
+KEEPOUT_DEFAULT_M = float(np.linalg.norm(HOLD_POINTS_M[3]))   # HP3, the corridor's gate (see above)
 
 
 @dataclass(frozen=True)

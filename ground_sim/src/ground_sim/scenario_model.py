@@ -265,8 +265,9 @@ class SuccessCriteria(Model):
     speed_mps: float = F(0.01, gt=0.0, le=VEL_HI)
     rate_dps: float = F(0.05, gt=0.0, le=180.0)
     cone_range_m: float = F(0.0, ge=0.0, le=POS_HI, description="0: no cone check")
-    keepout_radius_m: float = F(200.0, ge=0.0, le=POS_HI,
-                                description="keep-out sphere about the target centre [m] (ISS/ATV practice: 200)")
+    keepout_radius_m: float = F(100.0, ge=0.0, le=POS_HI,
+                                description="keep-out sphere about the target centre [m]; default: HP3's range, "
+                                            "the largest sphere the [B21] plan enters only in the corridor")
 
 
 Seed = Annotated[int, Strict(), Field(ge=0, le=2**63 - 1)]

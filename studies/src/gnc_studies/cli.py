@@ -5,6 +5,7 @@
     gnc-studies tables-compare [...]           LUT vs optimal fuel, table lookup vs fresh LP (docs/tables.md)
     gnc-studies target-rate [...]              berthing against the target's limit-cycle rate
     gnc-studies truth-bench [...]              truth-propagation throughput
+    gnc-studies fault-matrix --out DIR [...]   every fault type x phase, one SIL run each (docs/validation.md)
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import sys
 from collections.abc import Sequence
 
 #: subcommand -> module with ``main(argv) -> int`` (``compare`` registers an argparse sub-parser instead).
-STUDIES = {"run-optimal": "alloc_optimal", "tables-compare": "tables_compare", "target-rate": "target_rate", "truth-bench": "truth_bench"}
+STUDIES = {"run-optimal": "alloc_optimal", "tables-compare": "tables_compare", "target-rate": "target_rate", "truth-bench": "truth_bench",
+           "fault-matrix": "fault_matrix"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -10,11 +10,11 @@ Phases (start state, fault time t_f, run length):
 * ``far_hold``: HP0 (50.9 km, ISL) from ``heracles_full``; t_f = 600 s, 1 800 s in all.
 * ``transfer``: HP2 (2.2 km, NAC) -> HP3 (100 m): ``heracles_full``'s start moved to HP2 with the target
   at the phase of its planned HP2 departure (t = 60 h), ground GO at 600, 1 200 and 1 800 s (the
-  navigation is ready for the second: the leg departs at 1 200 s); t_f = 2 400 s (20 min into the leg), the
-  run cut 3 h later (TRANSFER_S: the whole 8 h leg per row would take the matrix's whole budget; the leg's
-  arrival inside 200 m is judged on the nominal runs, docs/validation.md).
-* ``glideslope``: HP3 hold, GO at 300 s (``final_approach``); t_f = 1 200 s, 2 400 s in all (the first of the
-  glideslope's five hours, ~100 -> 90 m).
+  navigation is ready for the second: the leg departs at 1 200 s); t_f = 1 500 s (5 min into the leg), the
+  run cut 20 min later (TRANSFER_S: the whole 8 h leg per row would take the matrix's whole budget; the
+  leg's arrival at HP3 is judged on the nominal leg, docs/fdir.md §4).
+* ``glideslope``: HP3 hold, GO at 300 s (``final_approach``); t_f = 900 s, 1 800 s in all (the first
+  half hour of the glideslope's five hours, near 100 m).
 * ``final``: the SDRE final approach from 12 m (``final_approach_short``, under 10 m from ~100 s);
   t_f = 100 s, 900 s in all (nominal contact at 564 s).
 
@@ -59,7 +59,7 @@ from ground_sim.icd import MODES, REASONS, name_of
 
 PERIOD_S = 0.5
 HOUR = 3600.0
-TRANSFER_S = 2400.0 + 3 * HOUR        # the 8 h leg departs at 1 200 s (the second GO); cut 3 h after the fault
+TRANSFER_S = 2700.0                   # the 8 h leg departs at 1 200 s (the second GO); cut 20 min after the fault
 HP2_M = [-900.3, -1909.7, 477.7]
 HP2_DEPART_H = 60.0                   # the planned HP2 departure after the heracles_full epoch
 NRHO_PERIOD_S = 1.5091496 / 2.661699e-6   # period [TU] / n [rad/s]
@@ -79,8 +79,8 @@ class Phase:
 
 PHASES: dict[str, Phase] = {p.name: p for p in (
     Phase("far_hold", "heracles_full", 600.0, 1800.0, "isl", 50_930.0),
-    Phase("transfer", "heracles_full", 2400.0, TRANSFER_S, "nac", 2_100.0),
-    Phase("glideslope", "final_approach", 1200.0, 2400.0, "wac", 100.0),
+    Phase("transfer", "heracles_full", 1500.0, TRANSFER_S, "nac", 2_100.0),
+    Phase("glideslope", "final_approach", 900.0, 1800.0, "wac", 100.0),
     Phase("final", "final_approach_short", 100.0, 900.0, "wac", 10.0),
 )}
 

@@ -274,7 +274,7 @@ def run_acceptance(a: Acceptance, runs: Path) -> dict[str, Any]:
 
 def acceptance_table(rows: list[dict[str, Any]]) -> str:
     head = ("| run | outcome | position [m] | speed [mm/s] | attitude [deg] | rate [deg/s] | closest [m] | Δv [m/s] "
-            "| FDIR | contact [s] | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
+            "| FDIR | end [s] | wall [s] |\n|---|---|---|---|---|---|---|---|---|---|---|\n")
     body = []
     for r in rows:
         if "final" not in r:

@@ -96,3 +96,23 @@ def test_lost_flight_frames_are_counted_as_lost_not_rejected(tmp_path: Path) -> 
     assert s["frames"]["rejected"].get("counter", 0) == 0 and sum(s["frames"]["rejected"].values()) == 0
     assert sum(s["frames"]["lost"].values()) == applied
     assert s["status_timeouts"] == 0   # a lost status is the injected loss, not a dead flight
+
+
+def test_valve_log_records_rises_and_mask_changes_only() -> None:
+    from ground_sim.faults import ValveLog
+
+    def valve(mask: int, count: int, kind: int = 1, j: int = 3) -> dict[str, int]:
+        return {"iso_mask": mask, "detections": count, "fdir_kind": kind, "fdir_thruster": j,
+                "stale_cycles": 0, "untimed": 0}
+    log = ValveLog()
+    log.note(0.0, valve(0, 0))
+    log.note(0.5, None)                       # a lost GNC_VALVE: nothing happened as far as the ground knows
+    log.note(1.0, valve(1 << 3, 1))
+    log.note(1.5, valve(1 << 3, 1))
+    log.note(2.0, valve(1 << 5, 2, kind=2, j=5))
+    log.note(2.5, valve(0, 0))                # the flight re-initialised: its counter falls, no detection
+    s = log.summary()
+    assert [(d["kind"], d["thruster"], d["t_s"]) for d in s["detections"]] == [("stuck_on", 3, 1.0),
+                                                                               ("stuck_off", 5, 2.0)]
+    assert [(i["thrusters"], i["t_s"]) for i in s["isolations"]] == [([3], 1.0), ([5], 2.0), ([], 2.5)]
+    assert s["iso_mask"] == 0

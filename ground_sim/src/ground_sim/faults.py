@@ -530,12 +530,13 @@ class ValveLog:
         if valve is None:
             return
         mask, count = int(valve["iso_mask"]), int(valve["detections"])
-        if count != self._count:
-            # 6-bit counter, saturating on board: a rise is one (or more) new detections
+        if count > self._count:
+            # 6-bit counter, saturating on board: a rise is one (or more) new detections; a fall is a
+            # re-initialised flight (flight_restart), not a detection
             self.detections.append({"kind": FDIR_KINDS.get(int(valve["fdir_kind"]), str(valve["fdir_kind"])),
                                     "thruster": int(valve["fdir_thruster"]), "t_s": round(t_s, 6),
                                     "count": count})
-            self._count = count
+        self._count = count
         if mask != self.iso_mask:
             self.isolations.append({"iso_mask": mask, "thrusters": [j for j in range(icd.THRUSTER_COUNT)
                                                                      if mask >> j & 1], "t_s": round(t_s, 6)})

@@ -207,7 +207,8 @@ def table(rows: list[dict[str, Any]]) -> str:
     body = []
     for r in rows:
         if "min_range_m" not in r:
-            body.append(f"| {r['phase']} | {r['fault']} | {r['result']}: {r.get('message', '')} | — | — | — | — "
+            why = str(r.get("message", "")).rsplit("type: ", 1)[-1]   # the one-line error, without its prefix
+            body.append(f"| {r['phase']} | {r['fault']} | {r['result']} (exit 2): {why} | — | — | — | — "
                         f"| {r['wall_s']} |")
             continue
         body.append(f"| {r['phase']} | {r['fault']} | {r['result']} | {r['min_range_m']:.2f} | {r['delta_v_mps']:.3f} "

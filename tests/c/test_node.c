@@ -371,8 +371,11 @@ static void test_tx_saturates_and_never_encodes_nan(void)
     gnc_frame_t out[GNC_TX_FRAMES];
     CHECK(gnc_tx_encode(&tx, &o, out, GNC_TX_FRAMES) == GNC_TX_FRAMES);
     CHECK(tx.nan == 3U && tx.pack_errors == 0U);
-    // torque y, z, qe_x, t_on_5, rej_crc, cycle_time, misses, nav_x, nav_vy, hp_index, mode, status rx_rejects
-    CHECK(tx.saturated == 12U);
+    // torque y, z, qe_x, t_on_5, cycle_time, misses, nav_x, nav_vy, hp_index, mode, status rx_rejects
+    // (not rej_crc: the GNC_TLM_RX reject counts are sent modulo 1024, 5000 -> 904)
+    CHECK(tx.saturated == 11U);
+    struct gnc_icd_gnc_tlm_rx_t rx;
+    CHECK(gnc_icd_gnc_tlm_rx_unpack(&rx, out[7].data, 8U) == 0 && rx.rej_crc == 5000U % 1024U);
     struct gnc_icd_gnc_tlm_torque_t t;
     CHECK(gnc_icd_gnc_tlm_torque_unpack(&t, out[4].data, 8U) == 0);
     CHECK(t.torque_x == 0 && gnc_icd_gnc_tlm_torque_torque_y_decode(t.torque_y) == 65.535);

@@ -3,9 +3,10 @@
 ///
 /// cantools encoders wrap on overflow, so every physical value is first checked: a NaN or
 /// infinity is replaced by 0 and counted in `nan`; a value outside its DBC signal range is
-/// clamped to the range and counted in `saturated`. Counters (reject counts, deadline misses,
-/// status fields) saturate at their field maximum; the echoed cycle index wraps at 2^24 as the
-/// tick's does. Each frame then gets its rolling counter and CRC (gnc/e2e.h).
+/// clamped to the range and counted in `saturated`. Counters (deadline misses, status fields,
+/// GNC_STATUS.rx_rejects) saturate at their field maximum. The reject counts of GNC_TLM_RX are sent
+/// modulo 2^10 (the ground unwraps them into run totals, exact while fewer than 1024 rejects of one
+/// kind fall within one cycle); the echoed cycle index wraps at 2^24 as the tick's does. Each frame then gets its rolling counter and CRC (gnc/e2e.h).
 #ifndef GNC_TX_H
 #define GNC_TX_H
 

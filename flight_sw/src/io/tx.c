@@ -16,7 +16,7 @@
 #define QE_MAX 0.999984741
 #define CYCLE_TIME_MAX 1.048575
 #define T_ON_MAX_TICKS 8191U
-#define REJ_MAX 1023U
+#define REJ_MASK 0x3FFU  // GNC_TLM_RX reject counts: 10 bits, sent modulo 1024
 #define DEADLINE_MAX 65535U
 #define NIBBLE_MAX 15U
 #define STATUS_REJ_MAX 255U
@@ -140,11 +140,13 @@ static void encode_rx(gnc_tx_t *tx, const gnc_rx_rejects_t *r, gnc_frame_t *out)
 {
     struct gnc_icd_gnc_tlm_rx_t m;
     memset(&m, 0, sizeof m);
-    m.rej_crc = (uint16_t)sat_u(tx, r->crc, REJ_MAX);
-    m.rej_counter = (uint16_t)sat_u(tx, r->counter, REJ_MAX);
-    m.rej_dlc = (uint16_t)sat_u(tx, r->dlc, REJ_MAX);
-    m.rej_stale = (uint16_t)sat_u(tx, r->stale, REJ_MAX);
-    m.rej_unknown_id = (uint16_t)sat_u(tx, r->unknown_id, REJ_MAX);
+    // Modulo, not saturated: the ground accumulates the differences between frames (one per cycle), so
+    // its totals stay exact as long as fewer than 1024 rejects of one kind arrive within a cycle.
+    m.rej_crc = (uint16_t)(r->crc & REJ_MASK);
+    m.rej_counter = (uint16_t)(r->counter & REJ_MASK);
+    m.rej_dlc = (uint16_t)(r->dlc & REJ_MASK);
+    m.rej_stale = (uint16_t)(r->stale & REJ_MASK);
+    m.rej_unknown_id = (uint16_t)(r->unknown_id & REJ_MASK);
     finish(tx, 7U, GNC_ICD_GNC_TLM_RX_FRAME_ID, gnc_icd_gnc_tlm_rx_pack(out->data, &m, 8U), out);
 }
 

@@ -1,11 +1,9 @@
 """Run totals of counters that the ICD carries in fewer bits than a run can count.
 
-``GNC_TLM_RX`` carries the flight receiver's reject counts in 10-bit signals (0..1023). Accumulating the
-difference between successive values modulo the signal range gives the run's total as long as fewer
-than 1024 rejects of one kind happen between two telemetry frames (one per cycle). That holds only if
-the flight sends its counts modulo the range; a flight that saturates at the maximum (the current
-``tx.c``) freezes the total there, so a total at the maximum is flagged ``saturated``: the true count is
-at least that. The ICD needs the counts sent modulo 1024 (or wider signals) for exact totals.
+``GNC_TLM_RX`` carries the flight receiver's reject counts in 10-bit signals, sent modulo 1024
+(``flight_sw/src/io/tx.c``). Accumulating the difference between successive values modulo the signal
+range gives the run's exact total as long as fewer than 1024 rejects of one kind happen between two
+telemetry frames (one per cycle): the ground sees the true count however long the run.
 """
 
 from __future__ import annotations
@@ -36,7 +34,3 @@ class WrappedCounters:
 
     def totals(self) -> dict[str, int]:
         return dict(self._total)
-
-    def saturated(self) -> list[str]:
-        """Kinds whose last raw value is the signal maximum: the total may be higher."""
-        return sorted(n for n, x in self._last.items() if x == self._mod[n] - 1)

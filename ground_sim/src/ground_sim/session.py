@@ -218,8 +218,6 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         frames["flight_rejected"] = flight_summary["rejects"]
     elif result.flight_rejects:
         frames["flight_rejected"] = {k.removeprefix("rej_"): v for k, v in runner.flight_reject_totals.totals().items()}
-        if runner.flight_reject_totals.saturated():
-            frames["flight_rejected_at_least"] = [k.removeprefix("rej_") for k in runner.flight_reject_totals.saturated()]
     if flight_summary:
         extra["flight_process"] = flight_summary
         if "period_s" in flight_summary:

@@ -132,3 +132,14 @@ def test_report_loads_in_a_headless_browser(run_dir: Path, tmp_path: Path) -> No
     assert images and broken, proc.stdout[:2000]
     assert int(images.group(1)) == page.count("<img ") > 5
     assert broken.group(1) == "none"
+
+
+def test_report_reads_the_binary_telemetry_and_it_equals_the_csv(run_dir: Path) -> None:
+    from ground_sim.rundir import read_column_file
+
+    assert read_column_file(run_dir / "telemetry.npy") is not None  # the run wrote it beside the CSV
+    fast = report.read_table(run_dir, "telemetry")
+    slow = report.read_csv(run_dir / "telemetry.csv")
+    assert fast and set(fast) <= set(slow) and {"t_s", "rho_x_m", "t_on_15_s", "nav_sig_pos_m"} <= set(fast)
+    for name, col in fast.items():
+        assert col.tobytes() == slow[name].tobytes(), name  # bit for bit, NaN included

@@ -29,6 +29,7 @@ from numpy.typing import NDArray  # noqa: E402
 
 from ground_sim import verdict  # noqa: E402
 from ground_sim.icd import MODES  # noqa: E402
+from ground_sim.rundir import read_column_file  # noqa: E402
 from ground_sim.timeline import HOLD_POINT_NAMES, HOLD_POINTS_M  # noqa: E402
 
 Columns = dict[str, NDArray[np.float64]]
@@ -63,6 +64,28 @@ def read_csv(path: Path) -> Columns:
         with ProcessPoolExecutor(len(chunks)) as pool:
             data = np.vstack(list(pool.map(_parse, chunks)))
     return {h: data[:, i] for i, h in enumerate(header)}
+
+
+def _wanted() -> set[str]:
+    """Every column a plot or the final geometry reads (the report loads no others)."""
+    cols = {c for _, names, _, _ in PLOTS for c in names} | {c for names in SIGNAL.values() for c in names}
+    return cols | {"q_cl_w", "q_cl_x", "q_cl_y", "q_cl_z", "tgt_att", "nav_vx_mps", "nav_vy_mps", "nav_vz_mps",
+                   "nav_x_m", "nav_y_m", "nav_z_m"}
+
+
+def read_table(run_dir: Path, stem: str) -> Columns:
+    """The columns of ``<stem>.npy`` (written beside the CSV by the run; read in chunks at disk speed),
+    or, for a run directory without a complete one (older ground-sim, run killed mid-write), of
+    ``<stem>.csv``. Only the columns the plots use are kept."""
+    want = _wanted()
+    cols = read_column_file(run_dir / f"{stem}.npy", wanted=sorted(want))
+    csv_path = run_dir / f"{stem}.csv"
+    if cols is not None:
+        with open(csv_path, "rb") as f:
+            header = f.readline().decode("ascii").strip().split(",")
+        if [h for h in header if h in want] == list(cols):  # the same run's rows: same columns, same order
+            return cols
+    return {k: v for k, v in read_csv(csv_path).items() if k in want}
 
 
 def envelope(t: NDArray[np.float64], y: NDArray[np.float64], bins: int = ENVELOPE_BINS
@@ -382,8 +405,7 @@ def _figures_html(summary: dict[str, Any]) -> str:
         ("frames", f"{_num(final.get('tx'))} sent, {_num(final.get('rx'))} received", ""),
         ("rejected by the ground", _e(", ".join(f"{k} {v}" for k, v in (final.get("rejected") or {}).items())), ""),
         ("rejected by the flight", _e(", ".join(f"{k} {v}" for k, v in (final.get("flight_rejected") or {}).items())),
-         "at least (the flight's counters stopped at their maximum): "
-         + ", ".join(final["flight_rejected_at_least"]) if final.get("flight_rejected_at_least") else ""),
+         ""),
         ("GNC cycle time", f"p50 {_num(gnc.get('cycle_us_p50'), 'µs', 1)}, p99 {_num(gnc.get('cycle_us_p99'), 'µs', 1)}",
          _e(summary.get("gnc_cycle_time_source", ""))),
         ("SDRE iterations", f"mean {_num(gnc.get('sdre_iter_mean'), '', 2)}, max {_num(gnc.get('sdre_iter_max'))}", ""),
@@ -422,9 +444,8 @@ def render(run_dir: Path) -> Path:
     run_dir = Path(run_dir)
     out = run_dir / "report"
     out.mkdir(exist_ok=True)
-    sources: dict[str, Columns] = {"telemetry": read_csv(run_dir / "telemetry.csv")}
-    timing = run_dir / "timing.csv"
-    sources["timing"] = read_csv(timing) if timing.exists() else {}
+    sources: dict[str, Columns] = {"telemetry": read_table(run_dir, "telemetry")}
+    sources["timing"] = read_table(run_dir, "timing") if (run_dir / "timing.csv").exists() else {}
     summary = _load_json(run_dir / "summary.json") or {"outcome": "(run not finished)"}
     for stale in [p[0] for p in PLOTS] + ["final_geometry_xz.png", "final_geometry_xy.png"]:
         (out / stale).unlink(missing_ok=True)  # the report's own files: a re-render must not show old plots

@@ -20,7 +20,10 @@ import shutil
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 SUMMARY_KEYS = (
     "scenario", "mode", "lockstep", "seed", "cycles", "sim_time_s", "wall_time_s", "outcome",
@@ -37,29 +40,126 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+class ColumnFile:
+    """Rows of numbers appended in batches to a NumPy ``.npy`` file: one float64 field per column.
+
+    The array is one-dimensional with a structured dtype (``np.load(path)["t_s"]`` is a column), rows in
+    the order written. The header is rewritten after every batch so the file is always a valid ``.npy``
+    of the rows flushed so far; its length is fixed at open (padded for any row count), so the rewrite
+    never moves the data. Integers are stored as float64 (exact up to 2**53). Reports read this file
+    instead of parsing the CSV: a long run's columns load at disk speed.
+    """
+
+    MAGIC = b"\x93NUMPY\x01\x00"
+
+    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+        self.columns = tuple(columns)
+        if len(set(self.columns)) != len(self.columns) or not all(c.isascii() and c for c in self.columns):
+            raise ValueError("binary telemetry needs distinct, non-empty ASCII column names")
+        self.path = path
+        self._descr = "[" + ", ".join(f"({c!r}, '<f8')" for c in self.columns) + "]"
+        self._header_len = len(self._header_text(10 ** 18))  # room for any row count
+        self._file = open(path, "wb")
+        self.rows = 0
+        self._write_header()
+
+    def _header_text(self, rows: int) -> bytes:
+        return f"{{'descr': {self._descr}, 'fortran_order': False, 'shape': ({rows},), }}".encode("ascii")
+
+    def _write_header(self) -> None:
+        text = self._header_text(self.rows)
+        total = len(self.MAGIC) + 2 + self._header_len + 1
+        pad = self._header_len + (-total) % 64 - len(text)   # the data starts 64-byte aligned
+        body = text + b" " * pad + b"\n"
+        self._file.seek(0)
+        self._file.write(self.MAGIC + len(body).to_bytes(2, "little") + body)
+        self._file.seek(0, os.SEEK_END)
+
+    def append(self, rows: Sequence[Sequence[Any]]) -> None:
+        """Append rows (numbers only; ints and floats become float64), then update the row count."""
+        import numpy as np  # here: rundir is imported by light modules
+
+        if not rows:
+            return
+        data = np.asarray(rows, dtype="<f8")
+        if data.ndim != 2 or data.shape[1] != len(self.columns):
+            raise ValueError(f"binary telemetry rows must have {len(self.columns)} numeric fields")
+        self._file.write(data.tobytes())  # the data first: the header never counts rows not yet written
+        self.rows += data.shape[0]
+        self._write_header()
+        self._file.flush()
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.close()
+
+
+def read_column_file(path: Path, wanted: Sequence[str] | None = None, chunk_rows: int = 65_536
+                     ) -> dict[str, NDArray[Any]] | None:
+    """The columns of a :class:`ColumnFile` (all, or those in ``wanted``), as contiguous float64 arrays.
+
+    Read in chunks of ``chunk_rows`` rows, so the memory beyond the returned columns stays small.
+    Returns None when the file is missing or not a complete file of this kind (the caller then reads
+    the CSV): a header that does not parse, or data of a length other than the header's row count.
+    """
+    import numpy as np
+
+    try:
+        with open(path, "rb") as f:
+            version = np.lib.format.read_magic(f)
+            if version != (1, 0):
+                return None
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+            start = f.tell()
+            if (fortran or len(shape) != 1 or dtype.names is None
+                    or any(dtype.fields[n][0] != np.dtype("<f8") for n in dtype.names)):
+                return None
+            rows = int(shape[0])
+            if os.fstat(f.fileno()).st_size != start + rows * dtype.itemsize:
+                return None
+            names = [n for n in dtype.names if wanted is None or n in wanted]
+            out = {n: np.empty(rows, dtype=np.float64) for n in names}
+            done = 0
+            while done < rows:
+                n = min(chunk_rows, rows - done)
+                chunk = np.fromfile(f, dtype=dtype, count=n)
+                if chunk.shape[0] != n:
+                    return None
+                for name in names:
+                    out[name][done:done + n] = chunk[name]
+                done += n
+            return out
+    except (OSError, ValueError):
+        return None
+
+
 class TelemetryWriter:
     """Streams telemetry rows to CSV and hashes the bytes as they are written.
 
     Rows are formatted one by one (CSV, ``repr`` of floats) and written in batches: every
     ``BATCH_ROWS`` rows or ``BATCH_SECONDS`` of wall time, whichever comes first, so a crash loses at
-    most that much and a long run does not pay a write and a hash update per row.
+    most that much and a long run does not pay a write and a hash update per row. The SHA-256 is over
+    the CSV bytes only. With ``binary`` the same rows also go, batch by batch, to a :class:`ColumnFile`
+    (numbers only), which the report reads.
     """
 
     BATCH_ROWS = 200
     BATCH_SECONDS = 1.0
 
-    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+    def __init__(self, path: Path, columns: Sequence[str], binary: Path | None = None) -> None:
         self.columns = tuple(columns)
         self._file: TextIO = open(path, "w", newline="", encoding="ascii")
+        self._bin = ColumnFile(binary, self.columns) if binary is not None else None
         self._sha = hashlib.sha256()
         self.rows = 0
         self._pending: list[str] = []
+        self._pending_rows: list[Sequence[Any]] = []
         self._last_flush = time.monotonic()
         self._pending.append(self._line(self.columns))
         self._flush()
 
-    @staticmethod
-    def _line(fields: Sequence[Any]) -> str:
+    def _line(self, fields: Sequence[Any]) -> str:
+        self._numeric = True
         out = []
         for f in fields:
             t = type(f)
@@ -69,6 +169,7 @@ class TelemetryWriter:
                 out.append(str(f))
             else:
                 # anything else (text, numpy scalars): the csv module's quoting rules, as before
+                self._numeric = False
                 buf = io.StringIO()
                 csv.writer(buf, lineterminator="\n").writerow([_fmt(x) for x in fields])
                 return buf.getvalue()
@@ -81,12 +182,21 @@ class TelemetryWriter:
             self._sha.update(text.encode("ascii"))
             self._file.write(text)
             self._file.flush()
+        if self._bin is not None and self._pending_rows:
+            self._bin.append(self._pending_rows)
+            self._pending_rows.clear()
         self._last_flush = time.monotonic()
 
     def write(self, row: Sequence[Any]) -> None:
         if len(row) != len(self.columns):
             raise ValueError(f"telemetry row has {len(row)} fields, expected {len(self.columns)}")
-        self._pending.append(self._line(row))
+        line = self._line(row)
+        if self._bin is not None:
+            if not self._numeric:
+                raise ValueError("binary telemetry rows must hold plain ints and floats only "
+                                 f"(got {', '.join(sorted({type(x).__name__ for x in row}))})")
+            self._pending_rows.append(row)
+        self._pending.append(line)
         self.rows += 1
         if len(self._pending) >= self.BATCH_ROWS or time.monotonic() - self._last_flush >= self.BATCH_SECONDS:
             self._flush()
@@ -95,6 +205,8 @@ class TelemetryWriter:
         if not self._file.closed:
             self._flush()
             self._file.close()
+            if self._bin is not None:
+                self._bin.close()
         return self._sha.hexdigest()
 
 

@@ -136,8 +136,10 @@ class Runner:
         self.measure_sil_time = measure_sil_time
         self.faults = link if isinstance(link, FaultInjector) else None   # a scenario with faults: the wrapped link
         self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"),
-                                         TELEMETRY_COLUMNS + (("fault_mask",) if self.faults else ()))
-        self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"))
+                                         TELEMETRY_COLUMNS + (("fault_mask",) if self.faults else ()),
+                                         binary=run_dir.file("telemetry.npy"))  # the report reads the .npy
+        self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"),
+                                      binary=run_dir.file("timing.npy"))
         self.result = LoopResult()
         self.actuation = actuation
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them

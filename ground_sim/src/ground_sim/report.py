@@ -4,8 +4,11 @@ The page opens with the verdict and the criteria table (value, limit, pass or fa
 figures rounded with units, the provenance (commit, flight binary hash, package versions, the input
 copies) and the plots. Each plot is drawn only when its columns exist and are not all zero, so one report
 serves attitude-only and full rendezvous runs; a plot left out says why. Long runs are decimated into
-min/max envelopes per pixel column, so no excursion is lost and a 500 k-cycle run renders in seconds.
-``ground-sim report RUN_DIR`` re-renders a report.
+min/max envelopes per pixel column, so no excursion is lost. The columns come from the run's binary
+telemetry (``telemetry.npy``, written beside the CSV; read in chunks, only the plotted columns kept) at
+disk speed and in memory of 8 bytes per plotted value; the CSV is parsed only for a run directory without
+it. Drawing is then the cost (about 0.5 s of CPU per figure whatever the run's length); a long run's
+figures are drawn in worker processes over the cores. ``ground-sim report RUN_DIR`` re-renders a report.
 """
 
 from __future__ import annotations
@@ -132,14 +135,14 @@ def _plot_attitude_error(c: Columns, ax: plt.Axes) -> None:
 
 def _plot_rates(c: Columns, ax: plt.Axes) -> None:
     for a in "xyz":
-        _line(ax, c["t_s"], np.degrees(c[f"w_{a}_rps"]), f"$\\omega_{a}$")
+        _line(ax, c["t_s"], np.degrees(c[f"w_{a}_rps"]), f"ω{a}")  # plain text: mathtext parsing costs more than the plot
     ax.set_ylabel("rate c/l, body [deg/s]")
     ax.set_title("Chaser angular rate")
 
 
 def _plot_torque(c: Columns, ax: plt.Axes) -> None:
     for a in "xyz":
-        _line(ax, c["t_s"], c[f"torque_cmd_{a}_nm"], f"$N_{a}$")
+        _line(ax, c["t_s"], c[f"torque_cmd_{a}_nm"], f"N{a}")
     ax.set_ylabel("commanded torque [N m]")
     ax.set_title("Commanded torque (flight telemetry)")
 
@@ -347,6 +350,38 @@ def _figure(name: str, fn: Callable[[Columns, plt.Axes], None], c: Columns, out:
     plt.close(fig)
 
 
+#: The figures of one render, set before the worker processes fork (they inherit it; lambdas need not pickle).
+_JOBS: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]] = []
+#: Below this many rows the figures are drawn in this process: forking costs more than it saves.
+PARALLEL_FIGURE_ROWS = 20_000
+
+
+def _draw_job(i: int) -> None:
+    name, fn, c, out, square = _JOBS[i]
+    _figure(name, fn, c, out, square)
+
+
+def _draw_all(jobs: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]], rows: int) -> None:
+    """Draw every figure; for a long run in worker processes over the cores (drawing, mostly text
+    layout, is the report's cost once the columns load from the binary telemetry)."""
+    import multiprocessing
+    import threading
+
+    workers = min(os.cpu_count() or 1, len(jobs), 4)
+    # fork only a single-threaded process: a lock held by another thread at the fork would hang a worker
+    if (workers < 2 or rows < PARALLEL_FIGURE_ROWS or threading.active_count() > 1
+            or "fork" not in multiprocessing.get_all_start_methods()):
+        for job in jobs:
+            _figure(*job)
+        return
+    _JOBS[:] = jobs
+    try:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            list(pool.map(_draw_job, range(len(jobs))))
+    finally:
+        _JOBS.clear()
+
+
 def _load_json(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -453,10 +488,11 @@ def render(run_dir: Path) -> Path:
     notes: list[str] = []
     tel = sources["telemetry"]
     vehicle = _vehicle(run_dir)
+    jobs: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]] = []
     if vehicle is not None and _has(tel, "rho_x_m", "q_cl_w"):
         for second in ("z", "y"):
             name = f"final_geometry_x{second}.png"
-            _figure(name, lambda c, ax, s=second: _plot_final_geometry(c, ax, vehicle, s), tel, out, square=True)
+            jobs.append((name, lambda c, ax, s=second: _plot_final_geometry(c, ax, vehicle, s), tel, out, True))
             made.append((name, f"Chaser and target outlines at the end of the run, x-{second} plane"))
     for name, cols, fn, src in PLOTS:
         c = sources[src]
@@ -470,8 +506,9 @@ def render(run_dir: Path) -> Path:
             else:
                 notes.append(f"{name.removesuffix('.png').replace('_', ' ')}: not plotted, no data (all zero or absent).")
             continue
-        _figure(name, fn, c, out)
+        jobs.append((name, fn, c, out, False))
         made.append((name, name.removesuffix(".png").replace("_", " ")))
+    _draw_all(jobs, max((v.size for v in tel.values()), default=0))
     outcome = str(summary.get("outcome"))
     good = outcome in ("berthed", "completed")
     title = f"{summary.get('scenario', run_dir.name)}: {outcome}"

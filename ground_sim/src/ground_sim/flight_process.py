@@ -194,6 +194,24 @@ class VmFlight(FlightProcess):
         return super().stop(timeout_s=10.0)  # SIGTERM to run.sh stops QEMU, if it still runs
 
 
+class ExternalFlight:
+    """A flight computer the ground does not start (``--flight external``): already on the bus, e.g. a
+    board on ``can0``. Nothing to start, wait for or stop; its own counters come over the bus
+    (GNC_TLM_RX, GNC_TLM_TIMING)."""
+
+    def __init__(self) -> None:
+        self.ready_at = time.monotonic()
+
+    def alive(self) -> bool:
+        return True
+
+    def stop(self) -> dict[str, Any]:
+        return {}
+
+    def kill(self) -> None:
+        pass
+
+
 class CanDump:
     """``candump -L <channel>`` writing the bus log of the run."""
 

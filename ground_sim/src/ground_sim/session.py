@@ -22,7 +22,7 @@ from typing import Any
 
 from ground_sim.canlog import LoggedSilLink
 from ground_sim.faults import FaultInjector
-from ground_sim.flight_process import CanDump, FlightProcess, VmFlight
+from ground_sim.flight_process import CanDump, ExternalFlight, FlightProcess, FlightProcessError, VmFlight, flight_args
 from ground_sim.icd import Icd, repo_root
 from ground_sim.link import Link, SocketCanLink
 from ground_sim.provenance import record_inputs
@@ -45,6 +45,7 @@ class RunRequest:
     sil_lib: Path | None = None
     actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
     force: bool = False       # replace `out` if it is a previous run directory of this tool
+    flight: str = "local"     # HIL: "local" starts gnc_flight; "external": one is already on the bus
 
 
 def build_dir() -> Path:
@@ -71,14 +72,30 @@ class HilSide:
     """
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str,
-                 log_path: Path, can_log: Path) -> None:
+                 log_path: Path, can_log: Path, external: bool = False) -> None:
         native, why = native_vcan(channel)
         self.vm = not native
+        self.external = external
         self.binary, self.channel, self.realtime = binary, channel, realtime
         self.period_s, self.start_mode = period_s, start_mode
         self.candump: CanDump | None = None
-        self.flight: FlightProcess
+        self.flight: FlightProcess | ExternalFlight
         self.info: dict[str, Any] = {}
+        if external:
+            if not native:
+                raise FlightProcessError(f"--flight external: no usable interface {channel} on this host ({why})")
+            self.mode = "hil-external"
+            self.candump = CanDump(channel, can_log)
+            try:
+                self.flight = ExternalFlight()
+                self.link = SocketCanLink(channel, self.mode)
+            except BaseException:
+                self.kill()
+                raise
+            self.info["transport"] = f"SocketCAN {channel}; the flight computer is external (already on the bus)"
+            self.info["flight_expected"] = " ".join(flight_args(Path("gnc_flight"), channel, realtime=realtime,
+                                                                period_s=period_s, start_mode=start_mode))
+            return
         if native:
             self.mode = "hil-vcan"
             self.candump = CanDump(channel, can_log)
@@ -116,6 +133,9 @@ class HilSide:
 
     def restart(self, log_path: Path) -> None:
         """The flight_restart fault: gnc_flight stopped and started again (native vcan only)."""
+        if self.external:
+            raise RuntimeError("the flight_restart fault needs the local flight: an external flight computer "
+                               "is not started by the ground")
         if self.vm:
             raise RuntimeError("the flight_restart fault needs a native vcan host: in the micro-VM the bridge "
                                "starts the flight once per run")
@@ -149,8 +169,13 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     if req.actuation is not None and (req.mode != "sil" or req.realtime):
         raise ValueError("an actuation strategy runs in lockstep SIL only (mode sil, no realtime)")
     rd = RunDir(req.out, force=req.force)
-    record_inputs(rd, sc, (req.sil_lib or build_dir() / "lib" / "libgnc_sil.so") if req.mode == "sil"
-                  else (req.flight_bin or build_dir() / "bin" / "gnc_flight"))
+    if req.mode == "sil":
+        flight_of_record = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
+    elif req.flight == "external":  # not ours to hash: named, and its SHA-256 recorded as unknown
+        flight_of_record = Path(f"external flight computer on {req.channel}")
+    else:
+        flight_of_record = req.flight_bin or build_dir() / "bin" / "gnc_flight"
+    record_inputs(rd, sc, flight_of_record)
     hil: HilSide | None = None
     link: Link
     extra: dict[str, Any] = {}
@@ -170,7 +195,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     else:
         hil = HilSide(req.flight_bin or build_dir() / "bin" / "gnc_flight", req.channel, realtime=req.realtime,
                       period_s=sc.control_period_s, start_mode=sc.start_mode, log_path=rd.file("flight.log"),
-                      can_log=rd.file("can.log"))
+                      can_log=rd.file("can.log"), external=req.flight == "external")
         link, mode = hil.link, hil.mode
         extra.update(hil.info)
         hil_side = hil
@@ -199,7 +224,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             died = not hil.flight.alive()
             flight_summary = hil.stop()
             status = flight_summary.get("exit_status")
-            if (died or status != 0) and result.outcome in ("completed",):
+            if not hil.external and (died or status != 0) and result.outcome in ("completed",):
                 result.outcome, result.reason = "failed", f"flight process died (status {status})" if died else \
                     f"flight side ended with status {status}"
     except BaseException as exc:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -38,7 +39,13 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--realtime", action="store_true", help="HIL only: real-time pacing instead of lockstep")
     p.add_argument("--duration", type=float, default=None, metavar="SECONDS",
                    help="override the scenario duration [s]")
-    p.add_argument("--channel", default="vcan0", help="SocketCAN interface (HIL)")
+    p.add_argument("--channel", default="vcan0", help="SocketCAN interface (HIL): vcan0, or a real bus such as can0")
+    p.add_argument("--flight", choices=("local", "external"), default="local",
+                   help="HIL: local starts gnc_flight itself (here, or in the micro-VM when this host has no "
+                        "CAN); external runs the ground side only, against a flight computer already on "
+                        "--channel (started with --lockstep or --realtime as this run)")
+    p.add_argument("--flight-bin", type=Path, default=None, metavar="PATH",
+                   help="HIL, local flight: the flight program to start (default build/host/bin/gnc_flight)")
     p.add_argument("--status-timeout", type=float, default=5.0, metavar="SECONDS",
                    help="lockstep: how long to wait for the flight's status frame each cycle [s]")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (it is shown only on a terminal)")
@@ -70,6 +77,19 @@ def check_args(args: argparse.Namespace) -> list[str]:
         errors.append(f"--duration: expected a positive number of seconds, got {args.duration!r}")
     if not args.channel or len(args.channel) > 15 or not args.channel.replace("_", "").replace("-", "").isalnum():
         errors.append(f"--channel: expected a network interface name such as vcan0 or can0, got {args.channel!r}")
+    elif args.flight == "external" and args.mode != "hil":
+        errors.append("--flight external needs --mode hil")
+    elif args.flight == "external":
+        from ground_sim.session import native_vcan
+
+        ok, why = native_vcan(args.channel)
+        if not ok:  # no micro-VM fallback: the flight computer is on this host's bus or nowhere
+            errors.append(f"--flight external: no usable interface {args.channel} on this host ({why})")
+    if args.flight_bin is not None:
+        if args.mode != "hil" or args.flight == "external":
+            errors.append("--flight-bin needs --mode hil with the local flight")
+        elif not (args.flight_bin.is_file() and os.access(args.flight_bin, os.X_OK)):
+            errors.append(f"--flight-bin: {str(args.flight_bin)!r} is not an executable file")
     return errors
 
 
@@ -111,7 +131,8 @@ def _main(args: argparse.Namespace, inputs: Path) -> int:
     progress = not args.no_progress and sys.stderr.isatty()
     req = RunRequest(scenario=sc, mode=args.mode, out=out, realtime=args.realtime, channel=args.channel,
                      progress=progress, report=not args.no_report,
-                     status_timeout_s=args.status_timeout, force=args.force)
+                     status_timeout_s=args.status_timeout, force=args.force, flight=args.flight,
+                     flight_bin=args.flight_bin.resolve() if args.flight_bin is not None else None)
     try:
         status, final = execute(req)
         if any(inputs.iterdir()):

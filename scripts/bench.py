@@ -9,7 +9,8 @@ cycles and loop wall time from ``summary.json``, CPU time from the child's rusag
 * hold: ``heracles_full`` cut to ``--hold-cycles`` cycles (the far-range holds are the bulk of the full run);
 * final approach: ``final_approach_short`` (whole scenario, berthing);
 * RSS: sampled every second against the telemetry rows written; the loop's peak and its slope after
-  2000 cycles (least squares, kB per cycle: flat memory is ~0), apart from the report's peak at the end.
+  2000 cycles (least squares, kB per cycle: flat memory is ~0), apart from the report's peak at the end;
+* report: ``ground-sim report`` of each finished run re-rendered in a child of its own (wall time, peak RSS).
 
 With ``--baseline`` the same workloads run for the other tree too, interleaved (A B A B ...) so that both see
 the same machine load; the ratios are of medians. The load average is printed with the results. A benchmark,
@@ -42,6 +43,8 @@ class Sample:
     loop_rss_kb: int      # peak while the loop ran (sampled)
     slope_kb: float       # RSS growth per cycle during the loop after warm-up (least squares on samples)
     sha: str
+    report_s: float = float("nan")   # `ground-sim report` of the finished run, alone: wall time
+    report_rss_kb: int = 0           # and its peak RSS
 
     @property
     def rate(self) -> float:
@@ -104,9 +107,20 @@ def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: in
         sys.exit(f"bench: {' '.join(cmd)} wrote no summary (exit {proc.returncode}): "
                  f"{err.read_text(errors='replace')[-400:]}")
     s = json.loads(summary_path.read_text())
+    report_s, report_rss = _time_report(tree, out)
     shutil.rmtree(out, ignore_errors=True)
     return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
-                  loop_peak, _slope(points), str(s["telemetry_sha256"]))
+                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss)
+
+
+def _time_report(tree: Path, out: Path) -> tuple[float, int]:
+    """Re-render the run's report in a child of its own: (wall s, peak RSS kB)."""
+    cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "report", str(out)]
+    t0 = time.monotonic()
+    proc = subprocess.Popen(cmd, cwd=tree, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.monotonic() - t0
+    return (wall if os.waitstatus_to_exitcode(status) == 0 else float("nan")), int(ru.ru_maxrss)
 
 
 def main() -> int:
@@ -134,12 +148,13 @@ def main() -> int:
                     results.setdefault((tname, wname), []).append(smp)
                     print(f"  {tname:8s} {wname:22s} {smp.cycles:6d} cycles  {smp.rate:8.1f} cycles/s  "
                           f"cpu {smp.cpu_s:7.1f} s  rss loop {smp.loop_rss_kb / 1024:6.1f} MB, "
-                          f"with report {smp.maxrss_kb / 1024:6.1f} MB", flush=True)
+                          f"with report {smp.maxrss_kb / 1024:6.1f} MB; report alone {smp.report_s:5.1f} s, "
+                          f"{smp.report_rss_kb / 1024:6.1f} MB", flush=True)
     load1 = os.getloadavg()
     print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
           f"{load1[2]:.2f}; {os.cpu_count()} CPUs; {time.monotonic() - t0:.0f} s in all")
     print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'loop RSS MB':>11s} "
-          f"{'kB/cycle':>9s}  telemetry sha256")
+          f"{'kB/cycle':>9s} {'report s':>8s} {'report MB':>9s}  telemetry sha256")
     med: dict[tuple[str, str], float] = {}
     for (tname, wname), smps in results.items():
         rate = statistics.median(s.rate for s in smps)
@@ -147,7 +162,10 @@ def main() -> int:
         med[(tname, wname)] = rate
         rss = statistics.median(s.loop_rss_kb for s in smps) / 1024
         slope = statistics.median(s.slope_kb for s in smps)
-        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f}  {smps[0].sha[:16]}")
+        rep = statistics.median(s.report_s for s in smps)
+        rep_mb = statistics.median(s.report_rss_kb for s in smps) / 1024
+        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f} {rep:8.1f} {rep_mb:9.1f}"
+              f"  {smps[0].sha[:16]}")
     print("(cpu cycles/s includes start-up and the report; kB/cycle: RSS slope during the loop after "
           "2000 cycles)")
     if "baseline" in trees:

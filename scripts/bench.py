@@ -12,7 +12,7 @@ cycles and loop wall time from ``summary.json``, CPU time from the child's rusag
   vcan0; the cycles/s include the bus round trip of every cycle);
 * report: ``ground-sim report`` of each SIL run directory, timed apart from the run (wall and peak RSS);
 * RSS: sampled every second against the telemetry rows written; the loop's peak and its slope after
-  2000 cycles (least squares, kB per cycle: flat memory is ~0), apart from the report's peak at the end.
+  2000 cycles (least squares, kB per cycle: flat memory is ~0).
 
 With ``--baseline`` the same workloads run for the other tree too, interleaved (A B A B ...) so that both see
 the same machine load; the ratios are of medians. The load average is printed with the results. A benchmark,

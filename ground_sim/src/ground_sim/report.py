@@ -4,8 +4,11 @@ The page opens with the verdict and the criteria table (value, limit, pass or fa
 figures rounded with units, the provenance (commit, flight binary hash, package versions, the input
 copies) and the plots. Each plot is drawn only when its columns exist and are not all zero, so one report
 serves attitude-only and full rendezvous runs; a plot left out says why. Long runs are decimated into
-min/max envelopes per pixel column, so no excursion is lost and a 500 k-cycle run renders in seconds.
-``ground-sim report RUN_DIR`` re-renders a report.
+min/max envelopes per pixel column, so no excursion is lost. The columns come from the run's binary
+telemetry (``telemetry.npy``, written beside the CSV; read in chunks, only the plotted columns kept) at
+disk speed and in memory of 8 bytes per plotted value; the CSV is parsed only for a run directory without
+it. Drawing is then the cost (about 0.5 s of CPU per figure whatever the run's length); a long run's
+figures are drawn in worker processes over the cores. ``ground-sim report RUN_DIR`` re-renders a report.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from numpy.typing import NDArray  # noqa: E402
 
 from ground_sim import verdict  # noqa: E402
 from ground_sim.icd import MODES  # noqa: E402
+from ground_sim.rundir import read_column_file  # noqa: E402
 from ground_sim.timeline import HOLD_POINT_NAMES, HOLD_POINTS_M  # noqa: E402
 
 Columns = dict[str, NDArray[np.float64]]
@@ -63,6 +67,28 @@ def read_csv(path: Path) -> Columns:
         with ProcessPoolExecutor(len(chunks)) as pool:
             data = np.vstack(list(pool.map(_parse, chunks)))
     return {h: data[:, i] for i, h in enumerate(header)}
+
+
+def _wanted() -> set[str]:
+    """Every column a plot or the final geometry reads (the report loads no others)."""
+    cols = {c for _, names, _, _ in PLOTS for c in names} | {c for names in SIGNAL.values() for c in names}
+    return cols | {"q_cl_w", "q_cl_x", "q_cl_y", "q_cl_z", "tgt_att", "nav_vx_mps", "nav_vy_mps", "nav_vz_mps",
+                   "nav_x_m", "nav_y_m", "nav_z_m"}
+
+
+def read_table(run_dir: Path, stem: str) -> Columns:
+    """The columns of ``<stem>.npy`` (written beside the CSV by the run; read in chunks at disk speed),
+    or, for a run directory without a complete one (older ground-sim, run killed mid-write), of
+    ``<stem>.csv``. Only the columns the plots use are kept."""
+    want = _wanted()
+    cols = read_column_file(run_dir / f"{stem}.npy", wanted=sorted(want))
+    csv_path = run_dir / f"{stem}.csv"
+    if cols is not None:
+        with open(csv_path, "rb") as f:
+            header = f.readline().decode("ascii").strip().split(",")
+        if [h for h in header if h in want] == list(cols):  # the same run's rows: same columns, same order
+            return cols
+    return {k: v for k, v in read_csv(csv_path).items() if k in want}
 
 
 def envelope(t: NDArray[np.float64], y: NDArray[np.float64], bins: int = ENVELOPE_BINS
@@ -109,14 +135,14 @@ def _plot_attitude_error(c: Columns, ax: plt.Axes) -> None:
 
 def _plot_rates(c: Columns, ax: plt.Axes) -> None:
     for a in "xyz":
-        _line(ax, c["t_s"], np.degrees(c[f"w_{a}_rps"]), f"$\\omega_{a}$")
+        _line(ax, c["t_s"], np.degrees(c[f"w_{a}_rps"]), f"ω{a}")  # plain text: mathtext parsing costs more than the plot
     ax.set_ylabel("rate c/l, body [deg/s]")
     ax.set_title("Chaser angular rate")
 
 
 def _plot_torque(c: Columns, ax: plt.Axes) -> None:
     for a in "xyz":
-        _line(ax, c["t_s"], c[f"torque_cmd_{a}_nm"], f"$N_{a}$")
+        _line(ax, c["t_s"], c[f"torque_cmd_{a}_nm"], f"N{a}")
     ax.set_ylabel("commanded torque [N m]")
     ax.set_title("Commanded torque (flight telemetry)")
 
@@ -324,6 +350,38 @@ def _figure(name: str, fn: Callable[[Columns, plt.Axes], None], c: Columns, out:
     plt.close(fig)
 
 
+#: The figures of one render, set before the worker processes fork (they inherit it; lambdas need not pickle).
+_JOBS: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]] = []
+#: Below this many rows the figures are drawn in this process: forking costs more than it saves.
+PARALLEL_FIGURE_ROWS = 20_000
+
+
+def _draw_job(i: int) -> None:
+    name, fn, c, out, square = _JOBS[i]
+    _figure(name, fn, c, out, square)
+
+
+def _draw_all(jobs: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]], rows: int) -> None:
+    """Draw every figure; for a long run in worker processes over the cores (drawing, mostly text
+    layout, is the report's cost once the columns load from the binary telemetry)."""
+    import multiprocessing
+    import threading
+
+    workers = min(os.cpu_count() or 1, len(jobs), 4)
+    # fork only a single-threaded process: a lock held by another thread at the fork would hang a worker
+    if (workers < 2 or rows < PARALLEL_FIGURE_ROWS or threading.active_count() > 1
+            or "fork" not in multiprocessing.get_all_start_methods()):
+        for job in jobs:
+            _figure(*job)
+        return
+    _JOBS[:] = jobs
+    try:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
+            list(pool.map(_draw_job, range(len(jobs))))
+    finally:
+        _JOBS.clear()
+
+
 def _load_json(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
@@ -382,8 +440,7 @@ def _figures_html(summary: dict[str, Any]) -> str:
         ("frames", f"{_num(final.get('tx'))} sent, {_num(final.get('rx'))} received", ""),
         ("rejected by the ground", _e(", ".join(f"{k} {v}" for k, v in (final.get("rejected") or {}).items())), ""),
         ("rejected by the flight", _e(", ".join(f"{k} {v}" for k, v in (final.get("flight_rejected") or {}).items())),
-         "at least (the flight's counters stopped at their maximum): "
-         + ", ".join(final["flight_rejected_at_least"]) if final.get("flight_rejected_at_least") else ""),
+         ""),
         ("GNC cycle time", f"p50 {_num(gnc.get('cycle_us_p50'), 'µs', 1)}, p99 {_num(gnc.get('cycle_us_p99'), 'µs', 1)}",
          _e(summary.get("gnc_cycle_time_source", ""))),
         ("SDRE iterations", f"mean {_num(gnc.get('sdre_iter_mean'), '', 2)}, max {_num(gnc.get('sdre_iter_max'))}", ""),
@@ -422,9 +479,8 @@ def render(run_dir: Path) -> Path:
     run_dir = Path(run_dir)
     out = run_dir / "report"
     out.mkdir(exist_ok=True)
-    sources: dict[str, Columns] = {"telemetry": read_csv(run_dir / "telemetry.csv")}
-    timing = run_dir / "timing.csv"
-    sources["timing"] = read_csv(timing) if timing.exists() else {}
+    sources: dict[str, Columns] = {"telemetry": read_table(run_dir, "telemetry")}
+    sources["timing"] = read_table(run_dir, "timing") if (run_dir / "timing.csv").exists() else {}
     summary = _load_json(run_dir / "summary.json") or {"outcome": "(run not finished)"}
     for stale in [p[0] for p in PLOTS] + ["final_geometry_xz.png", "final_geometry_xy.png"]:
         (out / stale).unlink(missing_ok=True)  # the report's own files: a re-render must not show old plots
@@ -432,10 +488,11 @@ def render(run_dir: Path) -> Path:
     notes: list[str] = []
     tel = sources["telemetry"]
     vehicle = _vehicle(run_dir)
+    jobs: list[tuple[str, Callable[[Columns, plt.Axes], None], Columns, Path, bool]] = []
     if vehicle is not None and _has(tel, "rho_x_m", "q_cl_w"):
         for second in ("z", "y"):
             name = f"final_geometry_x{second}.png"
-            _figure(name, lambda c, ax, s=second: _plot_final_geometry(c, ax, vehicle, s), tel, out, square=True)
+            jobs.append((name, lambda c, ax, s=second: _plot_final_geometry(c, ax, vehicle, s), tel, out, True))
             made.append((name, f"Chaser and target outlines at the end of the run, x-{second} plane"))
     for name, cols, fn, src in PLOTS:
         c = sources[src]
@@ -449,8 +506,9 @@ def render(run_dir: Path) -> Path:
             else:
                 notes.append(f"{name.removesuffix('.png').replace('_', ' ')}: not plotted, no data (all zero or absent).")
             continue
-        _figure(name, fn, c, out)
+        jobs.append((name, fn, c, out, False))
         made.append((name, name.removesuffix(".png").replace("_", " ")))
+    _draw_all(jobs, max((v.size for v in tel.values()), default=0))
     outcome = str(summary.get("outcome"))
     good = outcome in ("berthed", "completed")
     title = f"{summary.get('scenario', run_dir.name)}: {outcome}"

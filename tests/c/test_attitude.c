@@ -153,6 +153,7 @@ static void test_integral_is_clamped(void)
     gnc_attitude_config_t cfg = default_cfg();
     cfg.integral_zone = 1.0;  // integrate everywhere to drive the clamp
     cfg.deadband_rad = 0.0;   // the 0.05 deg error is inside the default dead band
+    cfg.phase_plane = false;  // the PID's own integral is under test
     gnc_attitude_state_t st;
     gnc_attitude_reset(&st);
     const double axis[3] = {1.0, 0.0, 0.0};
@@ -313,7 +314,8 @@ static void test_closed_loop_30deg_slew_converges_without_overshoot(void)
 // either condition restores the PID.
 static void test_deadband(void)
 {
-    const gnc_attitude_config_t cfg = default_cfg();
+    gnc_attitude_config_t cfg = default_cfg();
+    cfg.phase_plane = false;  // the PID's own dead band (the phase plane has its tests in test_phase_plane.c)
     gnc_attitude_state_t st;
     gnc_attitude_reset(&st);
     const double axis[3] = {0.0, 1.0, 0.0};

@@ -25,6 +25,50 @@
 /// estimate noise do not become pulses; the attitude then drifts inside the band and the law brings it
 /// back with minimum impulses (a limit cycle of about the band, instead of firing every cycle).
 /// Saturation scales the whole torque vector (direction kept) so that |N_i| <= N_max,i.
+///
+/// Phase-plane control with minimum impulses (small errors, `phase_plane` on): near the reference a
+/// thruster ACS cannot make the PID's small continuous torques; it makes pulses of at least the valves'
+/// minimum on-time t_min. Each body axis is then a double integrator J_i theta'' = N_i driven by
+/// impulse bits, and the law works per axis on theta_i = 2 xi_e,i (small angle) and w_i = the rate error:
+///   switching function  s_i = theta_i + dt w_i           (the angle one control period ahead)
+///   rate limit          |w_i| > 2 dw_i                 -> one minimum pulse against w_i
+///   switching line      |s_i| > db and w_i moves away   -> one minimum pulse towards the band
+///                       (sign(s_i) w_i > -dw_i / 8: outward, or too slow inward to return by itself)
+///   otherwise           no torque (coasting inside the band)
+/// A "minimum pulse" is the torque command `pulse_torque_nm[i]` that makes the thrusters the allocation
+/// uses for a pure torque about axis i fire exactly t_min in one period; its modelled angular impulse is
+/// H_i = eta(t_min) F_pair,i t_min = `impulse_bit_nms[i]`, so dw_i = H_i / J_i. Without a disturbance the
+/// limit cycle of a double integrator is then one pulse per half-period: the rate reverses from
+/// -dw/2 to +dw/2 at each edge, half-period 4 db / dw, amplitude db (+ at most dw/2 dt of sampling).
+/// A constant disturbance torque d gives the one-sided cycle: one pulse per period J dw / d at one edge.
+/// A real impulse up to twice H (an ideal valve with eta = 1 against the modelled 0.61) still gives one
+/// pulse per half-period: the rate alternates between w and dw_real - w.
+///
+/// Impulse-bit model: sized in `gnc_attitude_default_config` from the generated vehicle data, not
+/// tuned: F_pair,i = 1 / max_j LUT[N_i][j] (the full-on torque of the thrusters the flight LUT uses for a
+/// pure torque about i, thruster_lut.h), t_min = GNC_VEHICLE_THRUSTER_MIN_ON_S, eta = [B21] eq 26 with the
+/// vehicle's c1, c2 (gnc_alloc_efficiency of the flight geometry: 0.61 at 10 ms on, 490 ms off).
+/// HERACLES: x 60 N.m (4 tangential thrusters), y and z 30 N.m (2 axial); H = 0.366 / 0.183 / 0.183 N.m.s,
+/// dw = 0.019 / 0.017 / 0.017 deg/s. The model is configuration: the flight is told which thrusters it
+/// has, and a vehicle with other valves sets impulse_bit_nms (the simulator's "ideal" thrusters are not
+/// a flight configuration: the flight keeps its real valves' model and the law tolerates the larger real
+/// impulse, as above).
+///
+/// Dead bands from the pointing requirement of each sensor band ([B21] §5.1; seed notes: FOVs not given,
+/// ASSUMPTION: a 1024 px NAC, half field of view phi = 512 ang_px = 25.6 mrad = 1.47 deg). The target must
+/// stay in the field with the line-of-sight error (3 sigma, NAC lateral error alpha = l / R, [B21] eq 22)
+/// and its own half size l / 2R at the band's inner edge R_in; half of what remains is the pointing dead
+/// band, the other half the limit-cycle overshoot, the reference's motion between updates and margin:
+///   db = (phi - 3 l / R_in - l / (2 R_in)) / 2
+///   PROFILE  (ISL + NAC, R_in = isl_min_range 10 km): 0.68 deg
+///   POINTING (NAC,       R_in = wac_max_range 1 km):  0.23 deg
+///   RELATIVE (WAC): the reference is the estimated target attitude, whose WAC noise is ~0.4 deg (1 sigma):
+///            db = 2.5 sigma = 1 deg so the law does not fire on the estimate's noise (the WAC's wide field
+///            then keeps the target in view with tens of degrees to spare).
+/// Hand-over with hysteresis: the phase plane takes over from the PID when the error angle is below
+/// `pp_enter_factor` db and the rate error below `pp_enter_radps`; the PID takes back when the angle
+/// exceeds `pp_exit_factor` db or the rate `pp_exit_radps` (slews, reference jumps). Entering clears the
+/// PID integral. FINAL does not use this module (the SDRE owns the attitude there).
 /// Anti-windup: the integral grows only while the output is unsaturated and every |xi_e,i| is
 /// inside `integral_zone`, and each component is clamped to `integral_max`.
 ///
@@ -54,6 +98,15 @@ typedef struct {
     double deadband_rate_radps; ///< ...and the rate error below this [rad/s] (>= 0; both 0: no dead band).
     double deadband_relative_rad;    ///< The same two with the RELATIVE reference, whose target estimate
     double deadband_relative_radps;  ///< carries the WAC's noise [rad, rad/s] (>= 0).
+    bool phase_plane;                ///< Minimum-impulse phase-plane law for small errors (file comment).
+    double inertia_kgm2[3];          ///< Principal inertia J_i [kg.m^2] (> 0).
+    double pulse_torque_nm[3];       ///< Torque command of one minimum pulse per axis in one period [N.m] (> 0).
+    double impulse_bit_nms[3];       ///< Modelled angular impulse of that pulse, H_i [N.m.s] (> 0).
+    double pp_deadband_rad[3];       ///< Phase-plane dead band per reference (index gnc_attitude_ref_t) [rad] (> 0).
+    double pp_enter_factor;          ///< Hand-over to the phase plane below this many dead bands [-] (> 0)...
+    double pp_enter_radps;           ///< ...and below this rate error [rad/s] (> 0).
+    double pp_exit_factor;           ///< Back to the PID above this many dead bands [-] (> pp_enter_factor)...
+    double pp_exit_radps;            ///< ...or above this rate error [rad/s] (> pp_enter_radps).
 } gnc_attitude_config_t;
 
 /// The desired attitude the PID tracks ([B21] §6.2).
@@ -68,6 +121,7 @@ typedef enum {
 typedef struct {
     double integral[3];  ///< integral(xi_e dt) [s].
     double q_d_l[4];     ///< Last desired attitude (held when the line of sight is unusable).
+    bool phase_plane;    ///< The phase-plane law is in charge (else the PID).
 } gnc_attitude_state_t;
 
 /// Inputs of one cycle (measurements already decoded and validity-checked by rx).
@@ -103,6 +157,8 @@ typedef struct {
     double w_d_l[3];      ///< Desired rate w.r.t. LVLH in body axes [rad/s].
     bool saturated;       ///< The torque was scaled down this cycle.
     bool in_deadband;     ///< Inside the dead band: zero torque this cycle.
+    bool phase_plane;     ///< The phase-plane law made this cycle's torque.
+    int8_t pulse[3];      ///< Phase plane: -1, 0 or +1 minimum pulse per body axis this cycle.
     gnc_attitude_status_t status;
 } gnc_attitude_output_t;
 
@@ -118,8 +174,15 @@ typedef struct {
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without
 /// overshoot. Rate-loop crossover Kd/I = 0.9 rad/s (0.14 Hz, ~14 % of the 1 Hz Nyquist rate of the
 /// 2 Hz PWM). Torque authority `torque_max_nm` [N.m]; integral zone 2 deg; min range 1 m.
+/// Phase plane on, sized from the flight thruster model and the sensor bands (file comment); hand-over
+/// at 2 / 4 dead bands and 0.05 / 0.1 deg/s (above the 2 dw rate limit, so a slew's residual rate is
+/// braked by minimum pulses, and far below the PID's slew rates).
 void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inertia_kgm2[3],
                                  const double torque_max_nm[3], double dt_s);
+
+/// The phase-plane dead band of reference `ref` derived from the pointing requirement of its sensor band
+/// (file comment) [rad].
+double gnc_attitude_band_deadband(gnc_attitude_ref_t ref);
 
 /// True if every field of the config is usable (finite, gains >= 0, limits > 0, dt > 0).
 bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg);

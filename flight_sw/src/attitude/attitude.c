@@ -5,14 +5,55 @@
 #include <stddef.h>
 #include <string.h>
 
+#include "gnc/alloc.h"
 #include "gnc/gnc_assert.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
+#include "thruster_lut.h"
 #include "vehicle_params.h"
 
 static const double POLE_RAD_S = 0.3;
 static const double INTEGRAL_FRACTION = 0.3;
 static const double DEG = 3.14159265358979323846 / 180.0;
+// ASSUMPTION (the seeds give no field of view): a 1024 px NAC, half field 512 px.
+static const double NAC_HALF_FIELD_PX = 512.0;
+static const double LOS_SIGMAS = 3.0;             // line-of-sight error budgeted at 3 sigma
+static const double WAC_ESTIMATE_SIGMA_DEG = 0.4;  // target-attitude estimate noise with the WAC (1 sigma)
+static const double WAC_DEADBAND_SIGMAS = 2.5;
+
+// Pointing dead band of a camera band whose inner edge is at `r_in_m` (attitude.h).
+static double camera_band_deadband(double r_in_m)
+{
+    const double l = GNC_VEHICLE_TARGET_LENGTH_M;
+    const double half_field = NAC_HALF_FIELD_PX * GNC_VEHICLE_ANG_PX_RAD;
+    return 0.5 * (half_field - (LOS_SIGMAS * l / r_in_m) - (0.5 * l / r_in_m));
+}
+
+double gnc_attitude_band_deadband(gnc_attitude_ref_t ref)
+{
+    if (ref == GNC_ATT_REF_PROFILE) {
+        return camera_band_deadband(GNC_VEHICLE_ISL_MIN_RANGE_M);
+    }
+    if (ref == GNC_ATT_REF_RELATIVE) {
+        return WAC_DEADBAND_SIGMAS * WAC_ESTIMATE_SIGMA_DEG * DEG;
+    }
+    return camera_band_deadband(GNC_VEHICLE_WAC_MAX_RANGE_M);
+}
+
+// Minimum pulse about body axis `axis`: the torque command that fires the pure-torque thrusters of
+// the flight LUT for exactly t_min in one period, and its modelled angular impulse (attitude.h).
+static void minimum_pulse(unsigned axis, double dt_s, double *torque_nm, double *impulse_nms)
+{
+    double duty_max = 0.0;  // duty per N.m of the most loaded thruster (both signs: the layout is symmetric)
+    for (unsigned j = 0U; j < GNC_THRUSTER_COUNT; j++) {
+        duty_max = fmax(duty_max, fmax(gnc_thruster_lut_pos[3U + axis][j], gnc_thruster_lut_neg[3U + axis][j]));
+    }
+    GNC_ASSERT(duty_max > 0.0);
+    const double t_min = GNC_VEHICLE_THRUSTER_MIN_ON_S;
+    const double eta = gnc_alloc_efficiency(gnc_alloc_flight_geometry(), t_min, dt_s - t_min);
+    *torque_nm = t_min / (duty_max * dt_s);
+    *impulse_nms = eta * (t_min / duty_max);  // eta x full-on torque of those thrusters x t_min
+}
 
 void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inertia_kgm2[3],
                                  const double torque_max_nm[3], double dt_s)
@@ -39,6 +80,31 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->deadband_relative_rad = 1.0 * DEG;
     cfg->deadband_relative_radps = 0.04 * DEG;
     cfg->deadband_rate_radps = 0.02 * DEG;
+    cfg->phase_plane = true;
+    for (unsigned i = 0U; i < 3U; i++) {
+        cfg->inertia_kgm2[i] = inertia_kgm2[i];
+        minimum_pulse(i, dt_s, &cfg->pulse_torque_nm[i], &cfg->impulse_bit_nms[i]);
+        cfg->pp_deadband_rad[i] = gnc_attitude_band_deadband((gnc_attitude_ref_t)i);
+    }
+    cfg->pp_enter_factor = 2.0;
+    cfg->pp_exit_factor = 4.0;
+    cfg->pp_enter_radps = 0.05 * DEG;
+    cfg->pp_exit_radps = 0.1 * DEG;
+}
+
+static bool positive3(const double v[3])
+{
+    return gnc_v3_is_finite(v) && (v[0] > 0.0) && (v[1] > 0.0) && (v[2] > 0.0);
+}
+
+static bool phase_plane_ok(const gnc_attitude_config_t *cfg)
+{
+    const bool pos = positive3(cfg->inertia_kgm2) && positive3(cfg->pulse_torque_nm) &&
+                     positive3(cfg->impulse_bit_nms) && positive3(cfg->pp_deadband_rad);
+    const bool enter = (cfg->pp_enter_factor > 0.0) && (cfg->pp_enter_radps > 0.0) &&
+                       (isfinite(cfg->pp_exit_factor) != 0) && (isfinite(cfg->pp_exit_radps) != 0);
+    const bool hysteresis = (cfg->pp_exit_factor > cfg->pp_enter_factor) && (cfg->pp_exit_radps > cfg->pp_enter_radps);
+    return !cfg->phase_plane || (pos && enter && hysteresis);
 }
 
 static bool nonneg3(const double v[3])
@@ -63,7 +129,7 @@ bool gnc_attitude_config_ok(const gnc_attitude_config_t *cfg)
     const bool bands = deadband && (cfg->close_range_m > 0.0) && (cfg->far_range_m > cfg->close_range_m) &&
                        (isfinite(cfg->far_range_m) != 0) && (cfg->ref_hysteresis_m >= 0.0) &&
                        (cfg->ref_hysteresis_m < (cfg->far_range_m - cfg->close_range_m));
-    return gains && limits && scalars && bands;
+    return gains && limits && scalars && bands && phase_plane_ok(cfg);
 }
 
 bool gnc_attitude_pointing(const double rho_m[3], double min_range_m, double singular_eps, double q_d_l[4])
@@ -224,6 +290,34 @@ static gnc_attitude_status_t desired(const gnc_attitude_config_t *cfg, gnc_attit
     return GNC_ATT_OK;
 }
 
+// The hand-over rule with hysteresis (attitude.h): true while the phase plane is in charge.
+static bool use_phase_plane(const gnc_attitude_config_t *cfg, bool was_phase_plane, double angle_rad, double rate_radps,
+                            double db_rad)
+{
+    if (!cfg->phase_plane) {
+        return false;
+    }
+    if (was_phase_plane) {
+        return (angle_rad <= (cfg->pp_exit_factor * db_rad)) && (rate_radps <= cfg->pp_exit_radps);
+    }
+    return (angle_rad < (cfg->pp_enter_factor * db_rad)) && (rate_radps < cfg->pp_enter_radps);
+}
+
+// One axis of the minimum-impulse phase-plane law: -1, 0 or +1 minimum pulse (attitude.h).
+static int8_t phase_plane_pulse(double theta_rad, double w_radps, double dt_s, double db_rad, double dw_radps,
+                                double rate_limit_radps)
+{
+    if (fabs(w_radps) > rate_limit_radps) {
+        return (w_radps > 0.0) ? (int8_t)-1 : (int8_t)1;
+    }
+    const double s = theta_rad + (dt_s * w_radps);
+    const double side = (s > 0.0) ? 1.0 : -1.0;
+    if ((fabs(s) > db_rad) && ((side * w_radps) > (-0.125 * dw_radps))) {
+        return (s > 0.0) ? (int8_t)-1 : (int8_t)1;
+    }
+    return 0;
+}
+
 void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t *state,
                          const gnc_attitude_input_t *in, gnc_attitude_output_t *out)
 {
@@ -255,9 +349,30 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     double w_err[3];
     gnc_v3_sub(w_c_l, out->w_d_l, w_err);
     const bool rel = in->ref == GNC_ATT_REF_RELATIVE;
+    const double angle = gnc_q_angle(out->q_e);
+    const unsigned ref = ((unsigned)in->ref < 3U) ? (unsigned)in->ref : 0U;
+    const double db_pp = cfg->pp_deadband_rad[ref];
+    const bool was_pp = state->phase_plane;
+    state->phase_plane = use_phase_plane(cfg, was_pp, angle, gnc_v3_norm(w_err), db_pp);
+    if (state->phase_plane) {
+        gnc_v3_set(state->integral, 0.0, 0.0, 0.0);  // the PID starts clean when it takes back
+        out->phase_plane = true;
+        bool fired = false;
+        for (unsigned i = 0U; i < 3U; i++) {
+            const double dw = cfg->impulse_bit_nms[i] / cfg->inertia_kgm2[i];
+            // With the RELATIVE reference the rate error carries the target estimate's noise: the
+            // rate limit is not below the PID's relative rate band.
+            const double rate_limit = fmax(2.0 * dw, rel ? cfg->deadband_relative_radps : 0.0);
+            out->pulse[i] = phase_plane_pulse(2.0 * xi[i], w_err[i], cfg->dt_s, db_pp, dw, rate_limit);
+            out->torque_nm[i] = (double)out->pulse[i] * cfg->pulse_torque_nm[i];
+            fired = fired || (out->pulse[i] != 0);
+        }
+        out->in_deadband = !fired;
+        return;
+    }
     const double db = rel ? cfg->deadband_relative_rad : cfg->deadband_rad;
     const double db_rate = rel ? cfg->deadband_relative_radps : cfg->deadband_rate_radps;
-    if ((gnc_q_angle(out->q_e) < db) && (gnc_v3_norm(w_err) < db_rate)) {
+    if ((angle < db) && (gnc_v3_norm(w_err) < db_rate)) {
         // Zero torque and a cleared integral: a bias the band absorbs needs no integral, and one kept
         // from before would kick the attitude out of the band as soon as the law acts again.
         out->in_deadband = true;

@@ -233,6 +233,7 @@ class Runner:
                 if out.status is not None and int(out.status["mode"]) == MODE_BERTHED:
                     r.reason = "flight reports BERTHED (contact)"
                     break  # contact: the flight has berthed; judge the state at this instant
+                self.world.note_command(out.status, out.force, out.torque, out.on_times)
                 on_times = out.on_times if self.faults is None else self.faults.actuate(out.on_times, period)
                 event = self.world.step(on_times, period)
                 self.progress.update(k + 1)
@@ -300,6 +301,7 @@ def write_summary(rd: RunDir, sc: Scenario, mode: str, lockstep: bool, result: L
         "reason": result.reason,
         "final": final,
         "delta_v_mps": world.delta_v_mps,
+        "delta_v": world.dv.summary(),
         "min_range_m": world.min_range_m,
         "cone_violations": world.cone_violations,
         **judged,

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
+from ground_sim.dv_account import DeltaVAccount
 from ground_sim.icd import COMMANDS, MODES, Icd
 from ground_sim.judge import judge_for
 from ground_sim.scenario import Scenario
@@ -70,6 +71,9 @@ class World:
         self._cmd_seq = 0
         self.commands_sent = 0
         self.delta_v_mps = 0.0
+        # Delivered and commanded, per mode and per use (ground_sim.dv_account); delta_v_mps stays the
+        # delivered total it always was.
+        self.dv = DeltaVAccount(str(sc.vehicle_path()), self.vehicle.mass_kg, {v: k for k, v in MODES.items()})
         self.cone_violations = 0
         self.hold_point_arrivals: list[dict[str, float]] = []
         self.cone_half_angle = self.vehicle.cone_half_angle_rad
@@ -158,9 +162,15 @@ class World:
         return frames
 
     # -- truth -------------------------------------------------------------------------------
+    def note_command(self, status: dict[str, Any] | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:
+        """The flight's commanded wrench and on-times of the cycle about to be flown (Δv accounting)."""
+        mode = int(status["mode"]) if status else None
+        self.dv.command(mode, force_n, torque_nm, on_times_s)
+
     def step(self, on_times_s: Arr, period_s: float) -> str | None:
         res = self.truth.step(np.asarray(on_times_s, dtype=float), period_s)
         self.delta_v_mps += float(res.delta_v_mps)
+        self.dv.deliver(res.impulse_ns)
         self._snap = self.truth.snapshot()
         self.min_range_m = min(self.min_range_m, float(self._snap.range_m))
         outside = self._outside_cone(self._snap)

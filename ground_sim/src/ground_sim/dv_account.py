@@ -1,0 +1,112 @@
+"""Δv accounting both ways: delivered (the truth's impulses) and commanded (thrust × commanded on-time),
+each split per flight mode and per use (translation, attitude).
+
+* **Delivered** is the truth's Σ_j ∫|F_j| dt / m of each step (``Truth.step``, the summary's historical
+  ``delta_v_mps``): short non-ideal pulses count with their impulse-bit efficiency η (eq 26), faults with
+  what the thrusters really did.
+* **Commanded** is Σ_j F t_on,j / m with the on-times the flight commanded (before any injected fault):
+  what the flight asked for, η = 1.
+* **Use split** (one rule for both): each cycle, the flight's commanded body wrench is put through the
+  allocation's own superposition (the vehicle's LUT, ``delta_j = Σ_i max(±tau_i, 0) L±_ij``) once with the
+  force part only and once with the torque part only; thruster j's on-time (and its delivered impulse)
+  is split in the ratio of those two duties. A thruster that fires with no demand on it this cycle (the
+  allocation's carried remainder, or a stuck valve) keeps the split of its last demanded firing
+  (translation if it never had one).
+* **Mode split**: by the mode of the flight's status of the cycle that commanded the on-times ("none"
+  when no status arrived).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ground_sim.tables.thruster_lut import ThrusterLut, build_lut, layout_from_vehicle
+
+Arr = NDArray[np.float64]
+USES = ("translation", "attitude")
+
+
+@lru_cache(maxsize=4)
+def _lut(vehicle_path: str) -> ThrusterLut:
+    return build_lut(layout_from_vehicle(vehicle_path))
+
+
+@dataclass
+class _Bucket:
+    delivered: Arr = field(default_factory=lambda: np.zeros(2))  # [translation, attitude] m/s
+    commanded: Arr = field(default_factory=lambda: np.zeros(2))
+    firings: int = 0  # thruster-periods with a commanded on-time > 0
+
+    def as_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"delivered_mps": float(self.delivered.sum()),
+                               "commanded_mps": float(self.commanded.sum()), "firings": self.firings}
+        for i, use in enumerate(USES):
+            out[f"delivered_{use}_mps"] = float(self.delivered[i])
+            out[f"commanded_{use}_mps"] = float(self.commanded[i])
+        return out
+
+
+class DeltaVAccount:
+    """Per-cycle bookkeeping: ``command`` with the flight's outputs, then ``deliver`` with the truth step."""
+
+    def __init__(self, vehicle_path: str, mass_kg: float, mode_names: dict[int, str]) -> None:
+        lut = _lut(vehicle_path)
+        self._pos, self._neg = lut.pos, lut.neg
+        self._force_n = float(lut.layout.force_n)
+        self._mass = float(mass_kg)
+        self._names = dict(mode_names)
+        n = self._pos.shape[1]
+        self._att_frac = np.zeros(n)       # attitude share of each thruster's current firing
+        self._last_frac = np.zeros(n)      # ... of its last demanded firing
+        self._bucket: _Bucket | None = None
+        self.total = _Bucket()
+        self.by_mode: dict[str, _Bucket] = {}
+        self.firing_cycles = 0             # periods with any thruster commanded on
+
+    def _duty(self, tau: Arr) -> Arr:
+        return np.maximum(tau, 0.0) @ self._pos + np.maximum(-tau, 0.0) @ self._neg
+
+    def command(self, mode: int | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:
+        """The flight's commanded wrench and on-times of this cycle (before any injected fault)."""
+        zero = np.zeros(3)
+        d_force = self._duty(np.concatenate([np.asarray(force_n, dtype=float), zero]))
+        d_torque = self._duty(np.concatenate([zero, np.asarray(torque_nm, dtype=float)]))
+        demand = d_force + d_torque
+        asked = demand > 0.0
+        frac = np.where(asked, d_torque / np.where(asked, demand, 1.0), self._last_frac)
+        on = np.asarray(on_times_s, dtype=float)
+        fired = on > 0.0
+        self._last_frac = np.where(asked & fired, frac, self._last_frac)
+        self._att_frac = frac
+        name = self._names.get(int(mode), str(mode)) if mode is not None else "none"
+        self._bucket = self.by_mode.setdefault(name, _Bucket())
+        dv = on * self._force_n / self._mass
+        split = np.array([float(np.sum(dv * (1.0 - frac))), float(np.sum(dv * frac))])
+        n_fired = int(np.count_nonzero(fired))
+        for b in (self.total, self._bucket):
+            b.commanded += split
+            b.firings += n_fired
+        self.firing_cycles += int(n_fired > 0)
+
+    def deliver(self, impulses_ns: Arr) -> None:
+        """The truth's impulse per thruster over the step just flown [N s]."""
+        dv = np.asarray(impulses_ns, dtype=float) / self._mass
+        split = np.array([float(np.sum(dv * (1.0 - self._att_frac))), float(np.sum(dv * self._att_frac))])
+        self.total.delivered += split
+        if self._bucket is None:
+            self._bucket = self.by_mode.setdefault("none", _Bucket())
+        self._bucket.delivered += split
+        self._bucket = None
+        self._att_frac = np.zeros_like(self._att_frac)
+
+    def summary(self) -> dict[str, Any]:
+        """The summary.json block: totals, per use and per mode (modes in order of first use)."""
+        out = self.total.as_dict()
+        out["firing_cycles"] = self.firing_cycles
+        out["by_mode"] = {name: b.as_dict() for name, b in self.by_mode.items()}
+        return out

@@ -58,7 +58,12 @@ def test_page_opens_with_the_criteria_and_every_reference_resolves(run_dir: Path
     page = (run_dir / "report" / "index.html").read_text(encoding="utf-8")
     refs = _Refs()
     refs.feed(page)
-    assert refs.headings[:3] == ["Success criteria", "Key figures", "Provenance"]
+    assert refs.headings[:4] == ["Success criteria", "Key figures", "\u0394v delivered and commanded", "Provenance"]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    dv = summary["delta_v"]
+    assert dv["delivered_mps"] == pytest.approx(summary["delta_v_mps"], rel=1e-12)
+    assert dv["delivered_mps"] <= dv["commanded_mps"]  # non-ideal valves deliver less than F t_on
+    assert "FINAL" in dv["by_mode"] and f"{dv['commanded_mps']:.4f} m/s" in page
     assert "docking-port position error" in page and "\u2717" in page
     assert not re.search(r"\d\.\d{7,}", page.split("<h2>Provenance")[0]), "unrounded numbers in the tables"
     for ref in refs.refs:

@@ -394,6 +394,27 @@ def _figures_html(summary: dict[str, Any]) -> str:
     return f"<table>{body}</table>"
 
 
+def _delta_v_html(summary: dict[str, Any]) -> str:
+    """Δv delivered (the truth's impulses) and commanded (F t_on / m), per use and per flight mode."""
+    dv = summary.get("delta_v")
+    if not isinstance(dv, dict):
+        return "<p>No Δv breakdown in this summary (written by an older ground-sim).</p>"
+
+    def row(name: str, b: dict[str, Any]) -> str:
+        cells = [_num(b.get(f"{way}{use}_mps"), "m/s", 4) for way in ("delivered", "commanded")
+                 for use in ("", "_translation", "_attitude")]
+        return f"<tr><th>{_e(name)}</th>" + "".join(f"<td>{c}</td>" for c in cells) + f"<td>{_num(b.get('firings'))}</td></tr>"
+
+    head = ("<tr><th></th><th colspan='3'>delivered</th><th colspan='3'>commanded</th><th></th></tr>"
+            "<tr><th>mode</th>" + "<th>total</th><th>translation</th><th>attitude</th>" * 2 + "<th>firings</th></tr>")
+    body = row("all", dv) + "".join(row(m, b) for m, b in (dv.get("by_mode") or {}).items())
+    note = ("<p class='note'>Delivered: the truth's Σ∫|F|dt/m (short non-ideal pulses count with their "
+            "efficiency η). Commanded: thrust × the flight's commanded on-time / mass. Translation and attitude: "
+            "each thruster's on-time split by the allocation's force and torque duties of the commanded wrench. "
+            "Firings: thruster-periods commanded on.</p>")
+    return f"<table class='criteria'><thead>{head}</thead><tbody>{body}</tbody></table>{note}"
+
+
 def _provenance_html(run_dir: Path) -> str:
     p = _load_json(run_dir / "provenance.json")
     if not p:
@@ -464,6 +485,7 @@ def render(run_dir: Path) -> Path:
             f"<p class='verdict'>Outcome: <b class='{'ok' if good else 'bad'}'>{_e(outcome)}</b>{_e(reason)}</p>"
             f"<h2>Success criteria</h2>{_criteria_html(summary)}"
             f"<h2>Key figures</h2>{_figures_html(summary)}"
+            f"<h2>Δv delivered and commanded</h2>{_delta_v_html(summary)}"
             f"<h2>Provenance</h2>{_provenance_html(run_dir)}"
             f"<h2>Plots</h2>{note_html}{imgs}"
             f"<p class='note'>Raw data: <a href='../summary.json'>summary.json</a>, "

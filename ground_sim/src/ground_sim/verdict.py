@@ -61,7 +61,11 @@ def final_line(summary: dict[str, Any], run_dir: Path) -> str:
         parts[0] += f" ({summary['reason']})"
     for c in criteria(summary):
         parts.append(f"{c.short} {c.text()} {PASS if c.ok else FAIL}")
-    parts.append(f"\u0394v {float(summary.get('delta_v_mps', 0.0)):.3f} m/s")
+    dv = f"\u0394v {float(summary.get('delta_v_mps', 0.0)):.3f} m/s"
+    block = summary.get("delta_v")
+    if isinstance(block, dict) and "commanded_mps" in block:
+        dv += f" delivered, {float(block['commanded_mps']):.3f} commanded"
+    parts.append(dv)
     parts.append(f"wall {float(summary.get('wall_time_s', 0.0)):.1f} s")
     report = run_dir / "report" / "index.html"
     parts.append(f"report {report}" if report.exists() else f"run {run_dir}")

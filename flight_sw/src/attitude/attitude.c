@@ -350,7 +350,7 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     gnc_v3_sub(w_c_l, out->w_d_l, w_err);
     const bool rel = in->ref == GNC_ATT_REF_RELATIVE;
     const double angle = gnc_q_angle(out->q_e);
-    const unsigned ref = ((unsigned)in->ref < 3U) ? (unsigned)in->ref : 0U;
+    const unsigned ref = ((unsigned)in->ref < (unsigned)GNC_ATT_REF_COUNT) ? (unsigned)in->ref : 0U;
     const double db_pp = cfg->pp_deadband_rad[ref];
     const bool was_pp = state->phase_plane;
     state->phase_plane = use_phase_plane(cfg, was_pp, angle, gnc_v3_norm(w_err), db_pp);

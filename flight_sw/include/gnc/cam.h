@@ -41,6 +41,7 @@
 #define GNC_CAM_SPEEDS 2U      ///< candidate speeds after the burn
 #define GNC_CAM_DIRECTIONS 7U  ///< candidate directions (file comment)
 #define GNC_CAM_STEPS_MAX 2048U ///< bound on horizon_s / step_s
+#define GNC_CAM_SQUARINGS_MAX 30U ///< bound on the squarings of gnc_cam_transition
 
 /// Configuration. SI units, LVLH.
 typedef struct {
@@ -73,6 +74,16 @@ typedef struct {
     bool proven;          ///< the chosen candidate passed the check
     bool valid;           ///< an estimate and a candidate existed (false: no burn)
 } gnc_cam_output_t;
+
+/// The transition matrix exp(A tau) of a state matrix A held constant (6 x 6, row-major), by scaling
+/// and squaring: Phi = (gnc_nav_discretise(A, tau / 2^squarings))^(2^squarings). The check's own
+/// propagation (one step h: tau = h / 8, 2 squarings, then 3 more; sub-steps of h / 32), shared with
+/// the mid-course corrections of the guidance (gnc/guidance.h). The third-order series is exact to
+/// rounding while the sub-step stays below ~20 s on the NRHO. squarings <= GNC_CAM_SQUARINGS_MAX.
+void gnc_cam_transition(const double a[36], double tau_s, uint32_t squarings, double phi[36]);
+
+/// phi <- phi^(2^times) (6 x 6, row-major): `times` squarings, one 6 x 6 product each.
+void gnc_cam_square(double phi[36], uint32_t times);
 
 /// Defaults: 24 h, 600 s steps, exit within 1800 s, speeds 0.1 and 0.2 m/s (the mission sets the
 /// guidance's retreat speed and twice it), 3 sigma, 5 % burn error (a CAM burn is long pulses: eq 27

@@ -32,6 +32,24 @@
 ///                     d2 = rhodot_f - rho_dot (the estimate then, which nulls the arrival velocity).
 ///                   Leg complete when the second burn is done; the arrival error against HPk+1 is
 ///                   checked then (counted ok / missed) and the hold point becomes HPk+1.
+///                   Mid-course corrections (TCM) in the coast, at t_i = t0 + mcc_frac[i] duration
+///                   (i < GNC_MCC_MAX, increasing fractions; 0 = no further opportunity):
+///                     Phi = Phi(tf, t_i) = exp(A tau), tau = tf - t_i, A the ELERM state matrix of
+///                     the current ephemeris (input elerm_a) held over the rest of the leg, built by
+///                     the CAM's propagation (gnc_cam_transition, sub-steps <= mcc_substep_max_s)
+///                     from t_i - mcc_lead_s on, at most GNC_MCC_SQUARINGS_PER_CYCLE squarings per
+///                     cycle (ground study: holding A leaves < 0.5 % of the corrected miss on every
+///                     leg from 30 % of the way on);
+///                     at the first cycle t >= t_i with Phi ready, from the estimate x then (Phi
+///                     advanced by the late part t - t_i with the same series):
+///                       e  = Phi_rr rho + Phi_rv rho_dot - rho_f   (predicted arrival error)
+///                       dv = -Phi_rv^-1 e                          (nulls it: a targeting solve)
+///                     flown like the transfer impulses if |dv| >= mcc_dv_min_mps (else skipped,
+///                     counted); it needs the estimate ready, |sigma_pos| <= mcc_sigma_pos_frac |rho|
+///                     and |sigma_vel| <= mcc_sigma_vel_mps, and a usable ephemeris when the
+///                     preparation starts: otherwise the opportunity is passed to the next one
+///                     (counted by reason). The second burn (rhodot_f - rho_dot at tf) is unchanged.
+///                     Each opportunity's outcome is kept (gnc_guid_mcc_record).
 ///   GLIDESLOPE      the HP3 -> hand-over plan, closed-loop node targeting at node k (time t0 + t_k):
 ///                     dv = phi_rv_inv[k] (rho_{k+1} - phi_rr[k] rho) - rho_dot   (k < N),
 ///                     dv = v_final - rho_dot                                     (k = N),
@@ -58,6 +76,30 @@
 #include "transfer_table.h"
 
 #define GNC_HP_COUNT 5U  ///< HP0..HP4 (HP4 = berthing)
+#define GNC_MCC_MAX 2U   ///< mid-course correction opportunities per transfer leg
+#define GNC_MCC_SQUARINGS_PER_CYCLE 2U  ///< STM preparation: squarings (6 x 6 products) per cycle
+#define GNC_MCC_SQUARINGS_MAX 20U       ///< bound on the squarings of one preparation
+/// Bound on the 6 x 6 products of the corrections in one cycle (the first chunk of a preparation
+/// is the series, 2 products, plus its squarings; the solve advances Phi by the late part: 3).
+#define GNC_MCC_PRODUCTS_MAX (GNC_MCC_SQUARINGS_PER_CYCLE + 5U)
+
+/// Outcome of one mid-course correction opportunity.
+typedef enum {
+    GNC_MCC_PENDING = 0,         ///< not reached yet (or no leg flown)
+    GNC_MCC_EXECUTED = 1,        ///< computed and flown
+    GNC_MCC_SKIPPED_SMALL = 2,   ///< computed, below mcc_dv_min_mps: not flown
+    GNC_MCC_SKIPPED_NAV = 3,     ///< estimate not ready (covariance bounds): left to the next one
+    GNC_MCC_SKIPPED_MODEL = 4,   ///< no usable ephemeris (or a singular Phi_rv): left to the next one
+    GNC_MCC_UNUSED = 5           ///< fraction 0: no opportunity configured
+} gnc_mcc_status_t;
+
+/// Record of one opportunity.
+typedef struct {
+    gnc_mcc_status_t status;
+    double t_s;                  ///< time it was decided [s]
+    double dv_mps[3];            ///< the correction (computed; flown if EXECUTED), LVLH [m/s]
+    double miss_m;               ///< predicted arrival error it nulls |e| [m]
+} gnc_mcc_record_t;
 
 /// Configuration. SI units, LVLH.
 typedef struct {
@@ -83,6 +125,13 @@ typedef struct {
     double berth_pos_tol_m;                ///< berthing: position tolerance [m]
     double berth_vel_tol_mps;              ///< berthing: speed tolerance [m/s]
     double retreat_speed_mps;              ///< SAFE retreat speed along -V-bar [m/s]
+    double mcc_frac[GNC_MCC_MAX];          ///< corrections at these fractions of a leg, increasing in
+                                           ///< (0, 1); 0 = none from there on [-]
+    double mcc_dv_min_mps;                 ///< smaller corrections are not flown [m/s]
+    double mcc_sigma_pos_frac;             ///< readiness: |sigma_pos| <= this x range [-]
+    double mcc_sigma_vel_mps;              ///< readiness: |sigma_vel| <= this [m/s]
+    double mcc_lead_s;                     ///< the STM preparation starts this long before [s]
+    double mcc_substep_max_s;              ///< longest series sub-step of the STM [s]
 } gnc_guid_config_t;
 
 /// Inputs of one cycle.
@@ -99,6 +148,8 @@ typedef struct {
     double cam_hold_range_m;    ///< SAFE CAM: hold at the first usable estimate beyond this range [m]
     double berth_l_m[3];        ///< FINAL: this cycle's berthing point, LVLH [m] (berth_rho_m turned with
                                 ///< the estimated target attitude, gnc/mission.h)
+    double elerm_a[36];         ///< TRANSFER: ELERM state matrix of the current ephemeris (row-major)
+    bool elerm_valid;           ///< elerm_a comes from a usable ephemeris (else no correction is prepared)
 } gnc_guid_input_t;
 
 /// Outputs of one cycle.
@@ -116,6 +167,8 @@ typedef struct {
     bool berthed;
     bool cam_holding;           ///< SAFE CAM: holding at the point reached after the burn
     double arrival_error_m;     ///< |rho - target| in HOLD, or at the last arrival [m]
+    bool mcc_burn;              ///< a mid-course correction was started this cycle
+    uint32_t mcc_products;      ///< 6 x 6 products the corrections used this cycle (<= GNC_MCC_PRODUCTS_MAX)
 } gnc_guid_output_t;
 
 /// Counters since gnc_guid_reset().
@@ -127,6 +180,11 @@ typedef struct {
     uint32_t burns;              ///< impulses commanded
     uint32_t gls_nodes;          ///< glideslope nodes executed
     uint32_t no_estimate_cycles; ///< cycles with a mode that needs an estimate but none usable
+    uint32_t mcc_computed;       ///< mid-course corrections solved
+    uint32_t mcc_executed;       ///< ... and flown
+    uint32_t mcc_skipped_small;  ///< ... below the threshold
+    uint32_t mcc_skipped_nav;    ///< opportunities passed on: estimate not ready
+    uint32_t mcc_skipped_model;  ///< opportunities passed on: no ephemeris or singular Phi_rv
 } gnc_guid_counters_t;
 
 /// State; private.
@@ -146,6 +204,14 @@ typedef struct {
     gnc_mode_t entry_from;       ///< mode left at the pending entry
     bool entry_pending;          ///< a mode entry waits for a usable estimate
     double last_arrival_error_m;
+    uint32_t mcc_next;           ///< next correction opportunity of the leg
+    uint32_t mcc_sq_left;        ///< squarings still to do for its Phi
+    bool mcc_prepping;           ///< Phi being built
+    bool mcc_ready;              ///< Phi built for the horizon mcc_tau_s
+    double mcc_tau_s;            ///< horizon of mcc_phi: tf - the planned correction time [s]
+    double mcc_a[36];            ///< the state matrix it is built from
+    double mcc_phi[36];
+    gnc_mcc_record_t mcc[GNC_XFER_LEG_COUNT][GNC_MCC_MAX];
     gnc_guid_counters_t counters;
 } gnc_guid_state_t;
 
@@ -153,7 +219,10 @@ typedef struct {
 /// from them), dt 0.5 s, a_max 0.02 m/s^2 (20 N on 1000 kg), box 2 % (>= 1 m), arrival 5 % (>= 2 m)
 /// and 5 mm/s, kp 1/1000 s, v_max 0.5 m/s, kv 0.1/s, dead band 2 mm/s, hold >= 600 s, glideslope dead
 /// band 1e-4 m/s, berth at rho = (-2.9, 0, 0) m (target port -2.5 m, chaser port +0.4 m on the x axes)
-/// within 0.05 m and 0.005 m/s (half the capture criteria), retreat 0.1 m/s.
+/// within 0.05 m and 0.005 m/s (half the capture criteria), retreat 0.1 m/s; mid-course corrections
+/// at 50 % and 90 % of each leg, not flown below 5e-4 m/s (five 10 N x 10 ms impulse bits on
+/// 1000 kg), ready with |sigma_pos| <= 1 % of the range and |sigma_vel| <= 3 mm/s (the departure
+/// bound), prepared 60 s ahead with sub-steps <= 18.75 s (the CAM's h / 32).
 gnc_guid_config_t gnc_guid_config_default(void);
 
 /// True if the config is usable (tables present, gains and limits positive and finite).
@@ -178,5 +247,15 @@ double gnc_guid_cone_l(const double rho_m[3], const double q_t_l[4], double cos_
 
 /// Counters since the last reset.
 gnc_guid_counters_t gnc_guid_counters(const gnc_guid_state_t *st);
+
+/// Record of correction opportunity k of transfer leg `leg` (the last time that leg was flown);
+/// PENDING for out-of-range indices.
+gnc_mcc_record_t gnc_guid_mcc_record(const gnc_guid_state_t *st, uint32_t leg, uint32_t k);
+
+/// The targeting solve of one correction: with Phi = Phi(tf, t) (6 x 6, row-major) and the state x at
+/// t, e = Phi_rr rho + Phi_rv rho_dot - rho_f and dv = -Phi_rv^-1 e. Returns false (dv = 0) if
+/// Phi_rv is singular. `miss_m` (may be NULL) receives |e|.
+bool gnc_guid_mcc_dv(const double phi[36], const double x[6], const double rho_f_m[3], double dv_mps[3],
+                     double *miss_m);
 
 #endif

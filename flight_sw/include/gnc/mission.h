@@ -21,7 +21,8 @@
 ///   4. mode manager with the guidance events of the previous cycle and the faults of this one;
 ///   5. guidance (the translational acceleration, LVLH) or, in FINAL, the SDRE (acceleration and
 ///      torque, regulating to the berthing point and to the desired attitude q_d/l = q_t/l (x)
-///      q_d/t(HP4), its rate the target's);
+///      q_d/t(HP4), its rate the target's); in TRANSFER the guidance also gets the ELERM state
+///      matrix of the current ephemeris for its mid-course corrections;
 ///   4b. on a SAFE entry with the CAM action (or a change to it), the CAM is planned (gnc/cam.h) from
 ///      the estimate and its covariance -- without measurements the last good estimate propagated --
 ///      with the ELERM of the current ephemeris, the keep-out radius of the mode manager, and handed

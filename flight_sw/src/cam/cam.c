@@ -117,6 +117,24 @@ static void mul6(double c[36], const double a[36], const double b[36])
     }
 }
 
+void gnc_cam_square(double phi[36], uint32_t times)
+{
+    GNC_ASSERT(phi != NULL);
+    double t[36];
+    for (uint32_t k = 0U; k < times; k++) {
+        mul6(t, phi, phi);
+        (void)memcpy(phi, t, sizeof(t));
+    }
+}
+
+void gnc_cam_transition(const double a[36], double tau_s, uint32_t squarings, double phi[36])
+{
+    GNC_ASSERT((a != NULL) && (phi != NULL) && (squarings <= GNC_CAM_SQUARINGS_MAX));
+    double gamma[18];
+    gnc_nav_discretise(a, ldexp(tau_s, -(int)squarings), phi, gamma);
+    gnc_cam_square(phi, squarings);
+}
+
 static double dot3(const double a[3], const double b[3])
 {
     return (a[0] * b[0]) + (a[1] * b[1]) + (a[2] * b[2]);
@@ -176,15 +194,10 @@ static void evaluate(const gnc_cam_config_t *cfg, const gnc_cam_input_t *in, can
     // margin must be small) and of the step h, both from (gnc_nav_discretise(A, h/(4 FINE)))^4.
     double phi_f[36];
     double phi_h[36];
-    double gamma[18];
     double t1[36];
-    gnc_nav_discretise(in->a, cfg->step_s / (4.0 * (double)FINE), t1, gamma);
-    mul6(phi_f, t1, t1);
-    mul6(t1, phi_f, phi_f);
-    (void)memcpy(phi_f, t1, sizeof(phi_f));
-    mul6(phi_h, phi_f, phi_f);  // FINE = 8 = 2^3
-    mul6(t1, phi_h, phi_h);
-    mul6(phi_h, t1, t1);
+    gnc_cam_transition(in->a, cfg->step_s / (double)FINE, 2U, phi_f);
+    (void)memcpy(phi_h, phi_f, sizeof(phi_h));
+    gnc_cam_square(phi_h, 3U);  // FINE = 8 = 2^3
     const double sigma_pos = sqrt(fmax(in->p_diag[0] + in->p_diag[1] + in->p_diag[2], 0.0));
     const double a_rr = norm2_bound(in->a, 3U, 0U);
     const double a_rv = norm2_bound(in->a, 3U, 3U);

@@ -4,7 +4,9 @@
 #include <math.h>
 #include <string.h>
 
+#include "gnc/cam.h"
 #include "gnc/gnc_assert.h"
+#include "gnc/mat.h"
 #include "gnc/quat.h"
 #include "gnc/vec3.h"
 #include "vehicle_params.h"
@@ -52,6 +54,15 @@ gnc_guid_config_t gnc_guid_config_default(void)
     c.berth_pos_tol_m = 0.05;
     c.berth_vel_tol_mps = 0.005;
     c.retreat_speed_mps = 0.1;
+    // Halfway, once the filter has recovered from the first burn's execution error, and at 90 %,
+    // where the remaining lever |Phi_rv| ~ 0.1 duration turns the estimate's mm/s into metres.
+    c.mcc_frac[0] = 0.5;
+    c.mcc_frac[1] = 0.9;
+    c.mcc_dv_min_mps = 5.0e-4;
+    c.mcc_sigma_pos_frac = 0.01;
+    c.mcc_sigma_vel_mps = 0.003;
+    c.mcc_lead_s = 60.0;
+    c.mcc_substep_max_s = 18.75;
     return c;
 }
 
@@ -79,6 +90,22 @@ bool gnc_guid_config_ok(const gnc_guid_config_t *cfg)
     ok = ok && (cfg->gls_dv_deadband_mps >= 0.0) && gnc_v3_is_finite(cfg->berth_rho_m);
     ok = ok && positive(cfg->depart_sigma_vel_mps);
     ok = ok && positive(cfg->berth_pos_tol_m) && positive(cfg->berth_vel_tol_mps) && positive(cfg->retreat_speed_mps);
+    double f_prev = 0.0;
+    bool unused = false;
+    for (size_t k = 0U; k < GNC_MCC_MAX; k++) {
+        const double f = cfg->mcc_frac[k];
+        ok = ok && isfinite(f) && (f >= 0.0) && (f < 1.0) && (unused ? (f == 0.0) : ((f == 0.0) || (f > f_prev)));
+        unused = unused || (f == 0.0);
+        f_prev = f;
+    }
+    ok = ok && (cfg->mcc_dv_min_mps >= 0.0) && isfinite(cfg->mcc_dv_min_mps) && positive(cfg->mcc_sigma_pos_frac);
+    ok = ok && positive(cfg->mcc_sigma_vel_mps) && (cfg->mcc_lead_s >= 0.0) && isfinite(cfg->mcc_lead_s);
+    ok = ok && positive(cfg->mcc_substep_max_s);
+    for (size_t k = 0U; ok && (k < (size_t)GNC_XFER_LEG_COUNT); k++) {
+        // the longest preparation must fit the squaring bound
+        ok = positive(cfg->legs[k].duration_s) &&
+             (cfg->legs[k].duration_s <= ldexp(cfg->mcc_substep_max_s, (int)GNC_MCC_SQUARINGS_MAX));
+    }
     return ok;
 }
 
@@ -92,6 +119,49 @@ gnc_guid_counters_t gnc_guid_counters(const gnc_guid_state_t *st)
 {
     GNC_ASSERT(st != NULL);
     return st->counters;
+}
+
+gnc_mcc_record_t gnc_guid_mcc_record(const gnc_guid_state_t *st, uint32_t leg, uint32_t k)
+{
+    GNC_ASSERT(st != NULL);
+    if ((leg >= (uint32_t)GNC_XFER_LEG_COUNT) || (k >= GNC_MCC_MAX)) {
+        gnc_mcc_record_t none;
+        (void)memset(&none, 0, sizeof(none));
+        return none;
+    }
+    return st->mcc[leg][k];
+}
+
+bool gnc_guid_mcc_dv(const double phi[36], const double x[6], const double rho_f_m[3], double dv_mps[3],
+                     double *miss_m)
+{
+    GNC_ASSERT((phi != NULL) && (x != NULL) && (rho_f_m != NULL) && (dv_mps != NULL));
+    double e[3];
+    double prv[9];
+    for (size_t i = 0U; i < 3U; i++) {
+        double r = -rho_f_m[i];
+        for (size_t j = 0U; j < 6U; j++) {
+            r += phi[(i * 6U) + j] * x[j];
+        }
+        e[i] = r;
+        for (size_t j = 0U; j < 3U; j++) {
+            prv[(i * 3U) + j] = phi[(i * 6U) + 3U + j];
+        }
+    }
+    if (miss_m != NULL) {
+        *miss_m = gnc_v3_norm(e);
+    }
+    gnc_v3_set(dv_mps, 0.0, 0.0, 0.0);
+    size_t piv[3];
+    if (!gnc_mat_lu_factor(prv, piv, 3U)) {
+        return false;
+    }
+    gnc_mat_lu_solve(prv, piv, e, 3U);
+    if (!gnc_v3_is_finite(e)) {
+        return false;
+    }
+    gnc_v3_scale(e, -1.0, dv_mps);
+    return true;
 }
 
 void gnc_guid_transfer_dv1(const gnc_xfer_leg_t *leg, const double x0[6], double dv1[3])
@@ -241,10 +311,120 @@ static void hold_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, cons
                          (in->t_s - st->t_hold_start_s >= cfg->hold_min_s);
 }
 
+static void mcc_close(gnc_guid_state_t *st, gnc_mcc_status_t status, double t_s)
+{
+    gnc_mcc_record_t *r = &st->mcc[st->leg][st->mcc_next];
+    r->status = status;
+    r->t_s = t_s;
+    st->mcc_next++;
+    st->mcc_prepping = false;
+    st->mcc_ready = false;
+}
+
+// Number of squarings that bring the series sub-step of horizon tau below the configured one.
+static uint32_t mcc_squarings(const gnc_guid_config_t *cfg, double tau_s)
+{
+    uint32_t n = 0U;
+    while ((n < GNC_MCC_SQUARINGS_MAX) && (ldexp(tau_s, -(int)n) > cfg->mcc_substep_max_s)) {
+        n++;
+    }
+    return n;
+}
+
+// The mid-course corrections of the coast (see the file comment): prepares Phi in bounded chunks,
+// then solves and starts the burn at the opportunity. Called in stage 1 while no burn runs.
+static void mcc_step(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
+                     gnc_guid_output_t *out)
+{
+    const gnc_xfer_leg_t *leg = &cfg->legs[st->leg];
+    if (st->mcc_next >= GNC_MCC_MAX) {
+        return;
+    }
+    const double frac = cfg->mcc_frac[st->mcc_next];
+    if (frac <= 0.0) {
+        mcc_close(st, GNC_MCC_UNUSED, in->t_s);
+        return;
+    }
+    const double tf = st->t0_s + leg->duration_s;
+    const double tc = st->t0_s + (frac * leg->duration_s);
+    if (!st->mcc_prepping && !st->mcc_ready) {
+        if (in->t_s < tc - cfg->mcc_lead_s) {
+            return;
+        }
+        if (!in->elerm_valid || !gnc_mat_all_finite(in->elerm_a, 36U)) {
+            if (in->t_s >= tc) {
+                st->counters.mcc_skipped_model++;
+                mcc_close(st, GNC_MCC_SKIPPED_MODEL, in->t_s);
+            }
+            return;
+        }
+        // a preparation started late (the ephemeris came back) plans for now instead of t_i
+        st->mcc_tau_s = tf - fmax(tc, in->t_s);
+        (void)memcpy(st->mcc_a, in->elerm_a, sizeof(st->mcc_a));
+        const uint32_t n = mcc_squarings(cfg, st->mcc_tau_s);
+        const uint32_t k = (n < GNC_MCC_SQUARINGS_PER_CYCLE) ? n : GNC_MCC_SQUARINGS_PER_CYCLE;
+        gnc_cam_transition(st->mcc_a, ldexp(st->mcc_tau_s, -(int)(n - k)), k, st->mcc_phi);
+        out->mcc_products += 2U + k;
+        st->mcc_sq_left = n - k;
+        st->mcc_prepping = st->mcc_sq_left > 0U;
+        st->mcc_ready = !st->mcc_prepping;
+    } else if (st->mcc_prepping) {
+        const uint32_t k = (st->mcc_sq_left < GNC_MCC_SQUARINGS_PER_CYCLE) ? st->mcc_sq_left : GNC_MCC_SQUARINGS_PER_CYCLE;
+        gnc_cam_square(st->mcc_phi, k);
+        out->mcc_products += k;
+        st->mcc_sq_left -= k;
+        st->mcc_prepping = st->mcc_sq_left > 0U;
+        st->mcc_ready = !st->mcc_prepping;
+    } else {
+        // ready: wait for the opportunity
+    }
+    const double late_s = in->t_s - (tf - st->mcc_tau_s);
+    if (!st->mcc_ready || (late_s < 0.0)) {
+        return;
+    }
+    if (late_s > cfg->mcc_substep_max_s) {
+        st->mcc_ready = false;  // the estimate was away for a while: prepare again from now
+        return;
+    }
+    const double range = gnc_v3_norm(in->x);
+    const bool nav_ready = (gnc_v3_norm(in->sigma) <= cfg->mcc_sigma_pos_frac * range) &&
+                           (gnc_v3_norm(&in->sigma[3]) <= cfg->mcc_sigma_vel_mps);
+    if (!nav_ready) {
+        st->counters.mcc_skipped_nav++;
+        mcc_close(st, GNC_MCC_SKIPPED_NAV, in->t_s);
+        return;
+    }
+    // Phi(tf, t) = Phi(tf, t_i) Phi(t_i, t): the late part by the same series, backwards
+    double back[36];
+    double phi[36];
+    gnc_cam_transition(st->mcc_a, -late_s, 0U, back);
+    gnc_mat_mul(phi, st->mcc_phi, back, 6U, 6U, 6U);
+    out->mcc_products += 3U;
+    gnc_mcc_record_t *r = &st->mcc[st->leg][st->mcc_next];
+    if (!gnc_guid_mcc_dv(phi, in->x, leg->rhof_m, r->dv_mps, &r->miss_m)) {
+        st->counters.mcc_skipped_model++;
+        mcc_close(st, GNC_MCC_SKIPPED_MODEL, in->t_s);
+        return;
+    }
+    st->counters.mcc_computed++;
+    if (gnc_v3_norm(r->dv_mps) < cfg->mcc_dv_min_mps) {
+        st->counters.mcc_skipped_small++;
+        mcc_close(st, GNC_MCC_SKIPPED_SMALL, in->t_s);
+        return;
+    }
+    start_burn(st, r->dv_mps);
+    st->counters.mcc_executed++;
+    out->mcc_burn = true;
+    mcc_close(st, GNC_MCC_EXECUTED, in->t_s);
+}
+
 static void transfer_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
                             gnc_guid_output_t *out)
 {
     const gnc_xfer_leg_t *leg = &cfg->legs[st->leg];
+    if ((st->stage == 1U) && !st->burning && (in->t_s < st->t0_s + leg->duration_s)) {
+        mcc_step(cfg, st, in, out);
+    }
     if ((st->stage == 1U) && (in->t_s >= st->t0_s + leg->duration_s)) {
         double dv2[3];
         gnc_v3_sub(leg->rhodotf_mps, &in->x[3], dv2);
@@ -313,6 +493,10 @@ static void on_entry(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const g
         st->t0_s = in->t_s;
         st->counters.legs_started++;
         st->counters.legs_late += (in->t_s > leg->leg_epoch_s + LATE_START_S) ? 1U : 0U;
+        st->mcc_next = 0U;
+        st->mcc_prepping = false;
+        st->mcc_ready = false;
+        (void)memset(st->mcc[st->leg], 0, sizeof(st->mcc[st->leg]));
         double dv1[3];
         gnc_guid_transfer_dv1(leg, in->x, dv1);
         start_burn(st, dv1);

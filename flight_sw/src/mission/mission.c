@@ -524,6 +524,9 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     }
     gi.nav_usable = nav_ok;
     gnc_v3_copy(berth_l, gi.berth_l_m);
+    if (mo.mode == GNC_MODE_TRANSFER) {  // the mid-course corrections' model (gnc/guidance.h)
+        gi.elerm_valid = eph_ok && gnc_nav_elerm_matrix(&cfg->nav, &st->ephem, gi.elerm_a);
+    }
     gnc_guid_update(&cfg->guid, &st->guid, &gi, &st->guid_prev);
     gnc_v3_copy(st->guid_prev.accel_mps2, out->accel_lvlh_mps2);
     st->sdre_fault = (mo.mode == GNC_MODE_FINAL) ? st->sdre_fault : false;

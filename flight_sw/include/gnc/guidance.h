@@ -38,7 +38,7 @@
 ///                     the current ephemeris (input elerm_a) held over the rest of the leg, built by
 ///                     the CAM's propagation (gnc_cam_transition, sub-steps <= mcc_substep_max_s)
 ///                     from t_i - mcc_lead_s on, at most GNC_MCC_SQUARINGS_PER_CYCLE squarings per
-///                     cycle (ground study: holding A leaves < 0.5 % of the corrected miss on every
+///                     cycle (ground study: holding A leaves < 1 % of the corrected miss on every
 ///                     leg from 30 % of the way on);
 ///                     at the first cycle t >= t_i with Phi ready, from the estimate x then (Phi
 ///                     advanced by the late part t - t_i with the same series):

@@ -59,9 +59,11 @@ static void test_every_period_field_follows(void)
     CHECK(gnc_node_config_ok(&one));
     CHECK(one.alloc.pwm_period_s == 1.0 && one.mission.guid.dt_s == 1.0 && one.mission.att.dt_s == 1.0);
     CHECK(one.alloc.min_on_s == def.alloc.min_on_s);  // the valves' minimum does not depend on the period
-    // Attitude tuning: the attitude module's own defaults at 1 s, same inertia and authority.
+    // Attitude tuning: the attitude module's own defaults at 1 s, same inertia and authority; the
+    // mission's choice of law (phase plane or PID) is kept.
     gnc_attitude_config_t att;
     gnc_attitude_default_config(&att, def.mission.sdre.inertia_kgm2, def.mission.att.torque_max_nm, 1.0);
+    att.phase_plane = def.mission.att.phase_plane;
     CHECK(memcmp(&att, &one.mission.att, sizeof att) == 0);
     // Persistence in time, not in cycles: e.g. bad input 6 cycles (3 s), cone 4 cycles (2 s) at 0.5 s.
     CHECK(one.mission.modes.bad_input_cycles == ((def.mission.modes.bad_input_cycles + 1U) / 2U));

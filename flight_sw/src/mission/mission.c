@@ -28,6 +28,12 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->torque_max_nm = 30.0;
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, cfg->guid.dt_s);
+    // The minimum-impulse phase plane is built and tested but not flown by default yet: with it the
+    // attitude pulses no longer jostle the chaser, and the hold law's effective position dead band
+    // (box + v_deadband / kp, 4.5 m per axis at HP3) then exceeds the departure's arrival tolerance
+    // (5.3 m): heracles_full non-ideal sat 5.6 m off HP3 for 5.3 h and timed out (docs/validation.md §7).
+    // It flies again once the hold law holds inside the arrival tolerance.
+    cfg->att.phase_plane = false;
     cfg->tgt_att = gnc_target_att_config_default(cfg->guid.dt_s);
     cfg->cam = gnc_cam_config_default();
     // One source per fact: the CAM flies at the guidance's retreat speed (and twice it) with the
@@ -73,7 +79,9 @@ void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s)
     cfg->tgt_att.dt_s = dt_s;
     // The attitude tuning at the new period, from the same inertia and torque authority.
     const double tmax[3] = {cfg->att.torque_max_nm[0], cfg->att.torque_max_nm[1], cfg->att.torque_max_nm[2]};
+    const bool phase_plane = cfg->att.phase_plane;
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, dt_s);
+    cfg->att.phase_plane = phase_plane;  // a choice of the mission, not a tuning of the period
     cfg->modes.bad_input_cycles = same_time_cycles(cfg->modes.bad_input_cycles, from, dt_s);
     cfg->modes.cone_cycles = same_time_cycles(cfg->modes.cone_cycles, from, dt_s);
     cfg->tgt_att.max_coast_cycles = same_time_cycles(cfg->tgt_att.max_coast_cycles, from, dt_s);

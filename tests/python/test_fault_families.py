@@ -65,6 +65,7 @@ def test_fault_families_do_not_change_the_other_draws() -> None:
     ("[{type: sensor_outage, sensor: wac, duration_s: 5.0, end_s: 9.0}]", "give end_s or duration_s"),
     ("[{type: tick_stop, start_s: {uniform: {low: 1.0, high: 1000.0}}}]", "campaign.faults (run"),
     ("[{type: frame_loss, probability: {normal: {sigma: 1}}}]", "campaign.faults[0].probability: expected a value"),
+    ("[{type: sensor_outage, sensor: {choice: [wac, lidar, gyro]}}]", "campaign.faults[0].sensor:"),
 ])
 def test_bad_families_are_one_line_exit_2_nothing_started(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                           families: str, needle: str) -> None:

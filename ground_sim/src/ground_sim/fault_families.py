@@ -155,10 +155,16 @@ def parse(node: Any, path: str = "fault_families") -> Families:
             if "end_s" in fields:
                 raise ConfigError(f"{where}.end_s", "give end_s or duration_s, not both")
         fam = Family(str(ftype), float(weight), fields)
-        for which in (0, 1):    # both ends of every draw make a valid fault
+        for which in (0, 1):    # both ends of every draw make a valid fault...
             entry = concrete(fam, {k: _extreme(v, which) for k, v in fields.items()})
             if entry is not None:
                 validate_entry(entry, where)
+        for k, v in fields.items():   # ...and so does every value of a choice
+            if _is_draw(v) and next(iter(v)) == "choice" and fam.type != "none":
+                for option in v["choice"]:
+                    entry = concrete(fam, {**{n: _extreme(w, 0) for n, w in fields.items()}, k: option})
+                    assert entry is not None
+                    validate_entry(entry, where)
         out.append(fam)
     return Families(tuple(out))
 

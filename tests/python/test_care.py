@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -155,7 +156,46 @@ def test_size_above_compiled_bound_is_reported_as_such(tmp_path: Path) -> None:
 
 def test_carex_header_matches_its_generator() -> None:
     # The committed C header is exactly what gen_carex.py writes from the published definitions.
-    assert (ROOT / "tests" / "c" / "data" / "carex_examples.h").read_text() == gen_carex.header()
+    # Data to 1e-12 (some inputs are products of published factors); the non-published reference X, kappa
+    # and the residual come out of LAPACK, whose kernels OpenBLAS picks by CPU model, so on another machine they differ within the
+    # example's own conditioning: X to max(1e-8, 10 kappa eps) of max|X| (the bound the solver tests use,
+    # with margin), kappa to 1e-3, the residual (a diagnostic) to its order of magnitude.
+    committed = _carex_arrays((ROOT / "tests" / "c" / "data" / "carex_examples.h").read_text())
+    fresh = _carex_arrays(gen_carex.header())
+    assert committed.keys() == fresh.keys() and committed["rows"][0] == fresh["rows"][0]
+    kappas = {k: row[-2] for k, row in enumerate(fresh["rows"][1])}
+    for name, vals in fresh.items():
+        if name == "rows":
+            continue
+        old = committed[name]
+        assert len(old) == len(vals), name
+        k = int(name.split("_")[1])
+        if name.endswith("_x") and not fresh["rows"][1][k][0]:
+            bound = max(1e-8, 10.0 * kappas[k] * np.finfo(float).eps) * max(1.0, max(abs(v) for v in vals))
+            assert max(abs(u - v) for u, v in zip(old, vals)) <= bound, name
+        else:   # the data: published, or computed from published factors (a few of them through BLAS)
+            bound = 1e-12 * max(1.0, max(abs(v) for v in vals))
+            assert max(abs(u - v) for u, v in zip(old, vals)) <= bound, name
+    for (exact, kap, res), (exact0, kap0, res0) in zip(fresh["rows"][1], committed["rows"][1]):
+        assert exact == exact0 and (kap == kap0 or abs(kap - kap0) <= 1e-3 * abs(kap0))
+        assert abs(res - res0) <= max(1e-12, 0.5 * max(res, res0))     # the same order of magnitude
+
+
+def _carex_arrays(text: str) -> dict[str, Any]:
+    """The header's arrays by name (values) and its table rows: (names and notes, [(ref_exact, kappa,
+    residual)])."""
+    import re
+    out: dict[str, Any] = {}
+    for m in re.finditer(r"static const double (carex_\d+_[abqrx])\[\d+\] = \{([^}]*)\};", text):
+        out[m.group(1)] = [_c_value(t) for t in m.group(2).replace("\n", " ").split(",") if t.strip()]
+    rows = re.findall(r'\{"([^"]*)", "([^"]*)", (\d+)U, (\d+)U, [^}]*?, (\d), (\d), ([^,]+), ([^,}]+)\},', text)
+    out["rows"] = ([r[:4] + (r[5],) for r in rows], [(int(r[4]), _c_value(r[6]), _c_value(r[7])) for r in rows])
+    return out
+
+
+def _c_value(tok: str) -> float:
+    tok = tok.strip()
+    return math.inf if tok == "INFINITY" else float.fromhex(tok)
 
 
 @pytest.mark.parametrize("example", [e for e in gen_carex.examples() if e.solvable], ids=lambda e: e.name)

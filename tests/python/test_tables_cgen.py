@@ -44,7 +44,9 @@ def regenerated(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 def test_generated_files_have_not_drifted(regenerated: dict[str, Path]) -> None:
     assert set(regenerated) == {LUT_PATH, LUT_FAILED_PATH, GLS_PATH, XFER_PATH, CHOICES_PATH, VEHICLE_PATH}
     for rel, path in regenerated.items():
-        assert path.read_bytes() == (ROOT / rel).read_bytes(), f"{rel} drifted: run `ground-sim tables generate`"
+        # equal up to the last bits of the BLAS/LAPACK kernel this CPU gets (cgen.drift)
+        why = cgen.drift(path.read_text(), (ROOT / rel).read_text())
+        assert why is None, f"{rel} drifted ({why}): run `ground-sim tables generate`"
 
 
 @pytest.mark.parametrize("rel", [LUT_PATH, LUT_FAILED_PATH, GLS_PATH, XFER_PATH])
@@ -91,10 +93,12 @@ int main(void)
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
-def test_lut_compiles_with_flight_flags_and_round_trips(tmp_path: Path) -> None:
+def test_lut_compiles_with_flight_flags_and_round_trips(tmp_path: Path, regenerated: dict[str, Path]) -> None:
+    # The generator's own output (this machine's last bits; the committed file is checked against it to
+    # rounding by the drift test), compiled: every double comes back bit for bit.
     (tmp_path / "h.c").write_text(HARNESS)
     exe = tmp_path / "h"
-    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "h.c"), str(ROOT / LUT_PATH),
+    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "h.c"), str(regenerated[LUT_PATH]),
                     "-o", str(exe)], check=True, capture_output=True, text=True)
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.splitlines()
     vals: dict[str, list[float]] = {}
@@ -135,13 +139,13 @@ int main(void)
 
 
 @pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
-def test_mission_tables_compile_and_round_trip(tmp_path: Path) -> None:
+def test_mission_tables_compile_and_round_trip(tmp_path: Path, regenerated: dict[str, Path]) -> None:
     from ground_sim.tables import mission as M
 
     (tmp_path / "m.c").write_text(MISSION_HARNESS)
     exe = tmp_path / "m"
-    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "m.c"), str(ROOT / GLS_PATH),
-                    str(ROOT / XFER_PATH), "-o", str(exe)], check=True, capture_output=True, text=True)
+    subprocess.run(["gcc", *FLIGHT_FLAGS, "-Wno-missing-prototypes", str(tmp_path / "m.c"), str(regenerated[GLS_PATH]),
+                    str(regenerated[XFER_PATH]), "-o", str(exe)], check=True, capture_output=True, text=True)
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.splitlines()
     vals: dict[str, list[float]] = {}
     for line in out[1:]:

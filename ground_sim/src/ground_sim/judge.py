@@ -34,13 +34,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
+from ground_sim.dynamics.vec3 import dot, mv, norm, norm4
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
 CONTACT_STEP_M = 0.02        # largest relative motion between two interpolated contact checks
 MAX_SUBSTEPS = 10_000
-KEEPOUT_DEFAULT_M = float(np.linalg.norm(HOLD_POINTS_M[3]))   # HP3, the corridor's gate (see above)
+KEEPOUT_DEFAULT_M = norm(HOLD_POINTS_M[3])   # HP3, the corridor's gate (see above)
 
 
 @dataclass(frozen=True)
@@ -81,14 +82,14 @@ class State:
     def of(s: TruthSnapshot | State) -> State:
         if isinstance(s, State):
             return s
-        w_ct = s.w_cl_body_rps - quat.dcm(s.q_ct) @ s.w_tl_body_rps
+        w_ct = s.w_cl_body_rps - mv(quat.dcm(s.q_ct), s.w_tl_body_rps)
         return State(s.t_s, s.rho_m, s.rho_dot_mps, s.q_cl, s.q_tl, s.rho_pp_m, s.rho_pp_dot_mps, w_ct)
 
 
 def _nlerp(a: Arr, b: Arr, u: float) -> Arr:
-    b = b if float(a @ b) >= 0.0 else -b
+    b = b if float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]) >= 0.0 else -b
     q = (1.0 - u) * a + u * b
-    return q / float(np.linalg.norm(q))
+    return q / norm4(q)
 
 
 def interpolate(a: State, b: State, u: float) -> State:
@@ -101,7 +102,7 @@ def interpolate(a: State, b: State, u: float) -> State:
 
 def hull_gap_m(s: State, hulls: Hulls) -> float:
     """Distance between the hulls (<= 0: touching): target sphere against the chaser cylinder."""
-    p = quat.dcm(s.q_cl) @ (-s.rho_m)      # target centre in chaser body axes (R_cl maps LVLH -> body)
+    p = mv(quat.dcm(s.q_cl), -s.rho_m)      # target centre in chaser body axes (R_cl maps LVLH -> body)
     d_axial = max(0.0, abs(float(p[0])) - hulls.chaser_half_length_m)
     d_radial = max(0.0, math.hypot(float(p[1]), float(p[2])) - hulls.chaser_radius_m)
     return math.hypot(d_axial, d_radial) - hulls.target_radius_m
@@ -110,15 +111,15 @@ def hull_gap_m(s: State, hulls: Hulls) -> float:
 def segment_min_range(a: Arr, b: Arr) -> float:
     """Closest approach to the origin of the straight segment a -> b."""
     d = b - a
-    dd = float(d @ d)
-    u = 0.0 if dd == 0.0 else min(1.0, max(0.0, -float(a @ d) / dd))
-    return float(np.linalg.norm(a + u * d))
+    dd = dot(d, d)
+    u = 0.0 if dd == 0.0 else min(1.0, max(0.0, -dot(a, d) / dd))
+    return norm(a + u * d)
 
 
 def outside_corridor(s: State | TruthSnapshot, half_angle_rad: float) -> bool:
     """Outside the approach cone about the target's docking axis (-x of the target body), apex at its centre."""
-    rho_t = quat.dcm(s.q_tl) @ s.rho_m
-    cos_angle = -float(rho_t[0]) / max(float(np.linalg.norm(rho_t)), 1e-12)
+    rho_t = mv(quat.dcm(s.q_tl), s.rho_m)
+    cos_angle = -float(rho_t[0]) / max(norm(rho_t), 1e-12)
     return cos_angle < math.cos(half_angle_rad)
 
 
@@ -141,14 +142,14 @@ class Judge:
         # The last instant as given (a snapshot); made a State (relative rate, interpolable) only near
         # the target, where contact is checked: far away that work is most of the judge's cost.
         self._prev: TruthSnapshot | State = first
-        self.min_range_m = float(np.linalg.norm(first.rho_m))
+        self.min_range_m = norm(first.rho_m)
         self._check_contact(State.of(first))
 
     def _berthing_errors(self, s: State) -> dict[str, float]:
         w = s.w_ct_body_rps
-        return {"pos_err_m": float(np.linalg.norm(s.rho_pp_m)), "speed_mps": float(np.linalg.norm(s.rho_pp_dot_mps)),
+        return {"pos_err_m": norm(s.rho_pp_m), "speed_mps": norm(s.rho_pp_dot_mps),
                 "att_err_deg": math.degrees(quat.angle(quat.mul(quat.conj(s.q_tl), s.q_cl))),
-                "rate_dps": math.degrees(float(np.linalg.norm(w)))}
+                "rate_dps": math.degrees(norm(w))}
 
     def _check_contact(self, s: State) -> bool:
         """Judge one instant; True once it is a collision. Touching outside the criteria is a collision,
@@ -162,7 +163,7 @@ class Judge:
         if self.contact is None:
             self.first_contact_s = round(s.t_s, 6)
             self.contact = {"kind": "berthing" if berth else "collision", "t_s": round(s.t_s, 6),
-                            "relative_speed_mps": float(np.linalg.norm(s.rho_dot_mps)), "port_errors": err}
+                            "relative_speed_mps": norm(s.rho_dot_mps), "port_errors": err}
         if not berth:
             self.collision = True
             self.collision_s = round(s.t_s, 6)
@@ -175,7 +176,7 @@ class Judge:
         self.min_range_m = min(self.min_range_m, closest)
         if cone_violation and self.cone_first_s is None:
             self.cone_first_s = round(snap.t_s, 6)
-        inside = float(np.linalg.norm(snap.rho_m)) < self.keepout_radius_m
+        inside = norm(snap.rho_m) < self.keepout_radius_m
         if inside and outside_corridor(snap, self.cone_half_angle_rad):
             self.keepout_violations += 1
             if self.keepout_first_s is None:
@@ -185,7 +186,7 @@ class Judge:
             if closest <= reach:
                 prev, cur = State.of(prev_given), State.of(snap)
                 self._prev = cur
-                moved = float(np.linalg.norm(cur.rho_m - prev.rho_m))
+                moved = norm(cur.rho_m - prev.rho_m)
                 n = min(MAX_SUBSTEPS, max(1, math.ceil(moved / CONTACT_STEP_M)))
                 for i in range(1, n + 1):
                     if self._check_contact(interpolate(prev, cur, i / n)):

@@ -19,6 +19,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ground_sim.dynamics.vec3 import norm, norm4
+
 Vec = NDArray[np.float64]
 
 IDENTITY: Vec = np.array([1.0, 0.0, 0.0, 0.0])
@@ -45,7 +47,7 @@ def conj(q: ArrayLike) -> Vec:
 def canonical(q: ArrayLike) -> Vec:
     """Unit norm and non-negative scalar part (the same rotation)."""
     v = np.asarray(q, dtype=np.float64)
-    n = float(np.linalg.norm(v))
+    n = norm4(v) if v.shape == (4,) else float(np.linalg.norm(v))
     if not math.isfinite(n) or n == 0.0:
         raise ValueError(f"quaternion: cannot normalise {v!r}")
     v = v / n
@@ -88,7 +90,7 @@ def from_dcm(c: ArrayLike) -> Vec:
 def from_rotvec(phi: ArrayLike) -> Vec:
     """q = [cos(θ/2); e sin(θ/2)] for the rotation vector φ = θ e ([B20])."""
     p = np.asarray(phi, dtype=np.float64)
-    th = float(np.linalg.norm(p))
+    th = norm(p)
     if th < 1e-12:
         return canonical(np.concatenate(([1.0], 0.5 * p)))
     return np.concatenate(([math.cos(0.5 * th)], math.sin(0.5 * th) / th * p))
@@ -97,7 +99,7 @@ def from_rotvec(phi: ArrayLike) -> Vec:
 def to_rotvec(q: ArrayLike) -> Vec:
     """Rotation vector θ e of a unit quaternion (θ in [0, π] after canonical)."""
     c = canonical(q)
-    s = float(np.linalg.norm(c[1:]))
+    s = norm(c[1:])
     if s < 1e-12:
         return 2.0 * c[1:]
     return 2.0 * math.atan2(s, float(c[0])) / s * c[1:]
@@ -106,7 +108,7 @@ def to_rotvec(q: ArrayLike) -> Vec:
 def angle(q: ArrayLike) -> float:
     """Rotation angle of q in [0, π], rad (e.g. of an error quaternion)."""
     c = canonical(q)
-    return 2.0 * math.atan2(float(np.linalg.norm(c[1:])), float(c[0]))
+    return 2.0 * math.atan2(norm(c[1:]), float(c[0]))
 
 
 def axis_rotation(axis: int, theta: float) -> Vec:

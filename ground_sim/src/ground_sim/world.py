@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.dv_account import DeltaVAccount
+from ground_sim.dynamics.vec3 import cross, dot, mv, norm
 from ground_sim.icd import COMMANDS, MODES, Icd
 from ground_sim.judge import judge_for
 from ground_sim.scenario import Scenario
@@ -35,8 +36,8 @@ MODE_HOLD, MODE_TRANSFER, MODE_GLIDESLOPE, MODE_FINAL = (MODES[m] for m in ("HOL
 def pointing_error_deg(snap: TruthSnapshot) -> float:
     """Angle between the camera axis (chaser body x) and the line of sight to the target."""
     x_c_l = quat.dcm(snap.q_cl)[0, :]        # body x expressed in LVLH (R_cl maps L -> C)
-    los = -snap.rho_m / max(float(np.linalg.norm(snap.rho_m)), 1e-12)
-    return math.degrees(math.atan2(float(np.linalg.norm(np.cross(x_c_l, los))), float(x_c_l @ los)))
+    los = -snap.rho_m / max(norm(snap.rho_m), 1e-12)
+    return math.degrees(math.atan2(norm(cross(x_c_l, los)), dot(x_c_l, los)))
 
 
 def relative_attitude_deg(snap: TruthSnapshot) -> float:
@@ -114,10 +115,10 @@ class World:
     def _record_arrival(self) -> None:
         """Truth error against the nominal hold point the flight has just arrived at (the nearest one)."""
         s = self._snap
-        errors = [float(np.linalg.norm(s.rho_m - np.array(hp))) for hp in HOLD_POINTS_M[:-1]]
+        errors = [norm(s.rho_m - np.array(hp)) for hp in HOLD_POINTS_M[:-1]]
         k = int(np.argmin(errors))
         self.hold_point_arrivals.append({"hp": k, "t_s": round(float(s.t_s), 3), "error_m": errors[k],
-                                         "speed_mps": float(np.linalg.norm(s.rho_dot_mps))})
+                                         "speed_mps": norm(s.rho_dot_mps)})
 
     def uplink_frames(self, icd: Icd, k: int) -> list[tuple[int, bytes]]:
         """Everything the ground sends before tick k: sensors, the ephemeris when due, due commands."""
@@ -141,7 +142,7 @@ class World:
                                      "set": self._eph_set}),
             icd.encode("GND_EPH_WDOT", {"wdot_x": s.omega_li_dot_rps2[0], "wdot_y": s.omega_li_dot_rps2[1],
                                         "wdot_z": s.omega_li_dot_rps2[2], "set": self._eph_set}),
-            icd.encode("GND_EPH_R", {"r_target": float(np.linalg.norm(s.r_l_m)), "set": self._eph_set}),
+            icd.encode("GND_EPH_R", {"r_target": norm(s.r_l_m), "set": self._eph_set}),
             icd.encode("GND_EPH_E", {"earth_x": earth[0], "earth_y": earth[1], "earth_z": earth[2],
                                      "set": self._eph_set}),
         ]
@@ -183,8 +184,8 @@ class World:
         limit = self.sc.success.cone_range_m
         if limit <= 0.0 or snap.range_m > limit:
             return False
-        rho_t = quat.dcm(snap.q_tl) @ snap.rho_m
-        cos_angle = -float(rho_t[0]) / max(float(np.linalg.norm(rho_t)), 1e-12)
+        rho_t = mv(quat.dcm(snap.q_tl), snap.rho_m)
+        cos_angle = -float(rho_t[0]) / max(norm(rho_t), 1e-12)
         return cos_angle < math.cos(self.cone_half_angle)
 
     # -- telemetry and judgement -------------------------------------------------------------
@@ -215,14 +216,14 @@ class World:
         s = self._snap
         if self.sc.success.kind == "attitude":
             att = pointing_error_deg(s)
-            rate = math.degrees(float(np.linalg.norm(s.w_cl_body_rps)))
+            rate = math.degrees(norm(s.w_cl_body_rps))
         else:
             att = relative_attitude_deg(s)
-            w_ct = s.w_cl_body_rps - quat.dcm(s.q_ct) @ s.w_tl_body_rps
-            rate = math.degrees(float(np.linalg.norm(w_ct)))
+            w_ct = s.w_cl_body_rps - mv(quat.dcm(s.q_ct), s.w_tl_body_rps)
+            rate = math.degrees(norm(w_ct))
         return {
-            "pos_err_m": float(np.linalg.norm(s.rho_pp_m)),
-            "speed_mps": float(np.linalg.norm(s.rho_pp_dot_mps)),
+            "pos_err_m": norm(s.rho_pp_m),
+            "speed_mps": norm(s.rho_pp_dot_mps),
             "att_err_deg": att,
             "rate_dps": rate,
         }

@@ -249,6 +249,7 @@ def _cmd_transfer(args: argparse.Namespace) -> int:
 def _cmd_generate(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from ground_sim.tables import cgen
     from ground_sim.tables.generate import generate_all, repo_root
 
     root = Path(args.root) if args.root else repo_root()
@@ -257,8 +258,9 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     for rel, text in files.items():
         target = (Path(args.out_dir) / Path(rel).name) if args.out_dir else root / rel
         if args.check:
-            if not target.exists() or target.read_text() != text:
-                drift.append(str(target))
+            why = "missing" if not target.exists() else cgen.drift(text, target.read_text())
+            if why is not None:
+                drift.append(f"{target} ({why})")
             continue
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp = target.with_suffix(target.suffix + ".tmp")
@@ -283,7 +285,7 @@ def _add_others(sub: Any) -> None:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_transfer)
     p = sub.add_parser("generate", help="write the generated C tables under flight_sw/src/tables/")
-    p.add_argument("--check", action="store_true", help="compare with the files instead of writing; exit 1 on drift")
+    p.add_argument("--check", action="store_true", help="compare with the files instead of writing (floats to rounding, docs/tables.md); exit 1 on drift")
     p.add_argument("--out-dir", help="write (or compare) in this directory instead of the repository")
     p.add_argument("--root", help="repository root (default: found from the working directory)")
     p.set_defaults(func=_cmd_generate)

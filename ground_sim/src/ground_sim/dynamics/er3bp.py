@@ -25,7 +25,7 @@ from scipy.integrate import solve_ivp
 
 from ground_sim.dynamics.constants import DU_M, MOON_RADIUS_M, MU
 from ground_sim.dynamics.primaries import MoonOrbit, PrimaryState
-from ground_sim.dynamics.vec3 import cross
+from ground_sim.dynamics.vec3 import cross, dot, mv
 
 Arr = NDArray[np.float64]
 
@@ -35,7 +35,7 @@ ATOL: float = 1e-14
 
 
 def _inv_cube_vec(x: Arr) -> Arr:
-    r2 = float(x @ x)
+    r2 = dot(x, x)
     return x / (r2 * math.sqrt(r2))
 
 
@@ -51,12 +51,12 @@ def kepler_diff(x: Arr, delta: Arr) -> Arr:
     With q = (2 x·δ + δ·δ)/|x|^2 (formed from small terms only), s^3 = (1+q)^{3/2} and
     s^3 - 1 = q (3 + 3q + q^2) / (1 + s^3), the difference is [δ - x (s^3 - 1)] / |x+δ|^3.
     """
-    xx = float(x @ x)
-    q = (2.0 * float(x @ delta) + float(delta @ delta)) / xx
+    xx = dot(x, x)
+    q = (2.0 * dot(x, delta) + dot(delta, delta)) / xx
     s3 = (1.0 + q) ** 1.5
     f = q * (3.0 + 3.0 * q + q * q) / (1.0 + s3)
     y = x + delta
-    yy = float(y @ y)
+    yy = dot(y, y)
     return (delta - x * f) / (yy * math.sqrt(yy))
 
 
@@ -79,7 +79,7 @@ def accel_m(r: Arr, v: Arr, prim: PrimaryState, mu: float = MU) -> Arr:
 
 def _grad_g(x: Arr) -> Arr:
     """G(x) = ∂(-x/|x|^3)/∂x = -(I - 3 x̂x̂ᵀ)/|x|^3."""
-    rr = float(x @ x)
+    rr = dot(x, x)
     n = math.sqrt(rr)
     return -(np.eye(3) - 3.0 * np.outer(x, x) / rr) / (rr * n)
 
@@ -88,7 +88,7 @@ def jerk_m(r: Arr, v: Arr, a: Arr, prim: PrimaryState, mu: float = MU) -> Arr:
     """d/dt|_M of [r̈]_M (seed notes 1.5), analytic."""
     d = r + prim.r_em_vec
     rd = prim.r_em_vec_dot
-    gdot = mu * (_grad_g(r) @ v) + (1.0 - mu) * (_grad_g(d) @ (v + rd) - _grad_g(prim.r_em_vec) @ rd)
+    gdot = mu * mv(_grad_g(r), v) + (1.0 - mu) * (mv(_grad_g(d), v + rd) - mv(_grad_g(prim.r_em_vec), rd))
     w, wd, wdd = prim.omega, prim.omega_dot, prim.omega_ddot
     return (gdot - 2.0 * cross(wd, v) - 2.0 * cross(w, a) - cross(wdd, r) - cross(wd, v)
             - cross(wd, cross(w, r)) - cross(w, cross(wd, r)) - cross(w, cross(w, v)))

@@ -7,7 +7,6 @@ velocity, acceleration and jerk in M — no finite differences. Normalised units
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +15,7 @@ from numpy.typing import NDArray
 from ground_sim.dynamics.constants import MU
 from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.primaries import MoonOrbit, PrimaryState
-from ground_sim.dynamics.vec3 import cross
+from ground_sim.dynamics.vec3 import cross, dot, mv, norm
 
 Arr = NDArray[np.float64]
 
@@ -38,8 +37,8 @@ class LvlhKinematics:
 def dcm_lm(r: Arr, v: Arr) -> Arr:
     """C_LM from the target position and M-relative velocity."""
     h = cross(r, v)
-    k = -r / math.sqrt(float(r @ r))
-    j = -h / math.sqrt(float(h @ h))
+    k = -r / norm(r)
+    j = -h / norm(h)
     i = cross(j, k)
     return np.vstack((i, j, k))
 
@@ -47,13 +46,13 @@ def dcm_lm(r: Arr, v: Arr) -> Arr:
 def kinematics_from(r: Arr, v: Arr, a: Arr, jerk: Arr, prim: PrimaryState) -> LvlhKinematics:
     """Seed notes 1.5 steps 2-3, given a and j (as seen in M)."""
     h = cross(r, v)
-    hn = math.sqrt(float(h @ h))
-    rn = math.sqrt(float(r @ r))
+    hn = norm(h)
+    rn = norm(r)
     zh = h / hn
-    rdot = float(r @ v) / rn
-    hdot = float(h @ cross(r, a)) / hn
-    za = float(zh @ a)
-    zj = float(zh @ jerk)
+    rdot = dot(r, v) / rn
+    hdot = dot(h, cross(r, a)) / hn
+    za = dot(zh, a)
+    zj = dot(zh, jerk)
     w_lm = np.array([0.0, -hn / rn**2, -rn / hn * za])
     wd_lm = np.array([
         0.0,
@@ -61,11 +60,11 @@ def kinematics_from(r: Arr, v: Arr, a: Arr, jerk: Arr, prim: PrimaryState) -> Lv
         -rn / hn * ((rdot / rn - 2.0 * hdot / hn) * za + zj),
     ])
     c = dcm_lm(r, v)
-    w_mi = c @ prim.omega
+    w_mi = mv(c, prim.omega)
     w_li = w_lm + w_mi
-    wd_li = wd_lm + c @ prim.omega_dot - cross(w_lm, w_mi)
+    wd_li = wd_lm + mv(c, prim.omega_dot) - cross(w_lm, w_mi)
     return LvlhKinematics(c_lm=c, omega_lm=w_lm, omega_lm_dot=wd_lm, omega_li=w_li, omega_li_dot=wd_li,
-                          r_l=c @ r, r_em_l=c @ prim.r_em_vec, accel_m=a)
+                          r_l=mv(c, r), r_em_l=mv(c, prim.r_em_vec), accel_m=a)
 
 
 def kinematics(t: float, target: Arr, moon: MoonOrbit, mu: float = MU) -> LvlhKinematics:
@@ -79,8 +78,8 @@ def kinematics(t: float, target: Arr, moon: MoonOrbit, mu: float = MU) -> LvlhKi
 def omega_li_only(r: Arr, v: Arr, a: Arr, prim: PrimaryState) -> tuple[Arr, Arr]:
     """(C_LM, ω_l/i in L) without the jerk: enough for attitude kinematics."""
     h = cross(r, v)
-    hn = math.sqrt(float(h @ h))
-    rn = math.sqrt(float(r @ r))
+    hn = norm(h)
+    rn = norm(r)
     c = dcm_lm(r, v)
-    w_lm = np.array([0.0, -hn / rn**2, -rn / hn * float(h @ a) / hn])
-    return c, w_lm + c @ prim.omega
+    w_lm = np.array([0.0, -hn / rn**2, -rn / hn * dot(h, a) / hn])
+    return c, w_lm + mv(c, prim.omega)

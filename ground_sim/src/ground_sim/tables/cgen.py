@@ -8,8 +8,15 @@ Every generated ``.c`` file has the same shape::
     <data definitions>
 
 ``sha256`` is the digest of the data definitions text (everything after the provenance line), so a reader
-can check a file on its own; the drift test regenerates the file and compares it byte for byte. Doubles are
-printed with ``%.17g`` (exact round trip), never NaN or infinite. Nothing time- or host-dependent is written.
+can check a file on its own. Doubles are printed with ``%.17g`` (exact round trip), never NaN or infinite.
+Nothing time- or host-dependent is written on purpose, but the generators' numerics go through numpy's BLAS
+and LAPACK (the NRHO correction, Riccati and least-squares solves), whose kernels OpenBLAS picks by CPU model:
+on another x86-64 the same inputs give values a few ulps apart (measured: 8e-16 relative in the thruster
+LUTs, 6e-12 in the transfer table, ~1e-18 m/s of LP noise in the glideslope table). The drift check
+(:func:`drift`) therefore compares the text token by token: every non-numeric token and every integer
+exactly, every floating-point literal to ``DRIFT_RTOL`` relative or ``DRIFT_ATOL`` absolute; the provenance
+lines (whose digests follow from those last bits) are left out. The committed files are what the flight
+builds, so its behaviour does not depend on the machine that last ran the generator.
 
 Constants that C needs at compile time (array sizes, static initialisers) are emitted as a generated header
 instead (:func:`emit_header`): the same comment, the provenance as a string macro, then the ``#define`` lines
@@ -21,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -28,6 +36,9 @@ import numpy as np
 
 from ground_sim.tables import GENERATOR_VERSION
 
+DRIFT_RTOL = 1e-9     # relative: far above the ulps of LAPACK kernel choice, far below any change of input
+DRIFT_ATOL = 1e-15    # absolute, for values that are zero up to solver noise (SI units)
+_TOKEN = re.compile(r"-?0x[0-9a-fA-F]+(?:\.[0-9a-fA-F]*)?p[+-]?\d+|-?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?|\s+|.")
 PROVENANCE_MARK = "/* data: everything below this line is covered by sha256 in the provenance string */\n"
 
 
@@ -96,6 +107,36 @@ def emit_file(*, title: str, header: str, provenance_symbol: str, generator: str
     return (head + f'#include "{header}"\n\n'
             + f"const char {provenance_symbol}[] =\n    {c_string(prov)};\n\n"
             + PROVENANCE_MARK + data_text)
+
+
+def _tokens(text: str) -> list[str]:
+    lines = [ln for ln in text.splitlines() if "sha256" not in ln]
+    return [t for t in _TOKEN.findall("\n".join(lines)) if not t.isspace()]
+
+
+def _is_float(tok: str) -> bool:
+    return tok[0] in "-.0123456789" and ("." in tok or "p" in tok or "e" in tok or "E" in tok) and len(tok) > 1
+
+
+def _value(tok: str) -> float:
+    return float.fromhex(tok) if "x" in tok else float(tok)
+
+
+def drift(generated: str, committed: str) -> str | None:
+    """None if ``committed`` is ``generated`` up to floating-point rounding (see the module comment), else
+    the first difference, as a short message."""
+    a, b = _tokens(generated), _tokens(committed)
+    for i, (x, y) in enumerate(zip(a, b)):
+        if x == y:
+            continue
+        if _is_float(x) and _is_float(y):
+            u, v = _value(x), _value(y)
+            if abs(u - v) <= DRIFT_ATOL + DRIFT_RTOL * max(abs(u), abs(v)):
+                continue
+        return f"token {i}: generated {x!r}, file {y!r}"
+    if len(a) != len(b):
+        return f"generated {len(a)} tokens, file {len(b)}"
+    return None
 
 
 def split_data(text: str) -> str:

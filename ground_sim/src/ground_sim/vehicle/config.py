@@ -17,6 +17,7 @@ import yaml
 from numpy.typing import NDArray
 
 from ground_sim import validate as v
+from ground_sim.dynamics.vec3 import norm
 from ground_sim.icd import THRUSTER_COUNT
 
 Arr = NDArray[np.float64]
@@ -91,7 +92,7 @@ def _thrusters(node: Any, path: str) -> ThrusterConfig:
         v.reject_unknown(m, ("position_m", "direction"), ip)
         pos.append(v.vector(m, "position_m", ip, 3))
         d = v.vector(m, "direction", ip, 3)
-        nd = float(np.linalg.norm(d))
+        nd = norm(d)
         if abs(nd - 1.0) > 1e-6:
             raise v.ConfigError(f"{ip}.direction", f"expected a unit vector, got norm {nd:g}")
         dirs.append(d / nd)

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
+from ground_sim.dynamics.vec3 import norm
 from ground_sim.vehicle.config import SensorConfig
 from ground_sim.vehicle.thrusters import tilt
 from ground_sim.vehicle import truth_jit
@@ -140,7 +141,7 @@ class SensorSuite:
             rho_m = max(r_meas, 0.0) * los
         else:
             rho_m = np.zeros(3)
-        pos_err = float(np.linalg.norm(rho_m - snap.rho_m))
+        pos_err = norm(rho_m - snap.rho_m)
         rho_dot = snap.rho_dot_mps + pos_err * rng.normal(0.0, c.velocity_noise_sigma_per_s, size=3)
         dq = quat.from_rotvec(rng.normal(0.0, c.attitude_sigma_rad, size=3))
         q_cl = quat.canonical(quat.mul(snap.q_cl, dq))
@@ -149,9 +150,9 @@ class SensorSuite:
         q_ct_valid = self.active is Suite.WAC
         if q_ct_valid:
             axis = rng.normal(size=3)
-            axis /= np.linalg.norm(axis)
+            axis /= norm(axis)
             q_ct = quat.canonical(quat.mul(snap.q_ct, quat.from_rotvec(axis * rng.uniform(0.0, c.wac_attitude_max_rad))))
         else:
             q_ct = quat.IDENTITY.copy()
-        return Measurement(snap.t_s, self.active, valid, rho_m, rho_dot, float(np.linalg.norm(rho_m)), q_cl, w,
+        return Measurement(snap.t_s, self.active, valid, rho_m, rho_dot, norm(rho_m), q_cl, w,
                            q_ct_valid, q_ct)

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ground_sim.dynamics.vec3 import cross
+from ground_sim.dynamics.vec3 import cross, norm
 
 from ground_sim.icd import THRUSTER_COUNT
 from ground_sim.vehicle.config import ThrusterConfig
@@ -59,7 +59,7 @@ def normal_basis(d: Arr) -> tuple[Arr, Arr]:
     """Two unit vectors completing the unit vector d to a right-handed orthonormal basis."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = cross(d, helper)
-    e1 /= np.linalg.norm(e1)
+    e1 /= norm(e1)
     return e1, cross(d, e1)
 
 

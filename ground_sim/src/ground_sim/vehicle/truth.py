@@ -55,7 +55,7 @@ from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.lvlh import dcm_lm, kinematics_from, omega_li_only
 from ground_sim.dynamics.nrho import state_at_mean_anomaly
 from ground_sim.dynamics.primaries import MoonOrbit
-from ground_sim.dynamics.vec3 import cross
+from ground_sim.dynamics.vec3 import cross, mtv, mv, norm
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
@@ -190,10 +190,10 @@ class Truth:
         c, _ = omega_li_only(xt[:3], xt[3:], a, prim)
         kin = kinematics_from(xt[:3], xt[3:], a, jerk_m(xt[:3], xt[3:], a, prim), prim)
         w_lm = kin.omega_lm / TU_S
-        delta = c.T @ cfg.rho_m
-        delta_dot = c.T @ (cfg.rho_dot_mps + cross(w_lm, cfg.rho_m))
+        delta = mtv(c, cfg.rho_m)
+        delta_dot = mtv(c, cfg.rho_dot_mps + cross(w_lm, cfg.rho_m))
         q = quat.canonical(cfg.q_cl)
-        w_ci = cfg.w_cl_rps + quat.dcm(q) @ (kin.omega_li / TU_S)
+        w_ci = cfg.w_cl_rps + mv(quat.dcm(q), kin.omega_li / TU_S)
         return np.concatenate((cfg.target_state, delta, delta_dot, q, w_ci))
 
     @property
@@ -360,21 +360,21 @@ class Truth:
         kin = kinematics_from(r, vv, a, jerk_m(r, vv, a, prim), prim)
         c = kin.c_lm
         w_lm = kin.omega_lm / TU_S
-        rho = c @ y[6:9]
-        rho_dot = c @ y[9:12] - cross(w_lm, rho)
+        rho = mv(c, y[6:9])
+        rho_dot = mv(c, y[9:12]) - cross(w_lm, rho)
         q_cl = quat.canonical(y[12:16])
         rcl = quat.dcm(q_cl)
         w_li = kin.omega_li / TU_S
         w_ci = y[16:19].copy()
-        w_cl = w_ci - rcl @ w_li
+        w_cl = w_ci - mv(rcl, w_li)
         q_tl, w_tl = self.target_attitude.state(t)
         rtl = quat.dcm(q_tl)
         veh = self.cfg.vehicle
         rpc, rpt = veh.chaser_port_m, veh.target_port_m
-        rho_pp = rho + rcl.T @ rpc - rtl.T @ rpt
-        rho_pp_dot = rho_dot + rcl.T @ cross(w_cl, rpc) - rtl.T @ cross(w_tl, rpt)
+        rho_pp = rho + mtv(rcl, rpc) - mtv(rtl, rpt)
+        rho_pp_dot = rho_dot + mtv(rcl, cross(w_cl, rpc)) - mtv(rtl, cross(w_tl, rpt))
         return TruthSnapshot(
-            t_s=t, rho_m=rho, rho_dot_mps=rho_dot, range_m=float(np.linalg.norm(rho)), q_cl=q_cl,
+            t_s=t, rho_m=rho, rho_dot_mps=rho_dot, range_m=norm(rho), q_cl=q_cl,
             w_ci_body_rps=w_ci, w_cl_body_rps=w_cl, q_tl=q_tl, w_tl_body_rps=w_tl,
             q_ct=quat.canonical(quat.mul(quat.conj(q_tl), q_cl)), rho_pp_m=rho_pp, rho_pp_dot_mps=rho_pp_dot,
             target_r_m=y[0:3].copy(), target_v_mps=y[3:6].copy(), chaser_r_m=y[0:3] + y[6:9],

@@ -16,9 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.extending import intrinsic
+from numba import njit
 
 from ground_sim.dynamics.constants import AU_MPS2, DU_M, MOON_RADIUS_M, TU_S, VU_MPS
 
@@ -465,43 +463,30 @@ def segment_parameters(out: np.ndarray, *, t_a: float, tc: float, transient: boo
 
 
 # -- snapshot ---------------------------------------------------------------------------------------------
-# ``Truth.snapshot`` evaluates its dot products and 3x3 products with numpy, which hands them to BLAS; on
-# this project's x86-64 machines OpenBLAS computes them as fused multiply-adds in a fixed order. The
-# compiled snapshot spells out those orders (``_dot``, ``_mv``, ``_mvt``) with exact fma, so it reproduces
-# the numpy snapshot bit for bit where numpy's BLAS does that (``tests/python/test_truth_jit.py`` checks),
-# and gives the same bits on every machine.
-
-@intrinsic
-def fma(typingctx, a, b, c):  # type: ignore[no-untyped-def]
-    """a * b + c with one rounding (llvm.fma: the instruction, or libm's exact fma without one)."""
-    sig = types.float64(types.float64, types.float64, types.float64)
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        dbl = ir.DoubleType()
-        fn = builder.module.declare_intrinsic("llvm.fma", [dbl], ir.FunctionType(dbl, [dbl, dbl, dbl]))
-        return builder.call(fn, args)
-
-    return sig, codegen
-
+# ``Truth.snapshot``'s numpy reference evaluates its dot products and 3x3 products with the element-by-element
+# helpers of ``dynamics/vec3.py`` (left to right, one rounding per operation, no BLAS: OpenBLAS chooses its
+# kernel, with or without fused multiply-adds, by CPU model). ``_dot``, ``_mv``, ``_mvt`` spell the same
+# order, so the compiled snapshot reproduces the numpy one bit for bit on every machine
+# (``tests/python/test_truth_jit.py``). numba does not contract a * b + c into an fma unless asked.
 
 @njit(cache=True, nogil=True)
 def _dot(a0: float, a1: float, a2: float, b0: float, b1: float, b2: float) -> float:
-    """numpy's ``a @ b`` of two 3-vectors (BLAS ddot)."""
-    return fma(a2, b2, fma(a1, b1, a0 * b0))
+    """``vec3.dot``."""
+    return a0 * b0 + a1 * b1 + a2 * b2
 
 
 @njit(cache=True, nogil=True)
 def _mv(m: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray, o: int) -> None:
-    """numpy's ``m @ v`` of a C-ordered 3x3 matrix (BLAS dgemv on the rows) into out[o:o+3]."""
+    """``vec3.mv`` (m v) into out[o:o+3]."""
     for i in range(3):
-        out[o + i] = fma(m[i, 2], v2, fma(m[i, 0], v0, m[i, 1] * v1))
+        out[o + i] = m[i, 0] * v0 + m[i, 1] * v1 + m[i, 2] * v2
 
 
 @njit(cache=True, nogil=True)
 def _mvt(m: np.ndarray, v0: float, v1: float, v2: float, out: np.ndarray, o: int) -> None:
-    """numpy's ``m.T @ v`` (the transposed view: BLAS dgemv on the columns) into out[o:o+3]."""
+    """``vec3.mtv`` (mᵀ v) into out[o:o+3]."""
     for i in range(3):
-        out[o + i] = fma(m[2, i], v2, fma(m[1, i], v1, m[0, i] * v0))
+        out[o + i] = m[0, i] * v0 + m[1, i] * v1 + m[2, i] * v2
 
 
 @njit(cache=True, nogil=True)
@@ -527,7 +512,7 @@ def _grad_g_mv(x0: float, x1: float, x2: float, v0: float, v1: float, v2: float,
 
 @njit(cache=True, nogil=True)
 def _canonical4(q0: float, q1: float, q2: float, q3: float, out: np.ndarray, o: int) -> None:
-    n = math.sqrt(fma(q3, q3, fma(q2, q2, fma(q1, q1, q0 * q0))))
+    n = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3)     # vec3.norm4
     a0, a1, a2, a3 = q0 / n, q1 / n, q2 / n, q3 / n
     if a0 < 0.0:
         a0, a1, a2, a3 = -a0, -a1, -a2, -a3

@@ -43,6 +43,7 @@ from ground_sim import quaternion as quat
 from ground_sim.dynamics.constants import AU_MPS2, DU_M, MU, TU_S, VU_MPS
 from ground_sim.dynamics.lvlh import dcm_lm
 from ground_sim.dynamics.primaries import MoonOrbit
+from ground_sim.dynamics.vec3 import inverse3, mtv, norm
 from ground_sim.vehicle.thrusters import Segment
 
 Arr = NDArray[np.float64]
@@ -73,7 +74,7 @@ class ChaserBody:
         self.mu = mu
         self.inv_mass = 1.0 / mass_kg
         self.inertia = inertia
-        self.inertia_inv = np.linalg.inv(inertia)
+        self.inertia_inv = inverse3(inertia)
         self.i_rows = tuple(_floats3(row) for row in inertia)
         self.j_rows = tuple(_floats3(row) for row in self.inertia_inv)
 
@@ -262,11 +263,11 @@ class SegmentDynamics:
             return y
         phi, psi = self._phi_psi(t)
         k = np.array(self.k)
-        kn = float(np.linalg.norm(k))
+        kn = norm(k)
         e = np.concatenate(([math.cos(0.5 * kn * psi)], k * (math.sin(0.5 * kn * psi) / kn if kn > 0.0 else 0.0)))
         q = quat.mul(z[12:16], e)
         y[12:16] = q
         y[16:19] = z[16:19] + k * phi
         c_lm = dcm_lm(z[0:3], z[3:6])
-        y[9:12] = z[9:12] + phi * (c_lm.T @ (quat.dcm(q).T @ np.array(self.f)))
+        y[9:12] = z[9:12] + phi * mtv(c_lm, mtv(quat.dcm(q), np.array(self.f)))
         return y

@@ -139,6 +139,7 @@ typedef struct {
     bool rho_dot_valid;
     bool att_valid;
     bool rate_valid;
+    bool pid_only;          ///< The PID this cycle whatever cfg->phase_plane (a mode the caller keeps on it).
 } gnc_attitude_input_t;
 
 /// Why the torque is what it is.

@@ -20,9 +20,13 @@
 ///     box_frac |target|) + 3 sigma_pos, v_des = -sat(kp dz(e, b), v_max) per axis (dz: the part of e
 ///     outside the box) and a = sat(kv (v_des - rho_dot), a_max), commanded only on the axes where
 ///     |v_des - rho_dot| > v_deadband_mps + 3 sigma_vel (otherwise 0: no chasing navigation noise).
-///     Arrived = |e| <= max(arrive_min_m, arrive_frac |target|) + 3 |sigma_pos| and
-///     |rho_dot| <= arrive_vel_mps + 3 |sigma_vel|: what the filter cannot resolve is not asked for
-///     (at 50 km the ISL leaves a velocity uncertainty of cm/s after an hour of hold).
+///     The law's reach per axis r_i = b_i + (v_deadband_mps + 3 sigma_vel,i) / kp: at rest it leaves
+///     the chaser anywhere in |e_i| <= r_i (gnc_guid_hold_reach). Arrived = |e| <= max(arrive_min_m,
+///     arrive_frac |target|, |r|) + 3 |sigma_pos| and |rho_dot| <= max(arrive_vel_mps, |band|) +
+///     3 |sigma_vel| (gnc_guid_arrival_tolerance): what the filter cannot resolve and what the hold law
+///     does not correct are not asked for, so a chaser the law leaves alone is always arrived (at HP3
+///     the reach, 2.3 + 2.2 m per axis, is wider than 5 % of the range; at 50 km the ISL leaves a
+///     velocity uncertainty of cm/s after an hour of hold).
 ///     Nav ready = the velocity uncertainty |sigma_vel| <= depart_sigma_vel_mps (the open-loop legs
 ///     fly on the estimate at departure). Departure due = at a hold point, arrived, nav ready,
 ///     t >= planned departure of that HP and at least hold_min_s since the hold began. A ground GO
@@ -234,6 +238,17 @@ void gnc_guid_reset(gnc_guid_state_t *st);
 /// One cycle. `cfg` must pass gnc_guid_config_ok (asserted).
 void gnc_guid_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const gnc_guid_input_t *in,
                      gnc_guid_output_t *out);
+
+/// The station-keeping law's dead band at a target `range_m` from the target with the estimate's 1-sigma
+/// `sigma` (position then velocity, m and m/s): per axis the reach reach_m = box + vdb / kp [m] (the
+/// farthest error the law leaves unforced at rest) and the velocity-error band vdb_mps [m/s].
+void gnc_guid_hold_reach(const gnc_guid_config_t *cfg, double range_m, const double sigma[6], double reach_m[3],
+                         double vdb_mps[3]);
+
+/// The HOLD arrival tolerances (file comment): position *pos_m [m] and speed *vel_mps [m/s], never
+/// tighter than the hold law's own dead band (gnc_guid_hold_reach) plus 3 sigma.
+void gnc_guid_arrival_tolerance(const gnc_guid_config_t *cfg, double range_m, const double sigma[6], double *pos_m,
+                                double *vel_mps);
 
 /// First impulse of a transfer leg for the departure state x0 (table formula, see the file comment).
 void gnc_guid_transfer_dv1(const gnc_xfer_leg_t *leg, const double x0[6], double dv1[3]);

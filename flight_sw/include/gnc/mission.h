@@ -61,6 +61,9 @@ typedef struct {
     gnc_modes_config_t modes;
     gnc_sdre_config_t sdre;
     gnc_attitude_config_t att;
+    /// Modes whose attitude the phase plane may fly (bit 1 << gnc_mode_t; with att.phase_plane): by
+    /// default HOLD, TRANSFER and GLIDESLOPE. FINAL is the SDRE's; SAFE keeps the PID.
+    uint32_t att_phase_plane_modes;
     gnc_target_att_config_t tgt_att;
     gnc_cam_config_t cam;           ///< SAFE's collision avoidance manoeuvre (speeds and acceleration
                                     ///< set from the guidance's by the defaults)

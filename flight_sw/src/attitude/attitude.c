@@ -353,7 +353,7 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
     const unsigned ref = ((unsigned)in->ref < (unsigned)GNC_ATT_REF_COUNT) ? (unsigned)in->ref : 0U;
     const double db_pp = cfg->pp_deadband_rad[ref];
     const bool was_pp = state->phase_plane;
-    state->phase_plane = use_phase_plane(cfg, was_pp, angle, gnc_v3_norm(w_err), db_pp);
+    state->phase_plane = !in->pid_only && use_phase_plane(cfg, was_pp, angle, gnc_v3_norm(w_err), db_pp);
     if (state->phase_plane) {
         gnc_v3_set(state->integral, 0.0, 0.0, 0.0);  // the PID starts clean when it takes back
         out->phase_plane = true;

@@ -278,18 +278,56 @@ static void begin_hold(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, const
     gnc_v3_copy(cfg->hp_m[st->hp], st->target);
 }
 
+// The hold law's dead band on each axis (see gnc_guid_hold_reach): the position box and the
+// velocity-error band, both widened by what the filter cannot resolve.
+static void hold_band(const gnc_guid_config_t *cfg, double range_m, const double sigma[6], double box[3],
+                      double vdb[3])
+{
+    for (size_t i = 0U; i < 3U; i++) {
+        box[i] = fmax(cfg->box_min_m, cfg->box_frac * range_m) + 3.0 * sigma[i];
+        vdb[i] = cfg->v_deadband_mps + 3.0 * sigma[3U + i];
+    }
+}
+
+void gnc_guid_hold_reach(const gnc_guid_config_t *cfg, double range_m, const double sigma[6], double reach_m[3],
+                         double vdb_mps[3])
+{
+    GNC_ASSERT((cfg != NULL) && (sigma != NULL) && (reach_m != NULL) && (vdb_mps != NULL));
+    double box[3];
+    hold_band(cfg, range_m, sigma, box, vdb_mps);
+    for (size_t i = 0U; i < 3U; i++) {
+        // outside the box the law asks for kp * out back, and acts only once that exceeds the velocity
+        // band: at rest it leaves the chaser anywhere up to box + band / kp
+        reach_m[i] = box[i] + (vdb_mps[i] / cfg->kp_per_s);
+    }
+}
+
+void gnc_guid_arrival_tolerance(const gnc_guid_config_t *cfg, double range_m, const double sigma[6], double *pos_m,
+                                double *vel_mps)
+{
+    GNC_ASSERT((cfg != NULL) && (sigma != NULL) && (pos_m != NULL) && (vel_mps != NULL));
+    double reach[3];
+    double vdb[3];
+    gnc_guid_hold_reach(cfg, range_m, sigma, reach, vdb);
+    // The precision asked for, unless the hold law's own dead band (its farthest corner) is wider:
+    // a chaser the law leaves alone is arrived, by construction.
+    const double need = fmax(cfg->arrive_min_m, cfg->arrive_frac * range_m);
+    *pos_m = fmax(need, gnc_v3_norm(reach)) + 3.0 * gnc_v3_norm(sigma);
+    *vel_mps = fmax(cfg->arrive_vel_mps, gnc_v3_norm(vdb)) + 3.0 * gnc_v3_norm(&sigma[3]);
+}
+
 static void hold_law(const gnc_guid_config_t *cfg, const gnc_guid_state_t *st, const gnc_guid_input_t *in,
                      double a[3])
 {
-    const double range = gnc_v3_norm(st->target);
+    double box[3];
+    double vdb[3];
+    hold_band(cfg, gnc_v3_norm(st->target), in->sigma, box, vdb);
     for (size_t i = 0U; i < 3U; i++) {
-        const double box = fmax(cfg->box_min_m, cfg->box_frac * range) + 3.0 * in->sigma[i];
         const double e = in->x[i] - st->target[i];
-        const double out = (e > box) ? (e - box) : ((e < -box) ? (e + box) : 0.0);
+        const double out = (e > box[i]) ? (e - box[i]) : ((e < -box[i]) ? (e + box[i]) : 0.0);
         const double v_des = -sat(cfg->kp_per_s * out, cfg->v_max_mps);
         const double dv = v_des - in->x[3U + i];
-        const double db = cfg->v_deadband_mps + 3.0 * in->sigma[3U + i];
-        a[i] = (fabs(dv) > db) ? sat(cfg->kv_per_s * dv, cfg->accel_max_mps2) : 0.0;
+        a[i] = (fabs(dv) > vdb[i]) ? sat(cfg->kv_per_s * dv, cfg->accel_max_mps2) : 0.0;
     }
 }
 
@@ -300,8 +338,9 @@ static void hold_update(const gnc_guid_config_t *cfg, gnc_guid_state_t *st, cons
     double e[3];
     gnc_v3_sub(in->x, st->target, e);
     const double err = gnc_v3_norm(e);
-    const double tol = fmax(cfg->arrive_min_m, cfg->arrive_frac * gnc_v3_norm(st->target)) + 3.0 * gnc_v3_norm(in->sigma);
-    const double vtol = cfg->arrive_vel_mps + 3.0 * gnc_v3_norm(&in->sigma[3]);
+    double tol;
+    double vtol;
+    gnc_guid_arrival_tolerance(cfg, gnc_v3_norm(st->target), in->sigma, &tol, &vtol);
     const bool arrived = (err <= tol) && (gnc_v3_norm(&in->x[3]) <= vtol);
     out->arrival_error_m = err;
     out->at_hp_arrived = st->on_hp && arrived;

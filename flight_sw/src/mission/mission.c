@@ -28,12 +28,12 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->torque_max_nm = 30.0;
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, cfg->guid.dt_s);
-    // The minimum-impulse phase plane is built and tested but not flown by default yet: with it the
-    // attitude pulses no longer jostle the chaser, and the hold law's effective position dead band
-    // (box + v_deadband / kp, 4.5 m per axis at HP3) then exceeds the departure's arrival tolerance
-    // (5.3 m): heracles_full non-ideal sat 5.6 m off HP3 for 5.3 h and timed out (docs/validation.md §7).
-    // It flies again once the hold law holds inside the arrival tolerance.
-    cfg->att.phase_plane = false;
+    // The minimum-impulse phase plane (attitude.h) flies the small errors of the modes below; the hold
+    // law's arrival tolerance contains its own dead band (gnc_guid_arrival_tolerance), so the chaser the
+    // quieter attitude loop no longer jostles still departs on time (docs/gnc.md §3).
+    cfg->att.phase_plane = true;
+    cfg->att_phase_plane_modes = (1U << (uint32_t)GNC_MODE_HOLD) | (1U << (uint32_t)GNC_MODE_TRANSFER) |
+                                 (1U << (uint32_t)GNC_MODE_GLIDESLOPE);
     cfg->tgt_att = gnc_target_att_config_default(cfg->guid.dt_s);
     cfg->cam = gnc_cam_config_default();
     // One source per fact: the CAM flies at the guidance's retreat speed (and twice it) with the
@@ -113,7 +113,8 @@ bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
            pos(cfg->rate_max_radps) && pos(cfg->quat_norm_tol) && (cfg->cone_min_range_m >= 0.0) &&
            isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
            isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12) &&
-           pos(cfg->berth_att_tol_rad) && pos(cfg->berth_rate_tol_radps) && (cfg->berth_dwell_cycles >= 1U);
+           pos(cfg->berth_att_tol_rad) && pos(cfg->berth_rate_tol_radps) && (cfg->berth_dwell_cycles >= 1U) &&
+           (cfg->att_phase_plane_modes < (1U << (uint32_t)GNC_MODE_COUNT));
 }
 
 gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st)
@@ -346,9 +347,9 @@ static void attitude_reference(const gnc_mission_config_t *cfg, gnc_mission_stat
     gnc_v3_copy(est->w_t_l, ai->w_t_l);
 }
 
-static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
-                         bool att_ok, const double w_l_i[3], const gnc_target_att_output_t *est,
-                         gnc_mission_output_t *out)
+static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, gnc_mode_t mode,
+                         const gnc_nav_output_t *nav, bool att_ok, const double w_l_i[3],
+                         const gnc_target_att_output_t *est, gnc_mission_output_t *out)
 {
     gnc_attitude_input_t ai;
     gnc_attitude_output_t ao;
@@ -363,6 +364,7 @@ static void run_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *s
     ai.rho_dot_valid = ai.rho_valid;
     ai.att_valid = att_ok;
     ai.rate_valid = att_ok;
+    ai.pid_only = (cfg->att_phase_plane_modes & (1U << (uint32_t)mode)) == 0U;
     gnc_attitude_update(&cfg->att, &st->att, &ai, &ao);
     gnc_v3_copy(ao.torque_nm, out->torque_body_nm);
     gnc_q_copy(ao.q_e, out->q_e);
@@ -555,7 +557,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
         out->att_ref = (uint8_t)GNC_ATT_REF_RELATIVE;
     } else if ((mo.mode == GNC_MODE_HOLD) || (mo.mode == GNC_MODE_TRANSFER) || (mo.mode == GNC_MODE_GLIDESLOPE) ||
                retreat) {
-        run_attitude(cfg, st, &nav, att_ok, w_l_i, &est, out);
+        run_attitude(cfg, st, mo.mode, &nav, att_ok, w_l_i, &est, out);
         out->att_ref = (uint8_t)st->att_ref;
     } else {
         gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);  // INIT, SAFE stop, BERTHED, FINAL without inputs

@@ -194,6 +194,129 @@ static void test_hold_station_keeping(void)
     CHECK(out.departure_due);
 }
 
+// The consistency rule of the hold (gnc/guidance.h): wherever the station-keeping law leaves the
+// chaser alone, it is arrived. At every hold point and for three navigation uncertainties: at rest
+// just inside each corner of the law's reach, and at the target moving at just under the velocity
+// band, the law commands nothing and the chaser is arrived; just beyond the reach on one axis the law
+// acts on that axis (the reach is the law's real edge, not a number beside it).
+static void test_hold_reach_is_inside_the_arrival_tolerance(void)
+{
+    const gnc_guid_config_t cfg = gnc_guid_config_default();
+    static const double sig[3][6] = {{0.0, 0.0, 0.0, 0.0, 0.0, 0.0},
+                                     {0.1, 0.1, 0.1, 7e-5, 7e-5, 7e-5},  // WAC at HP3
+                                     {0.5, 0.1, 2.0, 1e-3, 0.0, 3e-3}};  // uneven
+    static gnc_guid_state_t st;
+    gnc_guid_output_t out;
+    unsigned cases = 0U;
+    for (unsigned hp = 0U; hp < 4U; hp++) {
+        const double range = gnc_v3_norm(cfg.hp_m[hp]);
+        for (unsigned k = 0U; k < 3U; k++) {
+            double reach[3];
+            double vdb[3];
+            double tol;
+            double vtol;
+            gnc_guid_hold_reach(&cfg, range, sig[k], reach, vdb);
+            gnc_guid_arrival_tolerance(&cfg, range, sig[k], &tol, &vtol);
+            CHECK(gnc_v3_norm(reach) + (3.0 * gnc_v3_norm(sig[k])) <= tol);
+            for (unsigned c = 0U; c < 14U; c++) {
+                // c < 8: the corners of the reach at rest; then the velocity band on each axis, both signs
+                double x[6];
+                gnc_v3_copy(cfg.hp_m[hp], x);
+                gnc_v3_set(&x[3], 0.0, 0.0, 0.0);
+                for (unsigned i = 0U; (c < 8U) && (i < 3U); i++) {
+                    x[i] += (((c >> i) & 1U) ? 1.0 : -1.0) * reach[i] * (1.0 - 1e-6);
+                }
+                if (c >= 8U) {
+                    const unsigned i = (c - 8U) / 2U;
+                    x[3U + i] = ((c & 1U) ? 1.0 : -1.0) * vdb[i] * (1.0 - 1e-6);
+                }
+                gnc_guid_reset(&st);
+                gnc_guid_input_t in = gin(cfg.hp_depart_s[hp] - 1000.0, GNC_MODE_HOLD, true, x);
+                (void)memcpy(in.sigma, sig[k], sizeof(in.sigma));
+                gnc_guid_update(&cfg, &st, &in, &out);
+                CHECK(out.hp_index == hp && out.at_hp_arrived);
+                CHECK(out.accel_mps2[0] == 0.0 && out.accel_mps2[1] == 0.0 && out.accel_mps2[2] == 0.0);
+                cases++;
+            }
+            for (unsigned i = 0U; i < 3U; i++) {
+                double x[6];
+                gnc_v3_copy(cfg.hp_m[hp], x);
+                gnc_v3_set(&x[3], 0.0, 0.0, 0.0);
+                x[i] += reach[i] * (1.0 + 1e-3);
+                gnc_guid_reset(&st);
+                gnc_guid_input_t in = gin(cfg.hp_depart_s[hp] - 1000.0, GNC_MODE_HOLD, true, x);
+                (void)memcpy(in.sigma, sig[k], sizeof(in.sigma));
+                gnc_guid_update(&cfg, &st, &in, &out);
+                CHECK(out.accel_mps2[i] < 0.0);
+            }
+        }
+    }
+    // HP3 is where the rule matters: the reach's corner is beyond 5 % of the range.
+    double reach[3];
+    double vdb[3];
+    double tol;
+    double vtol;
+    gnc_guid_hold_reach(&cfg, 100.0, sig[1], reach, vdb);
+    gnc_guid_arrival_tolerance(&cfg, 100.0, sig[1], &tol, &vtol);
+    CHECK(gnc_v3_norm(reach) > (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sig[1])));
+    printf("guidance: hold reach at HP3 %.2f m per axis, arrival tolerance %.2f m (5 %% rule %.2f m), %.2f mm/s; "
+           "%u cases\n", reach[0], tol, (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sig[1])), 1e3 * vtol, cases);
+}
+
+// The SIL failure the rule removes (docs/validation.md §7): arrived at HP3 0.74 m off with the
+// ~1.5 mm/s the arrival burn left, and no attitude pulses to jostle it, the chaser drifts, in the
+// flight's ELERM, to the edge of the hold law's dead band, beyond 5 % of the range + 3 sigma (where
+// the old rule said "not arrived" and the departure waited for hours), stays inside the reach, is
+// arrived on every cycle and departs on the first cycle of the planned departure time.
+static void test_hold_drift_departs_on_time(void)
+{
+    const gnc_guid_config_t cfg = gnc_guid_config_default();
+    static gnc_guid_state_t st;
+    gnc_guid_reset(&st);
+    gnc_guid_output_t out;
+    const double sigma[6] = {0.1, 0.1, 0.1, 7e-5, 7e-5, 7e-5};
+    double reach[3];
+    double vdb[3];
+    gnc_guid_hold_reach(&cfg, gnc_v3_norm(cfg.hp_m[3]), sigma, reach, vdb);
+    const double t_dep = cfg.hp_depart_s[3];
+    double t = t_dep - 18000.0;
+    double x[6] = {-99.7, -0.2, -0.6, 0.8e-3, -0.9e-3, -1.0e-3};
+    bool first = true;
+    unsigned not_arrived = 0U;
+    unsigned thrust_cycles = 0U;
+    double worst = 0.0;  // largest |e_i| / reach_i
+    double e_end = 0.0;
+    double t_due = -1.0;
+    while (t_due < 0.0) {
+        gnc_guid_input_t in = gin(t, GNC_MODE_HOLD, first, x);
+        (void)memcpy(in.sigma, sigma, sizeof(in.sigma));
+        gnc_guid_update(&cfg, &st, &in, &out);
+        first = false;
+        not_arrived += out.at_hp_arrived ? 0U : 1U;
+        thrust_cycles += (gnc_v3_norm(out.accel_mps2) > 0.0) ? 1U : 0U;
+        double e[3];
+        gnc_v3_sub(x, cfg.hp_m[3], e);
+        for (size_t i = 0U; i < 3U; i++) {
+            worst = fmax(worst, fabs(e[i]) / reach[i]);
+        }
+        e_end = gnc_v3_norm(e);
+        if (out.departure_due) {
+            t_due = t;
+        }
+        mh_step(t, 0.5, out.accel_mps2, x);
+        t += 0.5;
+        if (t > t_dep + 3600.0) {
+            break;
+        }
+    }
+    CHECK(not_arrived == 0U && t_due == t_dep);
+    CHECK(e_end > (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sigma)));  // the old rule: not arrived
+    CHECK(worst <= 1.0 && thrust_cycles > 0U);
+    printf("guidance: HP3 drift hold: %.2f m off at departure (5 %% rule %.2f m), worst %.3f of the reach, "
+           "%u thrust cycles, departure at the planned time\n",
+           e_end, (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sigma)), worst, thrust_cycles);
+}
+
 static void test_sequencer_and_resume(void)
 {
     const gnc_guid_config_t cfg = gnc_guid_config_default();
@@ -278,6 +401,8 @@ void suite_guidance(void)
     RUN_TEST(test_transfer_leg_in_elerm);
     RUN_TEST(test_glideslope_in_elerm);
     RUN_TEST(test_hold_station_keeping);
+    RUN_TEST(test_hold_reach_is_inside_the_arrival_tolerance);
+    RUN_TEST(test_hold_drift_departs_on_time);
     RUN_TEST(test_sequencer_and_resume);
     RUN_TEST(test_safe_retreat);
     RUN_TEST(test_cone_function);

@@ -515,6 +515,13 @@ static void test_reset_and_config(void)
     bad = cfg;
     bad.att.dt_s = 1.0;  // the attitude period must be the control period
     CHECK(!gnc_mission_config_ok(&bad));
+    // The phase plane flies HOLD, TRANSFER and GLIDESLOPE; FINAL is the SDRE's, SAFE keeps the PID.
+    CHECK(cfg.att.phase_plane);
+    CHECK(cfg.att_phase_plane_modes == ((1U << (uint32_t)GNC_MODE_HOLD) | (1U << (uint32_t)GNC_MODE_TRANSFER) |
+                                        (1U << (uint32_t)GNC_MODE_GLIDESLOPE)));
+    bad = cfg;
+    bad.att_phase_plane_modes = 1U << (uint32_t)GNC_MODE_COUNT;  // no such mode
+    CHECK(!gnc_mission_config_ok(&bad));
 }
 
 static void ground_command(gnc_mission_input_t *in, uint8_t command, uint8_t seq)

@@ -321,6 +321,20 @@ static void test_handover_to_and_from_the_pid_has_hysteresis(void)
     in = axis_input(1U, 1.5 * db, 0.0);
     gnc_attitude_update(&off, &st, &in, &out);
     CHECK(!out.phase_plane && !st.phase_plane);
+    // Kept on the PID by the caller (a mode the mission does not fly the phase plane in): the PID,
+    // and the phase plane takes over again once the caller allows it.
+    gnc_attitude_reset(&st);
+    in = axis_input(1U, 1.5 * db, 0.0);
+    in.pid_only = true;
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(!out.phase_plane && !st.phase_plane);
+    in.pid_only = false;
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(out.phase_plane && st.phase_plane && out.pulse[1] == -1);
+    st.phase_plane = true;
+    in.pid_only = true;  // in charge already: handed back to the PID at once
+    gnc_attitude_update(&cfg, &st, &in, &out);
+    CHECK(!out.phase_plane && !st.phase_plane);
     // A hand-over band without hysteresis is refused.
     gnc_attitude_config_t bad = cfg;
     bad.pp_exit_factor = bad.pp_enter_factor;

@@ -263,7 +263,7 @@ static void test_hold_reach_is_inside_the_arrival_tolerance(void)
            "%u cases\n", reach[0], tol, (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sig[1])), 1e3 * vtol, cases);
 }
 
-// The SIL failure the rule removes (docs/validation.md §7): arrived at HP3 0.74 m off with the
+// The SIL failure the rule removes (docs/validation.md §7): arrived at HP3 ~0.7 m off with the
 // ~1.5 mm/s the arrival burn left, and no attitude pulses to jostle it, the chaser drifts, in the
 // flight's ELERM, to the edge of the hold law's dead band, beyond 5 % of the range + 3 sigma (where
 // the old rule said "not arrived" and the departure waited for hours), stays inside the reach, is

@@ -312,9 +312,10 @@ static void test_hold_drift_departs_on_time(void)
     CHECK(not_arrived == 0U && t_due == t_dep);
     CHECK(e_end > (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sigma)));  // the old rule: not arrived
     CHECK(worst <= 1.0 && thrust_cycles > 0U);
-    printf("guidance: HP3 drift hold: %.2f m off at departure (5 %% rule %.2f m), worst %.3f of the reach, "
-           "%u thrust cycles, departure at the planned time\n",
-           e_end, (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sigma)), worst, thrust_cycles);
+    printf("guidance: HP3 drift hold: %.2f m off at the end (5 %% rule %.2f m), worst %.3f of the reach, "
+           "%u thrust cycles, %u cycles not arrived, departure %s\n",
+           e_end, (cfg.arrive_frac * 100.0) + (3.0 * gnc_v3_norm(sigma)), worst, thrust_cycles, not_arrived,
+           (t_due == t_dep) ? "at the planned time" : "not on time");
 }
 
 static void test_sequencer_and_resume(void)

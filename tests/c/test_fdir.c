@@ -95,6 +95,7 @@ typedef struct {
     double max_stat;
 } run_t;
 
+
 // Closed loop for n cycles: a rate damper plus a slowly turning force and torque demand (every
 // thruster gets work), allocated with the table of the current mask.
 static run_t run(plant_t *p, uint32_t n)
@@ -146,6 +147,7 @@ static run_t run(plant_t *p, uint32_t n)
     return r;
 }
 
+
 static void plant_init(plant_t *p, fault_t f, unsigned j, double factor, uint32_t start, uint64_t seed)
 {
     (void)memset(p, 0, sizeof *p);
@@ -165,8 +167,96 @@ static void test_no_false_alarm(void)
     const run_t r = run(&p, 21600U);  // three hours
     const gnc_fdir_counters_t c = gnc_fdir_counters(&st);
     CHECK(r.mask == 0U && c.detections == 0U && c.cycles_tested == 21599U);
-    CHECK(c.max_stat < cfg.threshold_chi2);
-    printf("fdir: 3 h without a fault: largest statistic %.1f (threshold %.1f)\n", c.max_stat, cfg.threshold_chi2);
+    CHECK(c.max_stat < cfg.threshold_chi2 && c.max_cusum < cfg.cusum_threshold);
+    // the noise model bounds the residual: its normalised energy per axis is below 1 (docs/fdir.md)
+    const double chi2_axis = c.chi2_sum / (double)c.chi2_axes;
+    CHECK(chi2_axis > 0.1 && chi2_axis < 1.0);
+    printf("fdir: 3 h without a fault: largest statistic %.1f (threshold %.1f), largest CUSUM %.1f (threshold %.1f), "
+           "residual energy %.2f of the model per axis\n",
+           c.max_stat, cfg.threshold_chi2, c.max_cusum, cfg.cusum_threshold, chi2_axis);
+}
+
+// The final approach's pulses, open loop: in each period thruster j fires one 10-20 ms pulse with the
+// probability measured in the nominal final_approach_short SIL run (100 s to contact: thrusters 0-3 in
+// 17 % of the periods, 4-15 in 5 %, 11-12 ms mean). Returns the cycle of the first isolation after the
+// fault (0: none) and the faulty thruster's pulses commanded from the fault to it.
+static uint32_t run_final_pulses(plant_t *p, uint32_t n, uint32_t *pulses)
+{
+    gnc_fdir_reset(&st, gnc_alloc_flight_geometry());
+    mh_rng_t pattern = {p->rng.s ^ 0x9E3779B97F4A7C15ULL};
+    uint16_t on[GNC_ALLOC_THRUSTERS] = {0};
+    uint16_t mask = 0U;
+    uint32_t isolated_at = 0U;
+    *pulses = 0U;
+    for (uint32_t k = 0U; k < n; k++) {
+        gnc_fdir_input_t in;
+        (void)memset(&in, 0, sizeof in);
+        gyro(p, in.w_c_i_radps);
+        in.rate_valid = true;
+        in.q_c_l[0] = 1.0;
+        (void)memcpy(in.on_ticks, on, sizeof on);
+        in.period_s = T_S;
+        gnc_fdir_output_t out;
+        gnc_fdir_update(&cfg, &st, &in, &out);
+        mask = out.iso_mask;
+        if ((isolated_at == 0U) && (mask != 0U) && (k >= p->start)) {
+            isolated_at = k - p->start + 1U;
+        }
+        for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+            const double prob = (j < 4U) ? 0.17 : 0.05;
+            const double u = 0.5 * (1.0 + erf(mh_normal(&pattern) / sqrt(2.0)));  // uniform from the normal draw
+            const double len_s = 0.010 + 0.010 * 0.5 * (1.0 + erf(mh_normal(&pattern) / sqrt(2.0)));
+            const bool fire = (u < prob) && ((((uint32_t)mask >> j) & 1U) == 0U);
+            on[j] = fire ? (uint16_t)lround(len_s / GNC_ALLOC_TICK_S) : 0U;
+            if (fire && (j == p->thruster) && (k >= p->start) && (isolated_at == 0U)) {
+                *pulses += 1U;
+            }
+        }
+        plant_step(p, on, mask, k);
+    }
+    return isolated_at;
+}
+
+// FINAL's pulses: three hours without a fault, no detection; every stuck-off thruster isolated, the
+// right one, within 60 s for thrusters 0-3 (17 % duty) and within 150 s for 4-15 (5 %: about 8 of
+// their pulses, docs/fdir.md); every thruster at 30 % within 300 s; at 90 % none.
+static void test_final_like_short_pulses(void)
+{
+    cfg = gnc_fdir_config_default();
+    plant_t p;
+    uint32_t pulses = 0U;
+    plant_init(&p, FAULT_NONE, 0U, 1.0, UINT32_MAX, 0x2468ACE013579BDFULL);
+    (void)run_final_pulses(&p, 21600U, &pulses);
+    gnc_fdir_counters_t c = gnc_fdir_counters(&st);
+    CHECK(c.detections == 0U && c.max_stat < cfg.threshold_chi2 && c.max_cusum < cfg.cusum_threshold &&
+          c.max_window < cfg.window_threshold_chi2);
+    const double chi2_axis = c.chi2_sum / (double)c.chi2_axes;
+    CHECK(chi2_axis < 1.0);
+    printf("fdir: FINAL's pulses, 3 h without a fault: largest window statistic %.1f (threshold %.1f), CUSUM %.1f "
+           "(threshold %.1f), residual energy %.2f of the model\n",
+           c.max_window, cfg.window_threshold_chi2, c.max_cusum, cfg.cusum_threshold, chi2_axis);
+    uint32_t worst[2] = {0U, 0U};
+    uint32_t most_pulses[2] = {0U, 0U};
+    uint32_t worst_deg = 0U;
+    for (unsigned j = 0U; j < GNC_ALLOC_THRUSTERS; j++) {
+        const unsigned grp = (j < 4U) ? 0U : 1U;
+        plant_init(&p, FAULT_OFF, j, 0.0, 200U, 0x0F1E2D3C4B5A6978ULL + j);
+        uint32_t at = run_final_pulses(&p, 200U + 600U, &pulses);
+        CHECK(st.iso_mask == (uint16_t)(1U << j) && st.last_kind == (uint8_t)GNC_FDIR_STUCK_OFF && at >= 1U);
+        CHECK((double)at * T_S <= ((grp == 0U) ? 60.0 : 150.0));
+        worst[grp] = (at > worst[grp]) ? at : worst[grp];
+        most_pulses[grp] = (pulses > most_pulses[grp]) ? pulses : most_pulses[grp];
+        plant_init(&p, FAULT_FACTOR, j, 0.3, 200U, 0x1F2E3D4C5B6A7988ULL + j);
+        at = run_final_pulses(&p, 200U + 600U, &pulses);
+        CHECK(st.iso_mask == (uint16_t)(1U << j) && at >= 1U && (double)at * T_S <= 300.0);
+        worst_deg = (at > worst_deg) ? at : worst_deg;
+        plant_init(&p, FAULT_FACTOR, j, 0.9, 200U, 0x2F3E4D5C6B7A8998ULL + j);
+        (void)run_final_pulses(&p, 200U + 600U, &pulses);
+        CHECK(st.iso_mask == 0U);
+    }
+    printf("fdir: FINAL's pulses, stuck-off: thrusters 0-3 isolated within %.1f s (at most %u of their pulses), "
+           "4-15 within %.1f s (%u pulses); at 30 %% within %.1f s; at 90 %% none\n",
+           (double)worst[0] * T_S, most_pulses[0], (double)worst[1] * T_S, most_pulses[1], (double)worst_deg * T_S);
 }
 
 static void test_stuck_on_isolated_within_5_s(void)
@@ -235,5 +325,6 @@ void suite_fdir(void)
     RUN_TEST(test_no_false_alarm);
     RUN_TEST(test_stuck_on_isolated_within_5_s);
     RUN_TEST(test_stuck_off_and_degraded);
+    RUN_TEST(test_final_like_short_pulses);
     RUN_TEST(test_tables_follow_the_mask);
 }

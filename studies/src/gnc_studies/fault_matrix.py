@@ -33,7 +33,7 @@ target), and a 60 s WAC outage at 10 m answered by the collision avoidance manoe
 and the ground's HOLD, GO (back to HP3) and GO (the glideslope again) from the run's command schedule.
 
 Run:  .venv/bin/gnc-studies fault-matrix --out DIR [--phases final,...] [--faults frame_loss,...]
-      .venv/bin/gnc-studies fault-matrix --acceptance --out DIR
+      .venv/bin/gnc-studies fault-matrix --acceptance --out DIR [--only stuck_off_0,...]
 Writes DIR/fault_matrix.json, DIR/fault_matrix.md (the table docs/validation.md quotes) and the run
 directories DIR/runs/<phase>-<fault>/ (``--acceptance``: DIR/acceptance.json, DIR/acceptance.md).
 """
@@ -296,12 +296,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--phases", default=",".join(PHASES), help="comma-separated subset of " + ", ".join(PHASES))
     ap.add_argument("--faults", default=",".join(FAULT_TYPES), help="comma-separated subset of the fault types")
     ap.add_argument("--acceptance", action="store_true", help="run the acceptance set instead of the matrix")
+    ap.add_argument("--only", default="", help="--acceptance: comma-separated subset of the run names ("
+                    + ", ".join(a.name for a in ACCEPTANCE) + ")")
     args = ap.parse_args(argv)
     if args.acceptance:
+        names = [n for n in args.only.split(",") if n]
+        for n in names:
+            if n not in {a.name for a in ACCEPTANCE}:
+                ap.error(f"--only: unknown acceptance run {n!r} (expected one of "
+                         f"{', '.join(a.name for a in ACCEPTANCE)})")
         runs = args.out / "runs"
         runs.mkdir(parents=True, exist_ok=True)
         done: list[dict[str, Any]] = []
         for a in ACCEPTANCE:
+            if names and a.name not in names:
+                continue
             done.append(run_acceptance(a, runs))
             print(acceptance_table(done[-1:]).splitlines()[-1], flush=True)
             (args.out / "acceptance.json").write_text(json.dumps(done, indent=2))

@@ -386,13 +386,18 @@ static void test_sensor_loss_paths(void)
     in.rate_fresh = false;
     // Attitude and rate age; within att_hold_s the last good ones are used.
     unsigned k = 0U;
-    while ((k < 12U) && (out.mode == (uint8_t)GNC_MODE_HOLD)) {
+    unsigned first_inhibited = 0U;
+    while ((k < 30U) && (out.mode == (uint8_t)GNC_MODE_HOLD)) {
         gnc_mission_update(&cfg, &st, &in, &out);
         in.t_s += DT;
         k++;
+        first_inhibited = ((first_inhibited == 0U) && out.thrust_inhibited) ? k : first_inhibited;
+        // beyond att_hold_s (2 s = 4 cycles) every cycle commands nothing
+        CHECK((k < 5U) || (out.thrust_inhibited && gnc_v3_norm(out.force_body_n) == 0.0 &&
+                           gnc_v3_norm(out.torque_body_nm) == 0.0));
     }
-    // Stale beyond att_hold_s (2 s = 4 cycles): that very cycle commands nothing and goes to SAFE (STOP).
-    CHECK(k == 5U);
+    // Coasting from the cycle beyond att_hold_s; SAFE (STOP) at the cycle beyond att_loss_s (6 s = 12 cycles).
+    CHECK(first_inhibited == 5U && k == 13U);
     CHECK(out.mode == (uint8_t)GNC_MODE_SAFE && out.reason == (uint8_t)GNC_REASON_SENSOR_LOSS);
     CHECK(out.thrust_inhibited && gnc_v3_norm(out.force_body_n) == 0.0 && gnc_v3_norm(out.torque_body_nm) == 0.0);
 }

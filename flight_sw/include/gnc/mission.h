@@ -75,6 +75,8 @@ typedef struct {
     double torque_max_nm;           ///< per-axis body torque limit [N m]
     double eph_max_age_s;           ///< an ephemeris older than this is not used [s]
     double att_hold_s;              ///< the last good attitude may be used this long [s]
+    double att_loss_s;              ///< attitude or rate not received this long -> SAFE (SENSOR_LOSS); between
+                                    ///< att_hold_s and this the cycle only coasts (docs/fdir.md section 1) [s]
     double rate_max_radps;          ///< gyro readings beyond this are rejected [rad/s]
     double quat_norm_tol;           ///< | |q| - 1 | accepted for a measured quaternion [-]
     double cone_min_range_m;        ///< cone checked from this range to the berthing point... [m]

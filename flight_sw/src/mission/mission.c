@@ -53,6 +53,10 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     }
     cfg->eph_max_age_s = 600.0;
     cfg->att_hold_s = 2.0;
+    // Random loss of 10 % of every frame must not end the mission: the age exceeds 6 s after 13 misses in
+    // a row of SNS_ATT or SNS_RATE (the E2E window rejects the frame after 3 lost ones), 8.5e-10 per
+    // cycle, 4.6e-4 over 75 h at 2 Hz (docs/fdir.md section 1); the 2 s rule alone: 185 per mission.
+    cfg->att_loss_s = 6.0;
     cfg->rate_max_radps = 0.3;
     cfg->quat_norm_tol = 1e-3;
     cfg->cone_min_range_m = 1.0;
@@ -110,6 +114,7 @@ bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
            (fabs(cfg->tgt_att.dt_s - cfg->guid.dt_s) < 1e-12) && attitude_tables_ok(cfg) && gnc_guid_config_ok(&cfg->guid) &&
            gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) && pos(cfg->mass_kg) &&
            pos(cfg->force_max_n) && pos(cfg->torque_max_nm) && pos(cfg->eph_max_age_s) && pos(cfg->att_hold_s) &&
+           (cfg->att_loss_s >= cfg->att_hold_s) &&
            pos(cfg->rate_max_radps) && pos(cfg->quat_norm_tol) && (cfg->cone_min_range_m >= 0.0) &&
            isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
            isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12) &&
@@ -472,6 +477,9 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     bool bad = validate_attitude(cfg, st, in);
     const bool att_ok = recent(st->have_att, st->t_att_s, t, cfg->att_hold_s) &&
                         recent(st->have_rate, st->t_rate_s, t, cfg->att_hold_s);
+    // SAFE only when they stay away beyond att_loss_s (runs of lost frames); before, the cycle coasts
+    const bool att_live = recent(st->have_att, st->t_att_s, t, cfg->att_loss_s) &&
+                          recent(st->have_rate, st->t_rate_s, t, cfg->att_loss_s);
     const bool eph_ok = recent(st->have_ephem, st->t_ephem_s, t, cfg->eph_max_age_s);
     st->counters.ephem_stale_cycles += eph_ok ? 0U : 1U;
 
@@ -507,7 +515,7 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     // 4. modes
     gnc_modes_input_t mi;
     gnc_modes_output_t mo;
-    fill_modes_input(st, in, &nav, nav_ok, att_ok, bad, cone_bad, &mi);
+    fill_modes_input(st, in, &nav, nav_ok, att_live, bad, cone_bad, &mi);
     gnc_modes_update(&cfg->modes, &st->modes, &mi, &mo);
 
     // 4b. the collision avoidance manoeuvre, planned once when SAFE takes the CAM action

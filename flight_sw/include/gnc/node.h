@@ -193,6 +193,13 @@ const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);
 /// Copies the counters.
 void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out);
 
+/// The thruster FDIR's margins, for SIL studies (not telemetry): out[0] the largest stuck-on S, out[1]
+/// the largest stuck-off CUSUM g, out[2] the largest stuck-off window statistic, all without a
+/// detection, out[3] the residual energy per axis against the noise model (chi2_sum / chi2_axes: below 1
+/// when the model bounds the noise), out[4] the residuals formed. Returns the values written (5, or 0
+/// if cap < 5).
+size_t gnc_node_fdir_margins(const gnc_node_t *node, double *out, size_t cap);
+
 /// The latest cycle's outputs (valid after the first gnc_node_cycle).
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node);
 

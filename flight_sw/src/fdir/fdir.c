@@ -192,6 +192,7 @@ typedef struct {
     double r[3];
     double var[3];
     double periods;
+    double e_s[NT];  ///< delivered on-time per thruster in the window [s]
 } window_sum_t;
 
 static void window_total(const gnc_fdir_config_t *cfg, const gnc_fdir_state_t *st, window_sum_t *w)
@@ -206,6 +207,9 @@ static void window_total(const gnc_fdir_config_t *cfg, const gnc_fdir_state_t *s
             w->var[i] += st->blk[k].var_imp[i];
         }
         w->periods += (double)st->blk[k].periods;
+        for (size_t j = 0U; j < NT; j++) {
+            w->e_s[j] += st->blk[k].e_s[j];
+        }
         segments += (double)st->blk[k].starts;
         segments += ((b == 0U) && st->blk[k].first_cont && (st->blk[k].periods > 0U)) ? 1.0 : 0.0;
     }
@@ -219,19 +223,10 @@ static double window_stat(const gnc_fdir_config_t *cfg, const gnc_fdir_state_t *
 {
     *alpha = 0.0;
     *e_ratio = 0.0;
-    const uint32_t oldest = (st->blk_head + cfg->window_blocks + 1U - st->blk_used) % cfg->window_blocks;
-    double e = 0.0;
+    const double e = w->e_s[j];
     double e_max = 0.0;  // the most used thruster of the same torque
     for (uint32_t k = 0U; k < NT; k++) {
-        if ((((uint32_t)st->parallel[j] >> k) & 1U) == 0U) {
-            continue;
-        }
-        double ek = 0.0;
-        for (uint32_t b = 0U; b < st->blk_used; b++) {
-            ek += st->blk[(oldest + b) % cfg->window_blocks].e_s[k];
-        }
-        e = (k == j) ? ek : e;
-        e_max = fmax(e_max, ek);
+        e_max = ((((uint32_t)st->parallel[j] >> k) & 1U) != 0U) ? fmax(e_max, w->e_s[k]) : e_max;
     }
     if (!(e > 0.0)) {
         return 0.0;

@@ -323,6 +323,21 @@ void gnc_node_get_counters(const gnc_node_t *node, gnc_node_counters_t *out)
     out->iso_mask = node->fdir.iso_mask;
 }
 
+size_t gnc_node_fdir_margins(const gnc_node_t *node, double *out, size_t cap)
+{
+    GNC_ASSERT((node != NULL) && (out != NULL));
+    if (cap < 5U) {
+        return 0U;
+    }
+    const gnc_fdir_counters_t *c = &node->fdir.counters;
+    out[0] = c->max_stat;
+    out[1] = c->max_cusum;
+    out[2] = c->max_window;
+    out[3] = (c->chi2_axes > 0U) ? (c->chi2_sum / (double)c->chi2_axes) : 0.0;
+    out[4] = (double)c->cycles_tested;
+    return 5U;
+}
+
 const gnc_tx_outputs_t *gnc_node_outputs(const gnc_node_t *node)
 {
     GNC_ASSERT(node != NULL);

@@ -160,6 +160,18 @@ class SilLink:
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
 
+    def fdir_margins(self) -> dict[str, float]:
+        """The flight FDIR's margins to its thresholds and its residual energy against the noise model
+        (``gnc_node_fdir_margins``; SIL only: not telemetry)."""
+        lib = self._lib
+        lib.gnc_node_fdir_margins.restype = ctypes.c_size_t
+        lib.gnc_node_fdir_margins.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_double), ctypes.c_size_t]
+        buf = (ctypes.c_double * 5)()
+        if int(lib.gnc_node_fdir_margins(self._node, buf, 5)) != 5:
+            raise RuntimeError("gnc_node_fdir_margins wrote no margins")
+        return {"max_stuck_on_stat": buf[0], "max_cusum": buf[1], "max_window_stat": buf[2],
+                "residual_energy_per_axis": buf[3], "residuals": int(buf[4])}
+
     def restart(self) -> None:
         """Re-initialise the node as at start (a flight restart: fault injection); pending output is lost."""
         if not (self._lib.gnc_node_init(self._node, self._cfg)

@@ -182,9 +182,10 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     wall0 = time.monotonic()
     extra["allocation"] = req.actuation.label if req.actuation is not None else "flight LUT"
     extra["control_period_s"] = sc.control_period_s
+    sil_link: LoggedSilLink | None = None
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        sil = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"))
+        sil = sil_link = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"))
         link = sil
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
@@ -268,6 +269,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     extra["faults"] = (link.summary(runner.world.truth.impulse_ns, thr.isolated_periods)
                        if isinstance(link, FaultInjector) else [])
     extra["fdir"] = runner.valves.summary()
+    if sil_link is not None:
+        # the FDIR's margins since the last (re-)initialisation: SIL can read them from the node
+        extra["fdir"]["margins"] = sil_link.fdir_margins()
     final = write_summary(rd, sc, mode, not req.realtime, result, runner.world, tel_sha,
                           time.monotonic() - wall0, frames, gnc, extra)
     print(f"run directory: {final}")

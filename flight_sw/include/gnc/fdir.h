@@ -21,6 +21,16 @@
 /// Stuck-on: GLRT over the last window_cycles periods, N = sum n, D = sum d, alpha^ = N / D, statistic
 /// S = N^2 / D, chi-square with one degree of freedom without a fault. A candidate has S above
 /// threshold_chi2, alpha^ in [on_min_frac, alpha_max] and D at least min_information; the largest S wins.
+/// Stuck-off / degraded, window sum (short sparse pulses): over the last window_blocks blocks of
+/// block_cycles cycles, per axis the summed residual R, its variance V = 2 gyro_sigma^2 per unbroken run
+/// of residuals (the gyro noise of consecutive differences telescopes) + the impulse variances, and per
+/// thruster the delivered on-time E_j; signature s = -E_j tau_j / I, N = sum s R / V, D = sum s^2 / V,
+/// z = N / sqrt(D), alpha^ = N / D, mu = sum |s| beta / V / sqrt(D) the largest shift of the worst-case
+/// bias beta = bias_torque_nm n T / I (n residuals); each thruster's fixed misalignment adds
+/// (misalign_frac |tau_j| E_j / I)^2 to V (coherent over the window). A candidate has (z - mu)^2
+/// above window_threshold_chi2, alpha^ in [off_min_frac, alpha_max], and alpha^ E_j / max E_k at least
+/// off_min_frac over the thrusters k with j's torque direction (they share z; a single loss below half of
+/// the most used one must not pass for a large loss of a little used one).
 /// Stuck-off / degraded: a CUSUM per thruster (Page's test; docs/fdir.md section 3 derives it), the
 /// log-likelihood ratio of "delivers a1 less than commanded" (a1 = 2 off_min_frac = 1: nothing) against
 /// "delivers its command", accumulated over the periods it is fired and never below zero:
@@ -78,6 +88,7 @@ typedef struct {
     uint32_t window_blocks;    ///< ... blocks in the window (2..GNC_FDIR_BLOCKS_MAX): (B - 1) K to B K cycles
     double window_threshold_chi2;  ///< ... detection threshold on the squared z (less its bias) [-]
     double bias_torque_nm;     ///< ... slowly varying unmodelled torque bound per axis, a worst-case bias [N m]
+    double misalign_frac;      ///< ... fixed misalignment torque error per axis, 1 sigma, fraction of |tau_j| [-]
     uint32_t confirm_cycles;   ///< after a stuck-on isolation, a repeat within this many cycles means the wrong thruster [cycles]
     uint32_t off_confirm_cycles;  ///< the same after a stuck-off isolation [cycles]
 } gnc_fdir_config_t;

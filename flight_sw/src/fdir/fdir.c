@@ -36,6 +36,7 @@ gnc_fdir_config_t gnc_fdir_config_default(void)
     c.window_blocks = 16U;
     c.window_threshold_chi2 = 44.2;
     c.bias_torque_nm = 1.0e-3;
+    c.misalign_frac = 0.005;
     c.confirm_cycles = 6U;
     c.off_confirm_cycles = 240U;
     return c;
@@ -65,7 +66,8 @@ bool gnc_fdir_config_ok(const gnc_fdir_config_t *cfg)
            (cfg->off_min_frac > 0.0) && nonneg(cfg->cusum_threshold) && (cfg->cusum_threshold > 0.0) &&
            (cfg->confirm_cycles >= 1U) && (cfg->off_confirm_cycles >= 1U) && (cfg->block_cycles >= 1U) &&
            (cfg->window_blocks >= 2U) && (cfg->window_blocks <= GNC_FDIR_BLOCKS_MAX) &&
-           nonneg(cfg->window_threshold_chi2) && (cfg->window_threshold_chi2 > 0.0) && nonneg(cfg->bias_torque_nm);
+           nonneg(cfg->window_threshold_chi2) && (cfg->window_threshold_chi2 > 0.0) && nonneg(cfg->bias_torque_nm) &&
+           nonneg(cfg->misalign_frac);
 }
 
 void gnc_fdir_reset(gnc_fdir_state_t *st, const gnc_alloc_geometry_t *geom)
@@ -153,7 +155,8 @@ static void restart_windows(gnc_fdir_state_t *st)
 }
 
 // Adds this period's residual to the block being filled (the window sum of the stuck-off test).
-static void window_add(gnc_fdir_state_t *st, const double rw[3], const double var_imp[3], const double delivered[NT])
+static void window_add(gnc_fdir_state_t *st, const double rw[3], const double var_imp[3],
+                       const double delivered[NT])
 {
     GNC_ASSERT(st->blk_head < GNC_FDIR_BLOCKS_MAX);
     if (st->blk[st->blk_head].periods == 0U) {
@@ -215,6 +218,11 @@ static void window_total(const gnc_fdir_config_t *cfg, const gnc_fdir_state_t *s
     }
     for (size_t i = 0U; i < 3U; i++) {
         w->var[i] += 2.0 * cfg->gyro_sigma_radps * cfg->gyro_sigma_radps * segments;
+        // each thruster's misalignment is fixed over the run: its error adds up over the window coherently
+        for (size_t j = 0U; j < NT; j++) {
+            const double m = cfg->misalign_frac * gnc_v3_norm(st->tau_nm[j]) * w->e_s[j] / cfg->inertia_kgm2[i];
+            w->var[i] += m * m;
+        }
     }
 }
 
@@ -240,7 +248,7 @@ static double window_stat(const gnc_fdir_config_t *cfg, const gnc_fdir_state_t *
             continue;
         }
         const double sig = -e * st->tau_nm[j][i] / cfg->inertia_kgm2[i];
-        const double bias = cfg->bias_torque_nm * w->periods * period / cfg->inertia_kgm2[i];
+        const double bias = cfg->bias_torque_nm * w->periods * period / cfg->inertia_kgm2[i];  // worst case
         n += sig * w->r[i] / w->var[i];
         d += sig * sig / w->var[i];
         shift += fabs(sig) * bias / w->var[i];

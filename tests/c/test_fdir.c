@@ -256,7 +256,8 @@ static void test_final_like_short_pulses(void)
     }
     printf("fdir: FINAL's pulses, stuck-off: thrusters 0-3 isolated within %.1f s (at most %u of their pulses), "
            "4-15 within %.1f s (%u pulses); at 30 %% within %.1f s; at 90 %% none\n",
-           (double)worst[0] * T_S, most_pulses[0], (double)worst[1] * T_S, most_pulses[1], (double)worst_deg * T_S);
+           (double)worst[0] * T_S, (unsigned)most_pulses[0], (double)worst[1] * T_S, (unsigned)most_pulses[1],
+           (double)worst_deg * T_S);
 }
 
 static void test_stuck_on_isolated_within_5_s(void)

@@ -10,8 +10,9 @@
 /// Transitions (first matching rule wins; "active" = HOLD, TRANSFER, GLIDESLOPE, FINAL):
 ///   any but SAFE:   ABORT                                -> SAFE (GROUND_ABORT)
 ///   active:         estimate lost > sensor_loss_s         -> SAFE (SENSOR_LOSS)
-///                   attitude or rate stale (att_usable false) -> SAFE (SENSOR_LOSS) at once, action STOP:
-///                   without a known attitude no torque or thrust can be formed (docs/fdir.md)
+///                   attitude or rate lost (att_usable false: not received within the mission's
+///                   att_loss_s) -> SAFE (SENSOR_LOSS) at once, action STOP: without a known attitude no
+///                   torque or thrust can be formed (docs/fdir.md; the mission already coasts beyond att_hold_s)
 ///                   bad input in bad_input_cycles cycles in a row -> SAFE (BAD_INPUT)
 ///   FINAL:          SDRE fault (no usable gain)           -> SAFE (SOLVER)
 ///   GLIDESLOPE, FINAL: cone violated cone_cycles in a row -> SAFE (CONE)
@@ -111,7 +112,7 @@ typedef struct {
     bool command_fresh;       ///< a GND_CMD frame arrived this cycle
     bool nav_usable;          ///< the estimate exists and is not stale
     bool have_estimate;       ///< an estimate exists, fused or propagated (STALE included; not UNINIT)
-    bool att_usable;          ///< attitude and rate measured recently enough
+    bool att_usable;          ///< attitude and rate received within the mission's att_loss_s
     bool bad_input;           ///< some input was present but wrong this cycle
     bool cone_violated;       ///< l(x) > 0 inside the cone-checked range
     bool sdre_fault;          ///< the SDRE has no usable gain

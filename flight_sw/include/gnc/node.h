@@ -19,7 +19,8 @@
 /// once per period, tick or not). The mission's time is the latest tick's time plus the periods
 /// run since that tick (`untimed_periods`, sent in GNC_VALVE), so without ticks every input ages:
 /// the attitude and rate older than the mission's att_hold_s are stale in every mode, the cycle
-/// commands no torque and no thrust and the mode manager goes to SAFE (STOP) -- docs/fdir.md.
+/// commands no torque and no thrust, and beyond its att_loss_s the mode manager goes to SAFE (STOP)
+/// -- docs/fdir.md.
 /// In lockstep every cycle has its tick and own time is the tick's time.
 ///
 /// Thruster FDIR (gnc/fdir.h): each cycle first tests the period just ended (the gyro and velocity

@@ -116,3 +116,20 @@ def test_valve_log_records_rises_and_mask_changes_only() -> None:
                                                                                ("stuck_off", 5, 2.0)]
     assert [(i["thrusters"], i["t_s"]) for i in s["isolations"]] == [([3], 1.0), ([5], 2.0), ([], 2.5)]
     assert s["iso_mask"] == 0
+
+
+def test_stuck_off_with_final_approach_pulses_is_isolated_and_nominal_has_margin(tmp_path: Path) -> None:
+    """FINAL fires 11-14 ms pulses; a stuck-off thruster must still be isolated, the right one, and the
+    nominal run's residuals must stay inside the flight's noise model (docs/fdir.md section 3)."""
+    (tmp_path / "nominal").mkdir()
+    (tmp_path / "fault").mkdir()
+    s, _ = run(tmp_path / "nominal", "final_approach_short", [], 200.0)
+    m = s["fdir"]["margins"]
+    assert s["fdir"]["detections"] == [] and m["residuals"] == 399
+    assert 0.1 < m["residual_energy_per_axis"] < 1.0, m     # the model bounds the SIL's noise, not by far
+    assert m["max_window_stat"] < 44.2 and m["max_cusum"] < 24.3 and m["max_stuck_on_stat"] < 42.9, m
+    s, _ = run(tmp_path / "fault", "final_approach_short",
+               [{"type": "thruster_stuck_off", "thruster": 0, "start_s": 100.0}], 200.0)
+    det = s["fdir"]["detections"]
+    assert [(d["kind"], d["thruster"]) for d in det] == [("stuck_off", 0)], det
+    assert 100.0 < det[0]["t_s"] <= 160.0 and s["fdir"]["iso_mask"] == 1

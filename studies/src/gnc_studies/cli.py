@@ -6,6 +6,7 @@
     gnc-studies target-rate [...]              berthing against the target's limit-cycle rate
     gnc-studies truth-bench [...]              truth-propagation throughput
     gnc-studies fault-matrix --out DIR [...]   every fault type x phase, one SIL run each (docs/validation.md)
+    gnc-studies frame-loss-stale [...]         attitude staleness under random frame loss (docs/fdir.md)
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from collections.abc import Sequence
 
 #: subcommand -> module with ``main(argv) -> int`` (``compare`` registers an argparse sub-parser instead).
 STUDIES = {"run-optimal": "alloc_optimal", "tables-compare": "tables_compare", "target-rate": "target_rate", "truth-bench": "truth_bench",
-           "fault-matrix": "fault_matrix"}
+           "fault-matrix": "fault_matrix", "frame-loss-stale": "frame_loss_stale"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

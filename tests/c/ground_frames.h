@@ -9,7 +9,7 @@
 #include "gnc_icd.h"
 
 typedef struct {
-    uint8_t counter[12];  // per ID 0x100..0x10B
+    uint8_t counter[13];  // per ID 0x100..0x10C
 } ground_tx_t;
 
 static gnc_frame_t ground_finish(ground_tx_t *g, uint32_t id, gnc_frame_t f)

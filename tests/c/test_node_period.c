@@ -68,19 +68,28 @@ static void test_every_period_field_follows(void)
     // Persistence in time, not in cycles: e.g. bad input 6 cycles (3 s), cone 4 cycles (2 s) at 0.5 s.
     CHECK(one.mission.modes.bad_input_cycles == ((def.mission.modes.bad_input_cycles + 1U) / 2U));
     CHECK(one.mission.modes.cone_cycles == ((def.mission.modes.cone_cycles + 1U) / 2U));
-    // The target-attitude filter's step, its coast limit, the berthing dwell and the SDRE gain hold
+    // The target-attitude filter's step, its coast limit, the gate and berthing dwells and the SDRE gain hold
     // (half the cycles at twice the period, rounded half up).
     CHECK(one.mission.tgt_att.dt_s == 1.0);
     CHECK(one.mission.tgt_att.max_coast_cycles == ((def.mission.tgt_att.max_coast_cycles + 1U) / 2U));
-    CHECK(one.mission.berth_dwell_cycles == ((def.mission.berth_dwell_cycles + 1U) / 2U));
+    CHECK(one.mission.berth.dt_s == 1.0);
+    // The gate's 1 s dwell is 2 cycles at 0.5 s and stays 2 at 1 s (never fewer than 2).
+    CHECK(def.mission.berth.gate_dwell_cycles == 2U && one.mission.berth.gate_dwell_cycles == 2U);
+    CHECK(one.mission.berth.berth_dwell_cycles == ((def.mission.berth.berth_dwell_cycles + 1U) / 2U));
     CHECK(one.mission.sdre.hold_cycles_max == ((def.mission.sdre.hold_cycles_max + 1U) / 2U));
     one.mission.tgt_att = def.mission.tgt_att;
-    one.mission.berth_dwell_cycles = def.mission.berth_dwell_cycles;
+    one.mission.berth = def.mission.berth;
     one.mission.sdre.hold_cycles_max = def.mission.sdre.hold_cycles_max;
     // Everything else is the default.
     one.alloc.pwm_period_s = 0.5;
     one.mission.guid.dt_s = 0.5;
     one.mission.att = def.mission.att;
+    // FINAL's last-metres law: the mission's attitude tuning at 1 s with the same dead bands.
+    CHECK(one.mission.att_final.dt_s == 1.0 && one.mission.att_final.phase_plane);
+    CHECK(one.mission.att_final.pp_deadband_rad[GNC_ATT_REF_RELATIVE] ==
+          def.mission.att_final.pp_deadband_rad[GNC_ATT_REF_RELATIVE]);
+    CHECK(one.mission.att_final.pp_outward_factor == def.mission.att_final.pp_outward_factor);
+    one.mission.att_final = def.mission.att_final;
     one.mission.modes = def.mission.modes;
     CHECK(memcmp(&one, &def, sizeof def) == 0);
 }

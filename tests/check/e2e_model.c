@@ -60,6 +60,7 @@ static bool in_icd(uint32_t id)
     case GNC_ICD_GND_EPH_WDOT_FRAME_ID:
     case GNC_ICD_GND_EPH_R_FRAME_ID:
     case GNC_ICD_GND_EPH_E_FRAME_ID:
+    case GNC_ICD_SNS_DOCK_FRAME_ID:
         return true;
     default:
         return false;

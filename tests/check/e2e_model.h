@@ -6,7 +6,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define MODEL_IDS 12U  // ICD ground->flight frames 0x100..0x10B
+#define MODEL_IDS 13U  // ICD ground->flight frames 0x100..0x10C
 
 // What the ICD says happens to one frame at the flight receiver.
 typedef enum {

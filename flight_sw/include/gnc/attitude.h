@@ -107,6 +107,10 @@ typedef struct {
     double pp_enter_radps;           ///< ...and below this rate error [rad/s] (> 0).
     double pp_exit_factor;           ///< Back to the PID above this many dead bands [-] (> pp_enter_factor)...
     double pp_exit_radps;            ///< ...or above this rate error [rad/s] (> pp_enter_radps).
+    /// Outward braking (0 = off, the default): a pulse against the rate error whenever the axis moves
+    /// away from the reference faster than this many impulse bits Δω_i, anywhere in the band; bounds
+    /// the rate error near that many bits when the reference's own rate wanders (FINAL) [-] (>= 0).
+    double pp_outward_factor;
 } gnc_attitude_config_t;
 
 /// The desired attitude the PID tracks ([B21] §6.2).

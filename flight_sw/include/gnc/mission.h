@@ -47,6 +47,7 @@
 #include <stdint.h>
 
 #include "gnc/attitude.h"
+#include "gnc/berth.h"
 #include "gnc/cam.h"
 #include "gnc/guidance.h"
 #include "gnc/modes.h"
@@ -80,9 +81,13 @@ typedef struct {
     double cone_min_range_m;        ///< cone checked from this range to the berthing point... [m]
     double cone_max_range_m;        ///< ...up to this one [m]
     double cone_margin_m;           ///< l(x) above this counts as a violation [m]
-    double berth_att_tol_rad;       ///< contact also needs the attitude error below this [rad]...
-    double berth_rate_tol_radps;    ///< ...the rate error w.r.t. the target below this [rad/s]...
-    uint32_t berth_dwell_cycles;    ///< ...and all berthing conditions held this many cycles [-]
+    gnc_berth_config_t berth;       ///< FINAL's gate, closing and berthing decision (gnc/berth.h)
+    /// FINAL's last metres: the attitude module (gnc/attitude.h) with the RELATIVE reference (the
+    /// estimated target attitude and rate, q_d/t = att_relative_q[HP4]) and a minimum-impulse phase
+    /// plane of a small dead band replaces the SDRE's torque (the SDRE keeps the translation). Set
+    /// from `att` by gnc_mission_config_default / _set_period (dead bands in mission.c).
+    gnc_attitude_config_t att_final;
+    double att_final_range_m;       ///< ...within this distance of the SDRE's regulation point [m]
 } gnc_mission_config_t;
 
 /// Inputs of one cycle: decoded frames with their flags. SI units.
@@ -113,6 +118,10 @@ typedef struct {
     /// filter uses the previous cycle's commanded force; a non-finite force is not used either
     /// (counted in applied_force_rejects).
     bool applied_force_valid;
+    /// DOCK_STATUS: the docking mechanism's soft-capture contact indication, latched by the
+    /// mechanism. In FINAL it ends the approach at once (BERTHED this cycle, no force or torque).
+    bool contact;
+    bool contact_fresh;             ///< DOCK_STATUS arrived this cycle (else `contact` is not used)
 } gnc_mission_input_t;
 
 /// Outputs of one cycle.
@@ -134,6 +143,7 @@ typedef struct {
     uint8_t tgt_att_status;         ///< GNC_STATUS.tgt_att (gnc_target_att_status_t)
     bool thrust_inhibited;          ///< no valid attitude: force set to zero
     bool bad_input;                 ///< some input was rejected this cycle
+    uint8_t berth_phase;            ///< gnc_berth_phase_t of this FINAL cycle (APPROACH outside FINAL)
 } gnc_mission_output_t;
 
 /// Counters since gnc_mission_reset() (the modules keep their own too).
@@ -177,8 +187,10 @@ typedef struct {
     double t_rate_s;
     bool have_rate;
     uint8_t mode_prev;
-    uint32_t berth_dwell;           ///< consecutive FINAL cycles inside the berthing conditions
-    bool berthed;                   ///< contact declared this cycle (the mode manager sees it next cycle)
+    gnc_berth_state_t berth;        ///< FINAL's gate and closing (gnc/berth.h)
+    gnc_attitude_state_t att_final; ///< FINAL's last-metres attitude law
+    bool berthed;                   ///< contact declared on the estimate this cycle (the mode manager
+                                    ///< sees it next cycle; a contact indication acts this cycle)
     gnc_cam_output_t cam;           ///< the latest CAM plan
     gnc_mission_counters_t counters;
 } gnc_mission_state_t;
@@ -187,14 +199,14 @@ typedef struct {
 /// profile of each hold point = the target-pointing attitude at its nominal position, relative
 /// attitudes identity (chaser axes along the target's, the camera on the approach axis); mass 1000 kg, 30 N and 30 N m per axis, ephemeris 600 s,
 /// attitude hold 2 s, gyro limit 0.3 rad/s, quaternion norm 1e-3, cone from 1 m to 150 m from the
-/// berthing point with a 0.1 m margin; contact with the guidance's position and speed tolerances,
-/// 0.5 deg and 0.02 deg/s (half the [B21] criteria), held 6 cycles (3 s).
+/// berthing point with a 0.1 m margin; the berthing sequence of gnc/berth.h with its defaults (the
+/// estimate-based contact with the guidance's position and speed tolerances).
 void gnc_mission_config_default(gnc_mission_config_t *cfg);
 
 /// Sets every period-dependent field for control period `dt_s` [s] (> 0): guidance, target-attitude
 /// filter and attitude PID dt (the PID re-tuned by gnc_attitude_default_config at dt_s, keeping the
 /// torque authority), and the persistence counts converted to the same times (bad input, cone,
-/// target-attitude coast, berthing dwell, SDRE gain hold; at least 2 cycles). Call it on a default
+/// target-attitude coast, the gate and berthing dwells, SDRE gain hold; at least 2 cycles). Call it on a default
 /// configuration (it overwrites the attitude tuning).
 void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s);
 

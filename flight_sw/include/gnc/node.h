@@ -151,7 +151,8 @@ bool gnc_node_period_ok(double period_s);
 ///   mission.att = gnc_attitude_default_config(inertia, torque limits of the default, period_s);
 ///   persistence counted in cycles keeps the default's TIME (rounded, at least 2 cycles):
 ///     modes.bad_input_cycles (3 s), modes.cone_cycles (2 s), tgt_att.max_coast_cycles (10 s),
-///     berth_dwell_cycles (3 s), sdre.hold_cycles_max (2.5 s) -- at 1 s: 3, 2, 10, 3, 3 cycles.
+///     berth.gate_dwell_cycles and berth.berth_dwell_cycles (3 s), sdre.hold_cycles_max (2.5 s) -- at 1 s:
+///     3, 2, 10, 3, 3, 3 cycles.
 /// gnc_node_default_config_period(cfg, 0.5) equals gnc_node_default_config(cfg) (unit-tested).
 /// Returns false for a period outside [GNC_NODE_PERIOD_MIN_S, GNC_NODE_PERIOD_MAX_S] or not finite;
 /// `cfg` then holds the 0.5 s defaults (never a half-set config).

@@ -27,6 +27,9 @@
 ///    so r_target_moon_m = [0, 0, -r]. Its age is the mission's business (eph_max_age_s).
 ///  - GND_CMD (event): `command_new` for one snapshot after it was accepted (the latest one wins
 ///    if several arrive in one cycle; the mode manager drops repeated sequence numbers).
+///  - SNS_DOCK (the docking mechanism, every cycle): `contact` with `contact_fresh` for one snapshot
+///    after it was accepted. Not stale-checked: only the final approach uses it, and a cycle without
+///    it is a cycle without the indication (the mission then decides on its estimate).
 #ifndef GNC_RX_H
 #define GNC_RX_H
 
@@ -39,7 +42,8 @@
 
 #define GNC_RX_FIRST_ID 0x100U  ///< First ID of the ground->flight block.
 #define GNC_RX_LAST_ID 0x1FFU   ///< Last ID of the ground->flight block.
-#define GNC_RX_ICD_IDS 12U      ///< ICD frames 0x100 (tick) .. 0x107 (command), 0x108..0x10B (ephemeris).
+#define GNC_RX_ICD_IDS 13U      ///< ICD frames 0x100 (tick) .. 0x107 (command), 0x108..0x10B (ephemeris),
+                                ///< 0x10C (docking mechanism).
 #define GNC_RX_EPH_PARTS 4U     ///< GND_EPH_W, _WDOT, _R, _E.
 
 /// Sensor frames that must arrive every cycle.
@@ -98,6 +102,8 @@ typedef struct {
     bool ephem_fresh;        ///< `ephem` completed since the previous snapshot.
     bool have_ephem;         ///< A set has ever been completed.
     uint8_t ephem_set;       ///< Set id of `ephem`.
+    bool contact;            ///< SNS_DOCK.contact of the latest accepted frame.
+    bool contact_fresh;      ///< An SNS_DOCK was accepted since the previous snapshot.
 } gnc_meas_t;
 
 /// Ephemeris set being assembled from its four parts.

@@ -90,6 +90,7 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->pp_exit_factor = 4.0;
     cfg->pp_enter_radps = 0.05 * DEG;
     cfg->pp_exit_radps = 0.1 * DEG;
+    cfg->pp_outward_factor = 0.0;  // off: the law as designed for HOLD, TRANSFER, GLIDESLOPE
 }
 
 static bool positive3(const double v[3])
@@ -104,7 +105,8 @@ static bool phase_plane_ok(const gnc_attitude_config_t *cfg)
     const bool enter = (cfg->pp_enter_factor > 0.0) && (cfg->pp_enter_radps > 0.0) &&
                        (isfinite(cfg->pp_exit_factor) != 0) && (isfinite(cfg->pp_exit_radps) != 0);
     const bool hysteresis = (cfg->pp_exit_factor > cfg->pp_enter_factor) && (cfg->pp_exit_radps > cfg->pp_enter_radps);
-    return !cfg->phase_plane || (pos && enter && hysteresis);
+    const bool outward = (cfg->pp_outward_factor >= 0.0) && (isfinite(cfg->pp_outward_factor) != 0);
+    return !cfg->phase_plane || (pos && enter && hysteresis && outward);
 }
 
 static bool nonneg3(const double v[3])
@@ -305,7 +307,7 @@ static bool use_phase_plane(const gnc_attitude_config_t *cfg, bool was_phase_pla
 
 // One axis of the minimum-impulse phase-plane law: -1, 0 or +1 minimum pulse (attitude.h).
 static int8_t phase_plane_pulse(double theta_rad, double w_radps, double dt_s, double db_rad, double dw_radps,
-                                double rate_limit_radps)
+                                double rate_limit_radps, double outward_factor)
 {
     if (fabs(w_radps) > rate_limit_radps) {
         return (w_radps > 0.0) ? (int8_t)-1 : (int8_t)1;
@@ -314,6 +316,11 @@ static int8_t phase_plane_pulse(double theta_rad, double w_radps, double dt_s, d
     const double side = (s > 0.0) ? 1.0 : -1.0;
     if ((fabs(s) > db_rad) && ((side * w_radps) > (-0.125 * dw_radps))) {
         return (s > 0.0) ? (int8_t)-1 : (int8_t)1;
+    }
+    // Optional (FINAL): moving away from the reference faster than outward_factor impulse bits, brake
+    // anywhere in the band, so the rate error stays within about that many bits of the reference's.
+    if ((outward_factor > 0.0) && ((side * w_radps) > (outward_factor * dw_radps))) {
+        return (w_radps > 0.0) ? (int8_t)-1 : (int8_t)1;
     }
     return 0;
 }
@@ -363,7 +370,8 @@ void gnc_attitude_update(const gnc_attitude_config_t *cfg, gnc_attitude_state_t 
             // With the RELATIVE reference the rate error carries the target estimate's noise: the
             // rate limit is not below the PID's relative rate band.
             const double rate_limit = fmax(2.0 * dw, rel ? cfg->deadband_relative_radps : 0.0);
-            out->pulse[i] = phase_plane_pulse(2.0 * xi[i], w_err[i], cfg->dt_s, db_pp, dw, rate_limit);
+            out->pulse[i] = phase_plane_pulse(2.0 * xi[i], w_err[i], cfg->dt_s, db_pp, dw, rate_limit,
+                                              cfg->pp_outward_factor);
             out->torque_nm[i] = (double)out->pulse[i] * cfg->pulse_torque_nm[i];
             fired = fired || (out->pulse[i] != 0);
         }

@@ -124,6 +124,14 @@ static bool on_tgt_att(gnc_rx_t *rx, const uint8_t *d)
     return true;
 }
 
+static void on_dock(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_dock_t m;
+    (void)gnc_icd_sns_dock_unpack(&m, d, 8U);
+    rx->latest.contact = (m.contact != 0U);
+    rx->latest.contact_fresh = true;
+}
+
 static void on_cmd(gnc_rx_t *rx, const uint8_t *d)
 {
     struct gnc_icd_gnd_cmd_t m;
@@ -234,6 +242,7 @@ static bool store(gnc_rx_t *rx, uint32_t id, const uint8_t *d)
     case GNC_ICD_GND_EPH_WDOT_FRAME_ID: on_eph_wdot(rx, d); break;
     case GNC_ICD_GND_EPH_R_FRAME_ID: on_eph_r(rx, d); break;
     case GNC_ICD_GND_EPH_E_FRAME_ID: on_eph_e(rx, d); break;
+    case GNC_ICD_SNS_DOCK_FRAME_ID: on_dock(rx, d); break;
     default: GNC_ASSERT(false); break;  // the caller checked the ID
     }
     return ok;
@@ -315,6 +324,7 @@ void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out)
     rx->latest.ticks = 0U;
     rx->latest.command_new = false;
     rx->latest.ephem_fresh = false;
+    rx->latest.contact_fresh = false;
 }
 
 uint32_t gnc_rx_reject_total(const gnc_rx_t *rx)

@@ -10,6 +10,25 @@
 #include "gnc/vec3.h"
 #include "vehicle_params.h"
 
+// FINAL's last-metres attitude law from the mission's attitude tuning: the phase plane on, about the
+// RELATIVE reference with a dead band of half the gate's attitude limit at the target filter's
+// steady-state sigma (1 deg - 2.9 x 0.28 deg = 0.2 deg, gnc/berth.h): the limit cycle (amplitude up
+// to the dead band) then leaves the other half for the reference's motion. The PID's relative band
+// is the same (else the PID would stop short of the phase plane's entry at 2 dead bands), and its
+// rate band half the gate's rate limit (0.05 - 2.9 x 0.011 = 0.019 deg/s).
+static void final_attitude_config(gnc_mission_config_t *cfg)
+{
+    const double deg = 3.14159265358979323846 / 180.0;
+    cfg->att_final = cfg->att;
+    cfg->att_final.phase_plane = true;
+    cfg->att_final.pp_deadband_rad[GNC_ATT_REF_RELATIVE] = 0.2 * deg;
+    cfg->att_final.deadband_relative_rad = 0.2 * deg;
+    cfg->att_final.deadband_relative_radps = 0.01 * deg;
+    // The relative rate at contact is the judged one: keep the rate error within ~0.6 impulse bits
+    // (0.011 deg/s about x, 0.010 about y, z) instead of the +-1.1 bits a wandering reference leaves.
+    cfg->att_final.pp_outward_factor = 0.6;
+}
+
 void gnc_mission_config_default(gnc_mission_config_t *cfg)
 {
     GNC_ASSERT(cfg != NULL);
@@ -34,6 +53,8 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     // (5.3 m): heracles_full non-ideal sat 5.6 m off HP3 for 5.3 h and timed out (docs/validation.md §7).
     // It flies again once the hold law holds inside the arrival tolerance.
     cfg->att.phase_plane = false;
+    final_attitude_config(cfg);
+    cfg->att_final_range_m = 2.0;
     cfg->tgt_att = gnc_target_att_config_default(cfg->guid.dt_s);
     cfg->cam = gnc_cam_config_default();
     // One source per fact: the CAM flies at the guidance's retreat speed (and twice it) with the
@@ -58,9 +79,10 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->cone_min_range_m = 1.0;
     cfg->cone_max_range_m = 150.0;
     cfg->cone_margin_m = 0.1;
-    cfg->berth_att_tol_rad = 0.5 * 3.14159265358979323846 / 180.0;
-    cfg->berth_rate_tol_radps = 0.02 * 3.14159265358979323846 / 180.0;
-    cfg->berth_dwell_cycles = 6U;
+    cfg->berth = gnc_berth_config_default(cfg->guid.dt_s);
+    // One source per fact: without a contact indication, the guidance's berthing tolerances.
+    cfg->berth.berth_pos_tol_m = cfg->guid.berth_pos_tol_m;
+    cfg->berth.berth_vel_tol_mps = cfg->guid.berth_vel_tol_mps;
 }
 
 // A persistence of `cycles` cycles at period `from_s`, as cycles at `to_s` (the same time, rounded,
@@ -82,10 +104,13 @@ void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s)
     const bool phase_plane = cfg->att.phase_plane;
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, dt_s);
     cfg->att.phase_plane = phase_plane;  // a choice of the mission, not a tuning of the period
+    final_attitude_config(cfg);
     cfg->modes.bad_input_cycles = same_time_cycles(cfg->modes.bad_input_cycles, from, dt_s);
     cfg->modes.cone_cycles = same_time_cycles(cfg->modes.cone_cycles, from, dt_s);
     cfg->tgt_att.max_coast_cycles = same_time_cycles(cfg->tgt_att.max_coast_cycles, from, dt_s);
-    cfg->berth_dwell_cycles = same_time_cycles(cfg->berth_dwell_cycles, from, dt_s);
+    cfg->berth.dt_s = dt_s;
+    cfg->berth.gate_dwell_cycles = same_time_cycles(cfg->berth.gate_dwell_cycles, from, dt_s);
+    cfg->berth.berth_dwell_cycles = same_time_cycles(cfg->berth.berth_dwell_cycles, from, dt_s);
     cfg->sdre.hold_cycles_max = same_time_cycles(cfg->sdre.hold_cycles_max, from, dt_s);
 }
 
@@ -108,12 +133,14 @@ bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
 {
     return (cfg != NULL) && gnc_nav_config_ok(&cfg->nav) && gnc_cam_config_ok(&cfg->cam) && gnc_target_att_config_ok(&cfg->tgt_att) &&
            (fabs(cfg->tgt_att.dt_s - cfg->guid.dt_s) < 1e-12) && attitude_tables_ok(cfg) && gnc_guid_config_ok(&cfg->guid) &&
-           gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) && pos(cfg->mass_kg) &&
+           gnc_modes_config_ok(&cfg->modes) && gnc_attitude_config_ok(&cfg->att) &&
+           gnc_attitude_config_ok(&cfg->att_final) && (fabs(cfg->guid.dt_s - cfg->att_final.dt_s) < 1e-12) &&
+           (cfg->att_final_range_m >= 0.0) && isfinite(cfg->att_final_range_m) && pos(cfg->mass_kg) &&
            pos(cfg->force_max_n) && pos(cfg->torque_max_nm) && pos(cfg->eph_max_age_s) && pos(cfg->att_hold_s) &&
            pos(cfg->rate_max_radps) && pos(cfg->quat_norm_tol) && (cfg->cone_min_range_m >= 0.0) &&
            isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
            isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12) &&
-           pos(cfg->berth_att_tol_rad) && pos(cfg->berth_rate_tol_radps) && (cfg->berth_dwell_cycles >= 1U);
+           gnc_berth_config_ok(&cfg->berth) && (fabs(cfg->berth.dt_s - cfg->guid.dt_s) < 1e-12);
 }
 
 gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st)
@@ -131,6 +158,8 @@ gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gn
     gnc_guid_reset(&st->guid);
     gnc_attitude_reset(&st->att);
     gnc_target_att_reset(&st->tgt_att);
+    gnc_berth_reset(&cfg->berth, &st->berth);
+    gnc_attitude_reset(&st->att_final);
     st->att_ref = GNC_ATT_REF_POINTING;
     for (size_t k = 0U; k < GNC_HP_COUNT; k++) {
         gnc_attitude_euler321_to_q(cfg->att_profile_euler_rad[k], st->att_profile_q[k]);  // once, not per cycle
@@ -280,26 +309,83 @@ static bool limit_vec(double v[3], double lim)
     return false;
 }
 
-// Contact needs the guidance's position/speed conditions AND the attitude and rate errors of this
-// cycle's SDRE inputs inside their tolerances, all held for berth_dwell_cycles: a single noisy
-// estimate inside the box is not a capture. The mode manager sees the result next cycle.
-static void berth_conditions(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_sdre_inputs_t *si)
+// The berthing sequence of this cycle (gnc/berth.h) from the estimate relative to the berthing
+// point and the attitude and rate tracking errors of the SDRE inputs; returns its output.
+static void berth_step(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
+                       const gnc_target_att_output_t *est, const double berth_l[3], const gnc_sdre_inputs_t *si,
+                       const gnc_mission_input_t *in, gnc_berth_output_t *bo)
 {
-    const bool inside = st->guid_prev.berthed && !st->sdre_fault &&
-                        (gnc_q_angle(si->q_err) <= cfg->berth_att_tol_rad) &&
-                        (gnc_v3_norm(si->omega_radps) <= cfg->berth_rate_tol_radps);
-    st->berth_dwell = inside ? (st->berth_dwell + 1U) : 0U;
-    st->berthed = st->berth_dwell >= cfg->berth_dwell_cycles;
+    gnc_berth_input_t bi;
+    (void)memset(&bi, 0, sizeof(bi));
+    double rel_l[3];
+    gnc_v3_sub(nav->x, berth_l, rel_l);
+    gnc_q_rotate(est->q_t_l, rel_l, bi.rel_t_m);          // LVLH -> target axes
+    gnc_q_rotate(est->q_t_l, &nav->x[3], bi.rel_dot_t_mps);
+    bi.att_err_rad = gnc_q_angle(si->q_err);
+    bi.rate_err_radps = gnc_v3_norm(si->omega_radps);
+    bi.tgt_sigma_rad = est->sigma_rad;
+    bi.tgt_sigma_radps = est->sigma_radps;
+    bi.tgt_valid = est->valid;
+    bi.contact_valid = in->contact_fresh;
+    bi.contact = in->contact;
+    gnc_berth_update(&cfg->berth, &st->berth, &bi, bo);
+    st->berthed = bo->berthed;
+}
+
+// FINAL's last metres: the torque from the attitude module about the estimated target (RELATIVE,
+// q_d/t of HP4), replacing the SDRE's.
+static void final_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
+                           const gnc_target_att_output_t *est, const double w_l_i[3], gnc_mission_output_t *out)
+{
+    gnc_attitude_input_t ai;
+    gnc_attitude_output_t ao;
+    (void)memset(&ai, 0, sizeof(ai));
+    ai.ref = GNC_ATT_REF_RELATIVE;
+    gnc_q_copy(cfg->att_relative_q[GNC_HP_COUNT - 1U], ai.q_ref);
+    gnc_q_copy(est->q_t_l, ai.q_t_l);
+    gnc_v3_copy(est->w_t_l, ai.w_t_l);
+    gnc_v3_copy(nav->x, ai.rho_m);
+    gnc_v3_copy(&nav->x[3], ai.rho_dot_mps);
+    gnc_q_copy(st->q_c_l, ai.q_c_l);
+    gnc_v3_copy(st->w_c_i, ai.w_c_i);
+    gnc_v3_copy(w_l_i, ai.w_l_i);
+    ai.rho_valid = true;
+    ai.rho_dot_valid = true;
+    ai.att_valid = true;
+    ai.rate_valid = true;
+    gnc_attitude_update(&cfg->att_final, &st->att_final, &ai, &ao);
+    gnc_v3_copy(ao.torque_nm, out->torque_body_nm);
+    gnc_q_copy(ao.q_e, out->q_e);
+}
+
+// The closing (gnc/berth.h): the velocity toward the berthing point at the commanded speed (0: hold),
+// reached with a 2 s time constant and left alone within 0.3 mm/s (no pulses against the attitude
+// while coasting in), replacing the SDRE's translation.
+static void closing_accel(const gnc_mission_config_t *cfg, const gnc_nav_output_t *nav, const double berth_l[3],
+                          double speed_mps, double accel_lvlh[3])
+{
+    double to[3];
+    gnc_v3_sub(berth_l, nav->x, to);
+    const double d = gnc_v3_norm(to);
+    double v_ref[3] = {0.0, 0.0, 0.0};
+    if (d > 1e-6) {
+        gnc_v3_scale(to, speed_mps / d, v_ref);
+    }
+    double dv[3];
+    gnc_v3_sub(v_ref, &nav->x[3], dv);
+    gnc_v3_set(accel_lvlh, 0.0, 0.0, 0.0);
+    if (gnc_v3_norm(dv) > 3e-4) {
+        gnc_v3_scale(dv, 0.5, accel_lvlh);
+        (void)limit_vec(accel_lvlh, cfg->guid.accel_max_mps2);
+    }
 }
 
 static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_nav_output_t *nav,
                      bool eph_ok, const gnc_target_att_output_t *est, const double berth_l[3], const double w_c_l[3],
-                     gnc_mission_output_t *out)
+                     const double w_l_i[3], const gnc_mission_input_t *in, gnc_mission_output_t *out)
 {
     gnc_sdre_inputs_t si;
     (void)memset(&si, 0, sizeof(si));
-    gnc_v3_sub(nav->x, berth_l, si.rho_m);
-    gnc_v3_copy(&nav->x[3], si.rho_dot_mps);
     // Berthing attitude: q_d/l = q_t/l (x) q_d/t(HP4); error q_e = q_d/l* (x) q_c/l, rate error
     // w_c/l - w_d/l in body axes (the chaser turns with the target's limit cycle).
     double q_d_l[4];
@@ -310,6 +396,23 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
     gnc_q_mul(q_d_conj, st->q_c_l, si.q_err);
     gnc_q_positive(si.q_err, si.q_err);
     gnc_v3_sub(w_c_l, w_d, si.omega_radps);
+    gnc_berth_output_t bo;
+    berth_step(cfg, st, nav, est, berth_l, &si, in, &bo);
+    out->berth_phase = (uint8_t)bo.phase;
+
+    // The regulation point: the berthing point moved standoff_m out along the docking axis
+    // p = -x_t, moving in at ref_speed_mps while closing (the SDRE regulates the velocity to it).
+    const double ref_t[3] = {cfg->guid.berth_rho_m[0] - bo.standoff_m, cfg->guid.berth_rho_m[1],
+                             cfg->guid.berth_rho_m[2]};
+    const double vref_t[3] = {bo.ref_speed_mps, 0.0, 0.0};
+    double q_l_t[4];
+    double ref_l[3];
+    double vref_l[3];
+    gnc_q_conj(est->q_t_l, q_l_t);
+    gnc_q_rotate(q_l_t, ref_t, ref_l);
+    gnc_q_rotate(q_l_t, vref_t, vref_l);
+    gnc_v3_sub(nav->x, ref_l, si.rho_m);
+    gnc_v3_sub(&nav->x[3], vref_l, si.rho_dot_mps);
     gnc_q_copy(est->q_t_l, si.q_tl);
     if (eph_ok) {  // without it the inputs are degenerate: the SDRE reports INVALID_INPUT and faults
         gnc_v3_copy(st->ephem.omega_li_radps, si.omega_li_radps);
@@ -324,7 +427,18 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
     gnc_v3_copy(st->sdre_out.u, out->accel_lvlh_mps2);
     gnc_v3_copy(&st->sdre_out.u[3], out->torque_body_nm);
     gnc_q_copy(si.q_err, out->q_e);
-    berth_conditions(cfg, st, &si);
+    if (bo.phase == GNC_BERTH_CLOSING) {
+        closing_accel(cfg, nav, berth_l, bo.ref_speed_mps, out->accel_lvlh_mps2);
+    }
+    if (est->valid && (gnc_v3_norm(si.rho_m) <= cfg->att_final_range_m)) {
+        final_attitude(cfg, st, nav, est, w_l_i, out);
+    } else {
+        gnc_attitude_reset(&st->att_final);  // enters clean (PID integral, hand-over state)
+    }
+    if (bo.stop) {  // contact: nothing more toward the target, no torque against the mechanism
+        gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);
+        gnc_v3_set(out->torque_body_nm, 0.0, 0.0, 0.0);
+    }
 }
 
 // The [B21] §6.2 reference of the PID for this cycle: scheduled on the estimated range, tables
@@ -404,7 +518,9 @@ static void fill_modes_input(const gnc_mission_state_t *st, const gnc_mission_in
     mi->departure_due = g->departure_due;
     mi->leg_complete = g->leg_complete;
     mi->plan_complete = g->plan_complete;
-    mi->berthed = st->berthed;  // the mission's contact decision, not guidance's position box alone
+    // The mission's contact decision (gnc/berth.h; the estimate's is seen a cycle late), and in FINAL
+    // the docking mechanism's contact indication of this very cycle.
+    mi->berthed = st->berthed || ((st->mode_prev == (uint8_t)GNC_MODE_FINAL) && in->contact_fresh && in->contact);
     gnc_v3_copy(nav->x, mi->rho_m);
 }
 
@@ -549,9 +665,12 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
     gnc_q_rotate(st->q_c_l, w_l_i, w_l_c);
     gnc_v3_sub(st->w_c_i, w_l_c, w_c_l);
     const bool retreat = (mo.mode == GNC_MODE_SAFE) && (mo.safe_action != GNC_SAFE_STOP);
-    st->berthed = false;  // declared only in FINAL, with this cycle's SDRE inputs (berth_conditions)
+    st->berthed = false;  // declared only in FINAL, with this cycle's SDRE inputs (gnc/berth.h)
+    if ((mo.mode == GNC_MODE_FINAL) && mo.entered) {
+        gnc_berth_reset(&cfg->berth, &st->berth);  // every FINAL starts at the gate
+    }
     if ((mo.mode == GNC_MODE_FINAL) && nav_ok && att_ok) {
-        run_sdre(cfg, st, &nav, eph_ok, &est, berth_l, w_c_l, out);
+        run_sdre(cfg, st, &nav, eph_ok, &est, berth_l, w_c_l, w_l_i, in, out);
         out->att_ref = (uint8_t)GNC_ATT_REF_RELATIVE;
     } else if ((mo.mode == GNC_MODE_HOLD) || (mo.mode == GNC_MODE_TRANSFER) || (mo.mode == GNC_MODE_GLIDESLOPE) ||
                retreat) {
@@ -559,7 +678,6 @@ void gnc_mission_update(const gnc_mission_config_t *cfg, gnc_mission_state_t *st
         out->att_ref = (uint8_t)st->att_ref;
     } else {
         gnc_v3_set(out->accel_lvlh_mps2, 0.0, 0.0, 0.0);  // INIT, SAFE stop, BERTHED, FINAL without inputs
-        st->berth_dwell = 0U;
     }
     finish(cfg, st, att_ok, out);
 

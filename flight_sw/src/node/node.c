@@ -161,6 +161,8 @@ static void mission_input(const gnc_meas_t *m, double t_s, gnc_mission_input_t *
     gnc_q_copy(m->q_c_t, in->q_c_t);
     in->tgt_att_valid = m->tgt_att_valid;
     in->tgt_att_fresh = m->tgt_att_fresh;
+    in->contact = m->contact;
+    in->contact_fresh = m->contact_fresh;
     in->ephem = m->ephem;
     in->ephem_fresh = m->ephem_fresh;
     in->command = m->command;

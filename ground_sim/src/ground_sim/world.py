@@ -158,6 +158,9 @@ class World:
             icd.encode("SNS_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_cl)))),
             icd.encode("SNS_RATE", dict(zip(("rate_x", "rate_y", "rate_z"), m.w_ci_body_rps))),
             icd.encode("SNS_TGT_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_ct)))),
+            # The docking mechanism's soft-capture indication: the capture ring touched, from the truth
+            # judge's contact geometry (hulls touching at any instant so far; the mechanism latches it).
+            icd.encode("SNS_DOCK", {"contact": int(self.truth_judge.contact is not None)}),
         ]
         return frames
 

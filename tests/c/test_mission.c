@@ -578,8 +578,10 @@ static void final_outage_and_recovery(double outage_s)
         sim_measure(&s, &in);
         gnc_mission_update(&cfg, &st, &in, &out);
         sim_advance(&s, &out);
+
     }
-    CHECK(st.guid_prev.cam_holding && gnc_v3_norm(s.x) >= cfg.cam.hold_range_m);
+    // The hold begins where the ESTIMATE reaches the hold range: the truth within its 0.1 m (WAC at 100 m).
+    CHECK(st.guid_prev.cam_holding && gnc_v3_norm(s.x) >= cfg.cam.hold_range_m - 0.1);
     for (unsigned j = 0U; j < 600U; j++) {  // holding there: the velocity is nulled
         sim_measure(&s, &in);
         gnc_mission_update(&cfg, &st, &in, &out);

@@ -27,6 +27,13 @@ static void final_attitude_config(gnc_mission_config_t *cfg)
     // The relative rate at contact is the judged one: keep the rate error within ~0.6 impulse bits
     // (0.011 deg/s about x, 0.010 about y, z) instead of the +-1.1 bits a wandering reference leaves.
     cfg->att_final.pp_outward_factor = 0.6;
+    // The phase plane keeps the small errors of the last metres (its hand-over at 2 and 4 dead bands
+    // would give the PID every estimate jump of ~0.3 deg, and the PID's continuous torque the rate):
+    // the PID only for a slew-sized error (> 1.9 deg) or rate (> 0.2 deg/s).
+    cfg->att_final.pp_enter_factor = 8.0;
+    cfg->att_final.pp_exit_factor = 16.0;
+    cfg->att_final.pp_enter_radps = 0.1 * deg;
+    cfg->att_final.pp_exit_radps = 0.2 * deg;
 }
 
 void gnc_mission_config_default(gnc_mission_config_t *cfg)

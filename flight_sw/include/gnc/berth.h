@@ -12,12 +12,12 @@
 ///             docking axis (p = -x of the target body). When the estimate is at the gate (position
 ///             within `gate_pos_tol_m`, speed within `gate_vel_tol_mps`) and the relative attitude
 ///             and rate are inside their limits (below), all for `gate_dwell_cycles` in a row:
-///   CLOSING   the regulation point moves toward the target at `close_speed_mps` (the SDRE is given
-///             that speed as the reference velocity) and on past the berthing point by
-///             `overshoot_m`, so that contact happens at the closing speed, not at the end of an
-///             asymptotic creep. While the relative attitude or rate are outside their limits the
-///             point stops (the chaser holds) -- except in the last `commit_m` before the berthing
-///             point, inside the navigation's uncertainty of where contact is: there it goes on.
+///   CLOSING   the mission flies the velocity `close_speed_mps` toward the berthing point (its closing
+///             law replaces the SDRE's translation), so that contact happens at that speed, not at
+///             the end of an asymptotic creep. While the tracking error of the relative attitude or
+///             rate exceeds criterion - pause_k sigma the speed is 0 (the chaser holds) -- except in
+///             the last `commit_m` before the berthing point, inside the navigation's uncertainty of
+///             where contact is: there it goes on.
 ///   BERTHED   at the docking mechanism's contact indication (soft capture, ICD DOCK_STATUS), at
 ///             once: no force and no torque from this cycle on (`stop`). Without that indication
 ///             (frame lost, mechanism silent) the estimate decides, as before the gate existed: at
@@ -50,7 +50,6 @@ typedef struct {
     double gate_vel_tol_mps;    ///< ...and estimated speed below this [m/s] (> 0)
     uint32_t gate_dwell_cycles; ///< gate conditions held this many cycles before closing [-] (>= 1)
     double close_speed_mps;     ///< speed of the regulation point while closing [m/s] (> 0)
-    double overshoot_m;         ///< the closing point goes this far past the berthing point [m] (>= 0)
     double commit_m;            ///< within this of the berthing point the closing no longer stops [m] (>= 0)
     double att_tol_rad;         ///< judged criterion on the relative attitude [rad] (> 0)
     double rate_tol_radps;      ///< judged criterion on the relative rate [rad/s] (> 0)
@@ -110,9 +109,10 @@ typedef struct {
     bool stop;                  ///< no force and no torque (berthed)
 } gnc_berth_output_t;
 
-/// Defaults for HERACLES at `dt_s`: gate 0.15 m, 0.03 m, 2 mm/s, 3 s of dwell; closing at 4 mm/s
-/// to 0.05 m past the berthing point, committed in the last 0.05 m; criteria 1 deg and 0.05 deg/s
-/// ([B21]), margin 2.9 sigma; without contact indication 0.05 m, 5 mm/s, 3 s (the guidance's).
+/// Defaults for HERACLES at `dt_s`: gate 0.08 m before the berthing point, within 0.05 m and 2 mm/s,
+/// 1 s of dwell; closing at 5 mm/s, holding beyond criterion - 1 sigma, committed in the last 0.04 m;
+/// criteria 1 deg and 0.05 deg/s ([B21]), margin 2.9 sigma; without contact indication 0.05 m,
+/// 5 mm/s, 3 s (the guidance's).
 gnc_berth_config_t gnc_berth_config_default(double dt_s);
 
 /// True if every field is usable.

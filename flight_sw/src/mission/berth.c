@@ -15,15 +15,15 @@ gnc_berth_config_t gnc_berth_config_default(double dt_s)
     (void)memset(&c, 0, sizeof(c));
     c.dt_s = dt_s;
     // The gate is outside the navigation's uncertainty of where contact is (the WAC's 2 % of 3 m per
-    // sample, ~1-2 cm after the filter: the estimate was 1.7 cm behind the truth at contact in
-    // stuck_off_0) by a wide margin, and close enough that the closing lasts ~40 s.
+    // sample, 1-3 cm after the filter: the estimate was 1.7 cm behind the truth at contact in
+    // stuck_off_0, up to 3.6 cm ahead in SIL runs), and near enough that the closing lasts ~16 s.
     c.gate_standoff_m = 0.08;
     c.gate_pos_tol_m = 0.05;
     c.gate_vel_tol_mps = 0.002;
     c.gate_dwell_cycles = (uint32_t)floor((1.0 / dt_s) + 0.5);
-    // 4 mm/s: below the flight's own 5 mm/s berthing tolerance, 40 % of the 10 mm/s criterion.
+    // 5 mm/s: the flight's own berthing tolerance, half the 10 mm/s criterion.
     c.close_speed_mps = 0.005;
-    c.overshoot_m = 0.05;
+    // The last 4 cm (the navigation's along-axis uncertainty): no more holding for the attitude.
     c.commit_m = 0.04;
     c.att_tol_rad = 1.0 * DEG;
     c.rate_tol_radps = 0.05 * DEG;
@@ -53,7 +53,7 @@ bool gnc_berth_config_ok(const gnc_berth_config_t *cfg)
 {
     return (cfg != NULL) && pos(cfg->dt_s) && pos(cfg->gate_standoff_m) && pos(cfg->gate_pos_tol_m) &&
            pos(cfg->gate_vel_tol_mps) && (cfg->gate_dwell_cycles >= 1U) && pos(cfg->close_speed_mps) &&
-           nonneg(cfg->overshoot_m) && nonneg(cfg->commit_m) && (cfg->commit_m < cfg->gate_standoff_m) &&
+           nonneg(cfg->commit_m) && (cfg->commit_m < cfg->gate_standoff_m) &&
            pos(cfg->att_tol_rad) && pos(cfg->rate_tol_radps) && nonneg(cfg->margin_k) &&
            nonneg(cfg->pause_k) && (cfg->pause_k <= cfg->margin_k) &&
            pos(cfg->berth_pos_tol_m) && pos(cfg->berth_vel_tol_mps) && (cfg->berth_dwell_cycles >= 1U);

@@ -11,11 +11,11 @@
 #include "vehicle_params.h"
 
 // FINAL's last-metres attitude law from the mission's attitude tuning: the phase plane on, about the
-// RELATIVE reference with a dead band of half the gate's attitude limit at the target filter's
-// steady-state sigma (1 deg - 2.9 x 0.28 deg = 0.2 deg, gnc/berth.h): the limit cycle (amplitude up
-// to the dead band) then leaves the other half for the reference's motion. The PID's relative band
-// is the same (else the PID would stop short of the phase plane's entry at 2 dead bands), and its
-// rate band half the gate's rate limit (0.05 - 2.9 x 0.011 = 0.019 deg/s).
+// RELATIVE reference with a dead band per axis equal to the gate's attitude limit at the target
+// filter's steady-state sigma (1 deg - 2.9 x 0.28 deg = 0.2 deg, gnc/berth.h); smaller dead bands
+// (0.1, 0.12 deg) fired on the estimate's own per-cycle jumps (~0.04 deg) and raised the rate error
+// (SIL, final_approach_mc runs 0-21). The PID's relative band is the same, its rate band half the
+// gate's rate limit (0.05 - 2.9 x 0.011 = 0.019 deg/s).
 static void final_attitude_config(gnc_mission_config_t *cfg)
 {
     const double deg = 3.14159265358979323846 / 180.0;

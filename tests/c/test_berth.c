@@ -100,12 +100,12 @@ static void test_gate_needs_dwell_then_closes(void)
     gnc_berth_input_t in = at(1.0, 0.05, 0.005);  // far from the gate: approach, regulation point at the gate
     gnc_berth_update(&c, &st, &in, &out);
     CHECK(out.phase == GNC_BERTH_APPROACH && out.standoff_m == c.gate_standoff_m && out.ref_speed_mps == 0.0);
-    in = at(c.gate_standoff_m, 0.05, 0.005);  // at the gate, inside: one cycle is not enough
-    gnc_berth_update(&c, &st, &in, &out);
-    CHECK(out.phase == GNC_BERTH_APPROACH && out.inside);
-    in.att_err_rad = 0.25 * DEG;  // one cycle outside the 0.2 deg limit: the dwell starts again
-    gnc_berth_update(&c, &st, &in, &out);
+    in = at(c.gate_standoff_m, 0.4, 0.005);  // at the gate, 0.4 deg (outside the 0.2 deg margin limit,
+    gnc_berth_update(&c, &st, &in, &out);     // inside the 1-sigma hold limit): one cycle is not enough
     CHECK(out.phase == GNC_BERTH_APPROACH && !out.inside);
+    in.att_err_rad = 0.8 * DEG;  // one cycle beyond criterion - 1 sigma (0.72 deg): the dwell starts again
+    gnc_berth_update(&c, &st, &in, &out);
+    CHECK(out.phase == GNC_BERTH_APPROACH);
     in.att_err_rad = 0.05 * DEG;
     for (uint32_t k = 0U; k + 1U < c.gate_dwell_cycles; k++) {
         gnc_berth_update(&c, &st, &in, &out);
@@ -133,17 +133,19 @@ static void test_gate_shut_without_a_good_estimate(void)
     }
     CHECK(out.phase == GNC_BERTH_APPROACH && out.att_limit_rad == 0.0 && !out.inside);
     in.tgt_valid = true;
-    in.tgt_sigma_rad = 0.5 * DEG;  // an estimate too uncertain for the criterion: limit < 0
+    in.tgt_sigma_rad = 1.1 * DEG;  // an estimate too uncertain for the criterion: limits < 0
     for (unsigned k = 0U; k < 20U; k++) {
         gnc_berth_update(&c, &st, &in, &out);
     }
     CHECK(out.phase == GNC_BERTH_APPROACH && out.att_limit_rad < 0.0);
+    gnc_berth_reset(&c, &st);
     in = at(c.gate_standoff_m, 0.0, 0.0);
     in.rel_dot_t_mps[0] = 0.003;  // still moving faster than the gate's 2 mm/s
     for (unsigned k = 0U; k < 20U; k++) {
         gnc_berth_update(&c, &st, &in, &out);
     }
     CHECK(out.phase == GNC_BERTH_APPROACH);
+    gnc_berth_reset(&c, &st);
     in = at(c.gate_standoff_m, 0.0, 0.0);
     in.rel_t_m[1] = 0.06;  // 6 cm off the axis
     for (unsigned k = 0U; k < 20U; k++) {

@@ -133,7 +133,7 @@ void gnc_berth_update(const gnc_berth_config_t *cfg, gnc_berth_state_t *st, cons
             st->phase = GNC_BERTH_BERTHED;  // the mechanism touched: whatever the estimate says
             st->counters.by_contact++;
         } else if (st->phase == GNC_BERTH_APPROACH) {
-            approach(cfg, st, in, inside);
+            approach(cfg, st, in, !bad);
         } else {
             speed = closing(cfg, st, in, inside, bad);
             if (st->dwell >= cfg->berth_dwell_cycles) {

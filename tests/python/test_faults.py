@@ -15,6 +15,7 @@ from typing import Any
 import pytest
 import yaml
 
+from ground_sim import icd
 from ground_sim import scenario as scn
 
 GROUND_SIM = Path(sys.executable).with_name("ground-sim")
@@ -80,7 +81,10 @@ def test_frame_loss_counts_and_reproducible(tmp_path: Path) -> None:
 def test_sensor_frames_lost_in_window_are_exactly_the_window(tmp_path: Path) -> None:
     s, rows = run(tmp_path, write(tmp_path, "attitude_slew", [{"type": "frame_loss", "frames": "sensors",
                                                                 "probability": 1.0, **WINDOW}]), "r")
-    assert s["faults"][0]["applied"]["frames_lost"] == 6 * WINDOW_CYCLES
+    # every SNS_ frame of the ICD, every cycle of the window (six sensors and the docking mechanism)
+    n_sensor_frames = sum(1 for m in icd.load_database().messages if str(m.name).startswith("SNS_"))
+    assert n_sensor_frames == 7
+    assert s["faults"][0]["applied"]["frames_lost"] == n_sensor_frames * WINDOW_CYCLES
     assert [r["fault_mask"] for r in rows] == ["0", "0", "1", "1", "1", "1", "0", "0", "0", "0"]
 
 

@@ -10,8 +10,9 @@
 ///
 ///   APPROACH  the regulation point is the gate, `gate_standoff_m` behind the berthing point on the
 ///             docking axis (p = -x of the target body). When the estimate is at the gate (position
-///             within `gate_pos_tol_m`, speed within `gate_vel_tol_mps`) and the relative attitude
-///             and rate are inside their limits (below), all for `gate_dwell_cycles` in a row:
+///             within `gate_pos_tol_m`, speed within `gate_vel_tol_mps`) and the tracking errors of the
+///             relative attitude and rate are inside the hold limits (criterion - pause_k sigma), all
+///             for `gate_dwell_cycles` in a row:
 ///   CLOSING   the mission flies the velocity `close_speed_mps` toward the berthing point (its closing
 ///             law replaces the SDRE's translation), so that contact happens at that speed, not at
 ///             the end of an asymptotic creep. While the tracking error of the relative attitude or
@@ -22,11 +23,12 @@
 ///             once: no force and no torque from this cycle on (`stop`). Without that indication
 ///             (frame lost, mechanism silent) the estimate decides, as before the gate existed: at
 ///             the berthing point within `berth_pos_tol_m`, slower than `berth_vel_tol_mps`, the
-///             attitude and rate inside their limits, all for `berth_dwell_cycles`.
+///             attitude and rate inside the decision limits (criterion - margin_k sigma), all for
+///             `berth_dwell_cycles`.
 ///
 /// Limits of the relative attitude and rate (the margin for the estimate's noise): the judged
 /// criteria are on the TRUE relative attitude and rate; the flight knows its error w.r.t. the
-/// ESTIMATED target attitude (the tracking error, from the SDRE inputs) and the estimate's own
+/// ESTIMATED target attitude (the tracking error, as the SDRE's inputs form it) and the estimate's own
 /// 1-sigma per axis (gnc/target_att.h: derived from the WAC's 5 deg bound and the target-motion
 /// model). The true error is the tracking error plus the estimate's error, a 3-D Gaussian of that
 /// sigma in a random direction. The limit is criterion - margin_k * sigma: with margin_k = 2.9 a

@@ -235,7 +235,12 @@ class World:
         ok = self.sc.success
         if ok.kind == "attitude":
             return "completed" if final["att_err_deg"] <= ok.att_err_deg else "failed"
-        berthed = (final["pos_err_m"] <= ok.pos_err_m and final["speed_mps"] <= ok.speed_mps
+        # Berthed means the ports touched inside the criteria (the truth judge's berthing contact), not a
+        # state inside them with the ports apart: a flight that declares BERTHED short of contact, or a run
+        # that ends near the port, is a timeout.
+        contact = self.truth_judge.contact
+        touched = contact is not None and contact["kind"] == "berthing"
+        berthed = (touched and final["pos_err_m"] <= ok.pos_err_m and final["speed_mps"] <= ok.speed_mps
                    and final["att_err_deg"] <= ok.att_err_deg and final["rate_dps"] <= ok.rate_dps
                    and self.cone_violations == 0)
         return "berthed" if berthed else "timeout"

@@ -234,6 +234,20 @@ static void test_estimate_fallback_needs_port_and_dwell(void)
     }
     gnc_berth_update(&c, &st, &in, &out);
     CHECK(out.berthed && out.stop && st.counters.by_estimate == 1U);
+    // While the mechanism's indication arrives (and says no contact), the estimate at the port does not
+    // decide; it does once it puts the chaser past the berthing point by more than its tolerance.
+    to_closing(&c, &st);
+    in.contact_valid = true;
+    in.contact = false;
+    for (uint32_t k = 0U; k < (2U * c.berth_dwell_cycles); k++) {
+        gnc_berth_update(&c, &st, &in, &out);
+        CHECK(!out.berthed);
+    }
+    in.rel_t_m[0] = c.berth_pos_tol_m + 0.01;   // 6 cm past the berthing point, no contact reported
+    for (uint32_t k = 0U; k < c.berth_dwell_cycles; k++) {
+        gnc_berth_update(&c, &st, &in, &out);
+    }
+    CHECK(out.berthed && st.counters.by_estimate == 1U && st.counters.by_contact == 0U);
     // Not with the attitude outside the gate's limit, nor too fast, nor 6 cm away.
     gnc_berth_input_t bad[3] = {at(0.0, 0.3, 0.005), at(0.0, 0.05, 0.005), at(0.06, 0.05, 0.005)};
     bad[1].rel_dot_t_mps[0] = 0.006;

@@ -104,8 +104,12 @@ static double closing(const gnc_berth_config_t *cfg, gnc_berth_state_t *st, cons
         st->counters.paused_cycles++;
     }
     // Without the mechanism's indication: the estimate at the berthing point, attitude and rate
-    // inside, held (the rule before the gate existed, with the margins).
-    const bool at_port = (from_point(in, 0.0) <= cfg->berth_pos_tol_m) &&
+    // inside, held (the rule before the gate existed, with the margins). While the indication arrives,
+    // contact is its call: the estimate, 1-3 cm off the truth here, declared BERTHED with the ports still
+    // apart in a third of the dispersed runs. It decides then only once it puts the chaser past the
+    // berthing point by more than its tolerance (an indication that failed silent).
+    const bool estimate_decides = !in->contact_valid || (to_go < -cfg->berth_pos_tol_m);
+    const bool at_port = estimate_decides && (from_point(in, 0.0) <= cfg->berth_pos_tol_m + fmax(-to_go, 0.0)) &&
                          (gnc_v3_norm(in->rel_dot_t_mps) <= cfg->berth_vel_tol_mps) && inside;
     st->dwell = at_port ? (st->dwell + 1U) : 0U;
     return move ? cfg->close_speed_mps : 0.0;

@@ -1,7 +1,7 @@
 // gnc_flight: the GNC flight process on a SocketCAN interface.
 //
 //   gnc_flight --iface vcan0 [--lockstep | --realtime] [--period 0.5|1.0] [--max-cycles N]
-//              [--start-mode init|final]
+//              [--start-mode init|final] [--thrusters nonideal|ideal]
 //
 // Lockstep (default): block on the socket; every accepted GND_TICK runs exactly one GNC cycle
 // and its frames are sent at once (GNC_STATUS last, echoing the tick's cycle index).
@@ -12,7 +12,9 @@
 // --max-cycles) prints one JSON summary line on stdout and exits 0. Exit 1: the interface is
 // missing, down or AF_CAN is unsupported (one clear line on stderr); exit 2: bad options.
 // The node runs the mission GNC cycle (gnc/node.h); --start-mode final starts the final approach
-// (SDRE) from the first usable estimate instead of holding at the nearest hold point.
+// (SDRE) from the first usable estimate instead of holding at the nearest hold point; --thrusters
+// tells the flight which valves it has (gnc_node_config_set_thrusters: the vehicle's real ones by
+// default, or ideal ones as the simulator's `ideal: true`).
 // Memory: everything is static (the node, and the SuiteSparse arena inside node.c); nothing is
 // allocated after start-up.
 #define _DEFAULT_SOURCE 1
@@ -41,6 +43,7 @@ typedef struct {
     double period_s;
     unsigned long max_cycles;  // 0: unlimited
     uint8_t start_mode;        // GNC_MODE_INIT or GNC_MODE_FINAL
+    uint32_t thrusters;        // gnc_thrusters_t
 } options_t;
 
 typedef struct {
@@ -66,7 +69,7 @@ static void on_signal(int sig)
 static void usage(FILE *to)
 {
     (void)fprintf(to, "usage: gnc_flight --iface NAME [--lockstep | --realtime] [--period SECONDS] [--max-cycles N]\n"
-                      "                  [--start-mode init|final]\n"
+                      "                  [--start-mode init|final] [--thrusters nonideal|ideal]\n"
                       "  --iface NAME      SocketCAN interface (e.g. vcan0), required\n"
                       "  --lockstep        one GNC cycle per received GND_TICK (default)\n"
                       "  --realtime        one GNC cycle per period of an own CLOCK_MONOTONIC timer\n"
@@ -74,7 +77,9 @@ static void usage(FILE *to)
                       "                    lockstep too: on-times, attitude and guidance dt follow it\n"
                       "  --max-cycles N    exit after N cycles (default: run until SIGINT/SIGTERM)\n"
                       "  --start-mode M    init: hold at the nearest hold point once navigated (default);\n"
-                      "                    final: start the final approach (SDRE) directly\n");
+                      "                    final: start the final approach (SDRE) directly\n"
+                      "  --thrusters T     the valves this vehicle has: nonideal (the vehicle's real valves,\n"
+                      "                    default) or ideal (eta = 1, no minimum on-time)\n");
 }
 
 static int bad_option(const char *what, const char *value)
@@ -90,6 +95,7 @@ static int parse(int argc, char **argv, options_t *o)
     memset(o, 0, sizeof *o);
     o->period_s = 0.5;
     o->start_mode = (uint8_t)GNC_MODE_INIT;
+    o->thrusters = (uint32_t)GNC_THRUSTERS_NONIDEAL;
     int modes = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -104,7 +110,7 @@ static int parse(int argc, char **argv, options_t *o)
             o->realtime = 1;
             modes++;
         } else if ((strcmp(a, "--iface") == 0) || (strcmp(a, "--period") == 0) || (strcmp(a, "--max-cycles") == 0) ||
-                   (strcmp(a, "--start-mode") == 0)) {
+                   (strcmp(a, "--start-mode") == 0) || (strcmp(a, "--thrusters") == 0)) {
             if (v == NULL) {
                 return bad_option("missing value for", a);
             }
@@ -123,6 +129,14 @@ static int parse(int argc, char **argv, options_t *o)
                     o->start_mode = (uint8_t)GNC_MODE_FINAL;
                 } else {
                     return bad_option("--start-mode must be init or final, got", v);
+                }
+            } else if (strcmp(a, "--thrusters") == 0) {
+                if (strcmp(v, "nonideal") == 0) {
+                    o->thrusters = (uint32_t)GNC_THRUSTERS_NONIDEAL;
+                } else if (strcmp(v, "ideal") == 0) {
+                    o->thrusters = (uint32_t)GNC_THRUSTERS_IDEAL;
+                } else {
+                    return bad_option("--thrusters must be nonideal or ideal, got", v);
                 }
             } else if (strcmp(a, "--period") == 0) {
                 o->period_s = strtod(v, &end);
@@ -248,6 +262,11 @@ static void print_e2e_detail(const gnc_node_counters_t *c)
     (void)printf("}}}\n");
 }
 
+static const char *thrusters_name(uint32_t model)
+{
+    return (model == (uint32_t)GNC_THRUSTERS_IDEAL) ? "ideal" : "nonideal";
+}
+
 static void print_summary(const options_t *o, const timing_t *t, const char *why)
 {
     gnc_node_counters_t c;
@@ -257,14 +276,15 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  "\"rejects\":{\"crc\":%u,\"counter\":%u,\"dlc\":%u,\"stale\":%u,\"unknown_id\":%u},"
                  "\"deadline_misses\":%u,\"timer_overruns\":%u,\"long_cycles\":%u,\"missing_ticks\":%u,"
                  "\"extra_ticks\":%u,\"tx_errors\":%u,\"rx_errors\":%u,\"rx_nonstd\":%u,\"tx_nan\":%u,"
-                 "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"eph_sets\":%u,"
+                 "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"thrusters\":\"%s\",\"eph_sets\":%u,"
                  "\"eph_partial_dropped\":%u,\"eph_repeats\":%u,\"commands\":%u,\"mission_unavailable\":%u,"
                  "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u},",
                  o->realtime ? "realtime" : "lockstep", can_if.name, gnc_node_alloc_config(&node)->pwm_period_s, why, c.cycles, can_if.tx_frames,
                  can_if.rx_frames, c.rx_accepted, c.rx_ignored, c.rx_bad_value, c.rej_crc, c.rej_counter, c.rej_dlc,
                  c.rej_stale, c.rej_unknown_id, t->deadline_misses, t->overruns, t->long_cycles, c.missing_ticks,
                  c.extra_ticks, can_if.tx_errors, can_if.rx_errors, can_if.rx_nonstd, c.tx_nan, c.tx_saturated,
-                 c.attitude_invalid, (o->start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", c.eph_sets,
+                 c.attitude_invalid, (o->start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init",
+                 thrusters_name(gnc_node_thrusters(&node)), c.eph_sets,
                  c.eph_partial_dropped, c.eph_repeats, c.commands, c.mission_unavailable, (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
                  (unsigned long long)gnc_cycle_stats_percentile(&stats, 99.0), (unsigned long long)stats.max_us,
                  stats.count);
@@ -283,8 +303,9 @@ int main(int argc, char **argv)
     // The control period is the PWM period, in lockstep as in real time: every period-dependent
     // field (on-times, attitude and guidance dt, persistence counts) follows --period.
     static gnc_node_config_t cfg;
-    if (!gnc_node_default_config_period(&cfg, o.period_s)) {
-        (void)fprintf(stderr, "gnc_flight: no usable node configuration for period %g s\n", o.period_s);
+    if (!gnc_node_default_config_period(&cfg, o.period_s) || !gnc_node_config_set_thrusters(&cfg, o.thrusters)) {
+        (void)fprintf(stderr, "gnc_flight: no usable node configuration for period %g s, thrusters %s\n", o.period_s,
+                      thrusters_name(o.thrusters));
         return 2;
     }
     if (!gnc_node_init(&node, &cfg)) {
@@ -317,9 +338,10 @@ int main(int argc, char **argv)
         gnc_can_close(&can_if);
         return 1;
     }
-    (void)fprintf(stderr, "gnc_flight: ready on %s (%s, period %g s, start mode %s, node %zu bytes)\n", o.iface,
-                  o.realtime ? "realtime" : "lockstep", o.period_s,
-                  (o.start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", gnc_node_sizeof());
+    (void)fprintf(stderr, "gnc_flight: ready on %s (%s, period %g s, start mode %s, thrusters %s, node %zu bytes)\n",
+                  o.iface, o.realtime ? "realtime" : "lockstep", o.period_s,
+                  (o.start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", thrusters_name(gnc_node_thrusters(&node)),
+                  gnc_node_sizeof());
     timing_t t;
     memset(&t, 0, sizeof t);
     const int rc = loop(&o, &t);

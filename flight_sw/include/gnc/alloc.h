@@ -69,6 +69,33 @@ typedef struct {
     double eff_c2;                  ///< ([B21] eq 26, t in s); c1 = 0 is an ideal valve (eta = 1) [-]
 } gnc_alloc_geometry_t;
 
+/// The valve models the flight can be configured for (the vehicle file, vehicle_params.h): the real
+/// valves of the vehicle ([B21] eqs 25-29: a minimum on-time, the eq 26 impulse-bit efficiency) and the
+/// simulator's ideal ones (scenario `ideal: true`: any on-time fired as commanded, eta = 1). The flight
+/// is told which it has (gnc_mission_config_t.thrusters); everything sized from the valves follows it.
+typedef enum {
+    GNC_THRUSTERS_NONIDEAL = 0,  ///< the vehicle's real valves (default)
+    GNC_THRUSTERS_IDEAL = 1      ///< ideal valves
+} gnc_thrusters_t;
+#define GNC_THRUSTER_MODELS 2U  ///< Number of gnc_thrusters_t values.
+
+/// One valve model (generated vehicle data, SI units).
+typedef struct {
+    double min_on_s;  ///< shortest on-time the valves make; shorter commands are dropped [s] (>= 0)
+    double eff_c1;    ///< [B21] eq 26 efficiency c1 [-] (0: eta = 1)
+    double eff_c2;    ///< [B21] eq 26 efficiency c2 [-]
+} gnc_alloc_valve_t;
+
+/// True if `model` is a gnc_thrusters_t value.
+bool gnc_alloc_thrusters_ok(uint32_t model);
+
+/// The valve model `model` (vehicle_params.h), or NULL if it is not one.
+const gnc_alloc_valve_t *gnc_alloc_valve(uint32_t model);
+
+/// The flight thruster geometry with the efficiency of valve model `model`, or NULL if it is not one
+/// (GNC_THRUSTERS_NONIDEAL gives gnc_alloc_flight_geometry()).
+const gnc_alloc_geometry_t *gnc_alloc_geometry(uint32_t model);
+
 /// True if the table entries are finite and >= 0 and the config is usable.
 bool gnc_alloc_check(const gnc_alloc_table_t *table, const gnc_alloc_config_t *cfg);
 

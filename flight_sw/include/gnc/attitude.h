@@ -50,9 +50,10 @@
 /// vehicle's c1, c2 (gnc_alloc_efficiency of the flight geometry: 0.61 at 10 ms on, 490 ms off).
 /// HERACLES: x 60 N.m (4 tangential thrusters), y and z 30 N.m (2 axial); H = 0.366 / 0.183 / 0.183 N.m.s,
 /// dw = 0.019 / 0.017 / 0.017 deg/s. The model is configuration: the flight is told which thrusters it
-/// has, and a vehicle with other valves sets impulse_bit_nms (the simulator's "ideal" thrusters are not
-/// a flight configuration: the flight keeps its real valves' model and the law tolerates the larger real
-/// impulse, as above).
+/// has (gnc_mission_config_t.thrusters; gnc_attitude_set_thrusters sizes the pulse for them: on ideal
+/// valves the same H from a 6.125 ms pulse), and a vehicle with other valves sets impulse_bit_nms. A
+/// flight configured for the real valves but flown on ideal ones sees each pulse 1/eta = 1.64 times H;
+/// the law tolerates it, as above, but the limit cycle then costs about 1.64^2 times more.
 ///
 /// Dead bands from the pointing requirement of each sensor band ([B21] §5.1; seed notes: FOVs not given,
 /// ASSUMPTION: a 1024 px NAC, half field of view phi = 512 ang_px = 25.6 mrad = 1.47 deg). The target must
@@ -175,11 +176,20 @@ typedef struct {
 /// with the integral at 0.3 of its triple-pole value (Ki = 0.6 p^3 I) so it removes bias without
 /// overshoot. Rate-loop crossover Kd/I = 0.9 rad/s (0.14 Hz, ~14 % of the 1 Hz Nyquist rate of the
 /// 2 Hz PWM). Torque authority `torque_max_nm` [N.m]; integral zone 2 deg; min range 1 m.
-/// Phase plane on, sized from the flight thruster model and the sensor bands (file comment); hand-over
-/// at 2 / 4 dead bands and 0.05 / 0.1 deg/s (above the 2 dw rate limit, so a slew's residual rate is
-/// braked by minimum pulses, and far below the PID's slew rates).
+/// Phase plane on, sized from the vehicle's real valves (GNC_THRUSTERS_NONIDEAL) and the sensor bands
+/// (file comment); hand-over at 2 / 4 dead bands and 0.05 / 0.1 deg/s (above the 2 dw rate limit, so a
+/// slew's residual rate is braked by minimum pulses, and far below the PID's slew rates).
 void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inertia_kgm2[3],
                                  const double torque_max_nm[3], double dt_s);
+
+/// Sizes the minimum pulse (`pulse_torque_nm`, `impulse_bit_nms`) for the valves of `model`
+/// (gnc_thrusters_t, gnc/alloc.h) at period cfg->dt_s. The law's impulse bit stays the one of the
+/// vehicle's real valves, H_i = eta(t_min) F_pair,i t_min (the cycle it is sized and tested for);
+/// each model makes it with its own on-time: the smallest whole number of ICD ticks, not below the
+/// model's minimum on-time, whose modelled impulse reaches H_i. Real valves: t_min = 10 ms (H as in
+/// the file comment); ideal valves (eta = 1, no minimum): 49 ticks = 6.125 ms, H 0.5 % above the real
+/// one. Returns false (cfg unchanged) for an unknown model or a period not above two ticks.
+bool gnc_attitude_set_thrusters(gnc_attitude_config_t *cfg, uint32_t model);
 
 /// The phase-plane dead band of reference `ref` derived from the pointing requirement of its sensor band
 /// (file comment) [rad].

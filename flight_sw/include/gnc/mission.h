@@ -74,6 +74,11 @@ typedef struct {
     /// berthing attitude the SDRE regulates to.
     double att_relative_q[GNC_HP_COUNT][4];
     double mass_kg;                 ///< chaser mass [kg]
+    /// The valves the flight is configured for (gnc_thrusters_t, gnc/alloc.h; default the vehicle's real
+    /// ones). Set with gnc_mission_config_set_thrusters: it sizes the attitude law's minimum pulse, and
+    /// the node takes the allocation's minimum on-time and its realised-force (and FDIR) efficiency
+    /// model from it. Checked once, by gnc_mission_config_ok.
+    uint32_t thrusters;
     double force_max_n;             ///< per-axis body force limit [N]
     double torque_max_nm;           ///< per-axis body torque limit [N m]
     double eph_max_age_s;           ///< an ephemeris older than this is not used [s]
@@ -200,6 +205,11 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg);
 /// target-attitude coast, berthing dwell, SDRE gain hold; at least 2 cycles). Call it on a default
 /// configuration (it overwrites the attitude tuning).
 void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s);
+
+/// Configures the cycle for the valves of `model` (gnc_thrusters_t): `thrusters` and the attitude
+/// law's minimum pulse (gnc_attitude_set_thrusters at the config's period; gnc_mission_config_set_period
+/// keeps the model). Returns false (cfg unchanged) for an unknown model.
+bool gnc_mission_config_set_thrusters(gnc_mission_config_t *cfg, uint32_t model);
 
 /// True if every module's config is usable and the mission fields are in range.
 bool gnc_mission_config_ok(const gnc_mission_config_t *cfg);

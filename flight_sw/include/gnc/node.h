@@ -119,6 +119,7 @@ typedef struct {
     const void *self;
     gnc_node_config_t cfg;
     const gnc_alloc_table_t *table;
+    const gnc_alloc_geometry_t *geom;  ///< Thruster geometry with the configured valves' efficiency.
     gnc_rx_t rx;
     gnc_tx_t tx;
     bool mission_ok;              ///< gnc_mission_reset succeeded.
@@ -160,7 +161,17 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s);
 /// Size of gnc_node_config_t in bytes (ctypes allocates it to call gnc_node_default_config_period).
 size_t gnc_node_config_sizeof(void);
 
-/// True if `cfg` is usable (mission and allocation configs valid, dt = PWM period).
+/// Configures `cfg` for the valves the vehicle really has, `model` (gnc_thrusters_t, gnc/alloc.h:
+/// 0 = the vehicle's real valves, the default; 1 = ideal valves, as the simulator's `ideal: true`):
+/// mission.thrusters and the attitude law's minimum pulse (gnc_mission_config_set_thrusters) and
+/// alloc.min_on_s = the model's minimum on-time (10 ms / 0 s). Together with the node's use of the
+/// model's efficiency (realised force for the navigation, FDIR): everything the flight sizes from its
+/// valves. Call before or after gnc_node_default_config_period (which keeps the model). Returns false
+/// (cfg unchanged) for an unknown model. SIL: ground_sim SilLink; HIL: gnc_flight --thrusters.
+bool gnc_node_config_set_thrusters(gnc_node_config_t *cfg, uint32_t model);
+
+/// True if `cfg` is usable (mission and allocation configs valid, a known thruster model whose minimum
+/// on-time alloc.min_on_s does not undercut, dt = PWM period).
 bool gnc_node_config_ok(const gnc_node_config_t *cfg);
 
 /// Starts `node` with `cfg` (copied) or the defaults if cfg is NULL: zeroes it (releasing the
@@ -186,6 +197,9 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap);
 /// Platform timing for the next GNC_TLM_TIMING: the previous cycle's duration [s] and the
 /// deadline misses so far. Not used by GNC (and excluded from the deterministic telemetry).
 void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t deadline_misses);
+
+/// The thruster model the node runs with (gnc_thrusters_t).
+uint32_t gnc_node_thrusters(const gnc_node_t *node);
 
 /// The allocation config the node runs with (PWM period = control period, minimum on-time).
 const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);

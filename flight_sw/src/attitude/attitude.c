@@ -40,19 +40,56 @@ double gnc_attitude_band_deadband(gnc_attitude_ref_t ref)
     return camera_band_deadband(GNC_VEHICLE_WAC_MAX_RANGE_M);
 }
 
+// On-time of the law's minimum pulse for valve model `valve`. The law's impulse bit is the smallest the
+// vehicle's real valves make, eta(t_min) t_min at full thrust: the limit cycle its rate limit and
+// hand-over were sized and tested for. Valves that make that impulse with a shorter pulse (ideal ones:
+// eta = 1, no minimum) fire that shorter pulse (whole ICD ticks, never below their own minimum), so the
+// flight flies the same cycle on either, not a 1/eta times stronger one on the ideal valves.
+static double pulse_on_time(const gnc_alloc_valve_t *valve, double dt_s)
+{
+    const gnc_alloc_valve_t *real = gnc_alloc_valve((uint32_t)GNC_THRUSTERS_NONIDEAL);
+    if (valve == real) {
+        return real->min_on_s;
+    }
+    const double t_min = real->min_on_s;
+    const double bit_s = gnc_alloc_efficiency(gnc_alloc_flight_geometry(), t_min, dt_s - t_min) * t_min;
+    const gnc_alloc_geometry_t g = {NULL, NULL, NULL, valve->eff_c1, valve->eff_c2};
+    const double max_ticks = floor((dt_s / GNC_ALLOC_TICK_S) + 1e-9);
+    double k = fmax(1.0, ceil((valve->min_on_s / GNC_ALLOC_TICK_S) - 1e-9));
+    for (; k < max_ticks; k += 1.0) {  // bounded: at most 8191 ticks (alloc.h), once at configuration
+        const double t = k * GNC_ALLOC_TICK_S;
+        if ((gnc_alloc_efficiency(&g, t, dt_s - t) * t) >= bit_s) {
+            break;
+        }
+    }
+    return k * GNC_ALLOC_TICK_S;
+}
+
 // Minimum pulse about body axis `axis`: the torque command that fires the pure-torque thrusters of
-// the flight LUT for exactly t_min in one period, and its modelled angular impulse (attitude.h).
-static void minimum_pulse(unsigned axis, double dt_s, double *torque_nm, double *impulse_nms)
+// the flight LUT for exactly the pulse's on-time in one period, and its modelled angular impulse (attitude.h).
+static void minimum_pulse(unsigned axis, double dt_s, uint32_t model, double *torque_nm, double *impulse_nms)
 {
     double duty_max = 0.0;  // duty per N.m of the most loaded thruster (both signs: the layout is symmetric)
     for (unsigned j = 0U; j < GNC_THRUSTER_COUNT; j++) {
         duty_max = fmax(duty_max, fmax(gnc_thruster_lut_pos[3U + axis][j], gnc_thruster_lut_neg[3U + axis][j]));
     }
     GNC_ASSERT(duty_max > 0.0);
-    const double t_min = GNC_VEHICLE_THRUSTER_MIN_ON_S;
-    const double eta = gnc_alloc_efficiency(gnc_alloc_flight_geometry(), t_min, dt_s - t_min);
-    *torque_nm = t_min / (duty_max * dt_s);
-    *impulse_nms = eta * (t_min / duty_max);  // eta x full-on torque of those thrusters x t_min
+    const double t_on = pulse_on_time(gnc_alloc_valve(model), dt_s);
+    const double eta = gnc_alloc_efficiency(gnc_alloc_geometry(model), t_on, dt_s - t_on);
+    *torque_nm = t_on / (duty_max * dt_s);
+    *impulse_nms = eta * (t_on / duty_max);  // eta x full-on torque of those thrusters x t_on
+}
+
+bool gnc_attitude_set_thrusters(gnc_attitude_config_t *cfg, uint32_t model)
+{
+    GNC_ASSERT(cfg != NULL);
+    if (!gnc_alloc_thrusters_ok(model) || !(cfg->dt_s > (2.0 * GNC_ALLOC_TICK_S)) || (isfinite(cfg->dt_s) == 0)) {
+        return false;
+    }
+    for (unsigned i = 0U; i < 3U; i++) {
+        minimum_pulse(i, cfg->dt_s, model, &cfg->pulse_torque_nm[i], &cfg->impulse_bit_nms[i]);
+    }
+    return true;
 }
 
 void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inertia_kgm2[3],
@@ -83,7 +120,7 @@ void gnc_attitude_default_config(gnc_attitude_config_t *cfg, const double inerti
     cfg->phase_plane = true;
     for (unsigned i = 0U; i < 3U; i++) {
         cfg->inertia_kgm2[i] = inertia_kgm2[i];
-        minimum_pulse(i, dt_s, &cfg->pulse_torque_nm[i], &cfg->impulse_bit_nms[i]);
+        minimum_pulse(i, dt_s, (uint32_t)GNC_THRUSTERS_NONIDEAL, &cfg->pulse_torque_nm[i], &cfg->impulse_bit_nms[i]);
         cfg->pp_deadband_rad[i] = gnc_attitude_band_deadband((gnc_attitude_ref_t)i);
     }
     cfg->pp_enter_factor = 2.0;

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "gnc/alloc.h"
 #include "gnc/gnc_assert.h"
 #include "gnc/mat.h"
 #include "gnc/quat.h"
@@ -24,6 +25,7 @@ void gnc_mission_config_default(gnc_mission_config_t *cfg)
     cfg->modes = gnc_modes_config_default();
     cfg->sdre = gnc_sdre_config_default();
     cfg->mass_kg = GNC_VEHICLE_MASS_KG;
+    cfg->thrusters = (uint32_t)GNC_THRUSTERS_NONIDEAL;  // the attitude default below is sized for these
     cfg->force_max_n = 30.0;
     cfg->torque_max_nm = 30.0;
     const double tmax[3] = {cfg->torque_max_nm, cfg->torque_max_nm, cfg->torque_max_nm};
@@ -82,11 +84,22 @@ void gnc_mission_config_set_period(gnc_mission_config_t *cfg, double dt_s)
     const bool phase_plane = cfg->att.phase_plane;
     gnc_attitude_default_config(&cfg->att, cfg->sdre.inertia_kgm2, tmax, dt_s);
     cfg->att.phase_plane = phase_plane;  // a choice of the mission, not a tuning of the period
+    (void)gnc_attitude_set_thrusters(&cfg->att, cfg->thrusters);  // nor are the valves; false: checked by _ok
     cfg->modes.bad_input_cycles = same_time_cycles(cfg->modes.bad_input_cycles, from, dt_s);
     cfg->modes.cone_cycles = same_time_cycles(cfg->modes.cone_cycles, from, dt_s);
     cfg->tgt_att.max_coast_cycles = same_time_cycles(cfg->tgt_att.max_coast_cycles, from, dt_s);
     cfg->berth_dwell_cycles = same_time_cycles(cfg->berth_dwell_cycles, from, dt_s);
     cfg->sdre.hold_cycles_max = same_time_cycles(cfg->sdre.hold_cycles_max, from, dt_s);
+}
+
+bool gnc_mission_config_set_thrusters(gnc_mission_config_t *cfg, uint32_t model)
+{
+    GNC_ASSERT(cfg != NULL);
+    if (!gnc_attitude_set_thrusters(&cfg->att, model)) {
+        return false;
+    }
+    cfg->thrusters = model;
+    return true;
 }
 
 static bool pos(double v)
@@ -114,7 +127,7 @@ bool gnc_mission_config_ok(const gnc_mission_config_t *cfg)
            isfinite(cfg->cone_max_range_m) && (cfg->cone_max_range_m > cfg->cone_min_range_m) &&
            isfinite(cfg->cone_margin_m) && (fabs(cfg->guid.dt_s - cfg->att.dt_s) < 1e-12) &&
            pos(cfg->berth_att_tol_rad) && pos(cfg->berth_rate_tol_radps) && (cfg->berth_dwell_cycles >= 1U) &&
-           (cfg->att_phase_plane_modes < (1U << (uint32_t)GNC_MODE_COUNT));
+           (cfg->att_phase_plane_modes < (1U << (uint32_t)GNC_MODE_COUNT)) && gnc_alloc_thrusters_ok(cfg->thrusters);
 }
 
 gnc_mission_reset_result_t gnc_mission_reset(const gnc_mission_config_t *cfg, gnc_mission_state_t *st)

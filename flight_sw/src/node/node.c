@@ -15,9 +15,6 @@
 #endif
 
 static const double PWM_PERIOD_S = 0.5;
-// The valves' minimum on-time (the vehicle file). Shorter commands would be dropped by the valve
-// drive itself, so the allocation must never plan them (its carry defers them instead).
-static const double MIN_ON_TIME_S = GNC_VEHICLE_THRUSTER_MIN_ON_S;
 static const uint32_t NODE_MAGIC = 0x4E4F4445U;  // "NODE"
 static const uint32_t SDRE_ITER_MAX = 15U;       // GNC_STATUS.sdre_iter is 4 bits (ICD: saturates)
 
@@ -36,7 +33,9 @@ void gnc_node_default_config(gnc_node_config_t *cfg)
     memset(cfg, 0, sizeof *cfg);
     gnc_mission_config_default(&cfg->mission);
     cfg->alloc.pwm_period_s = PWM_PERIOD_S;
-    cfg->alloc.min_on_s = MIN_ON_TIME_S;
+    // The valves' minimum on-time (the vehicle file). Shorter commands would be dropped by the valve
+    // drive itself, so the allocation must never plan them (its carry defers them instead).
+    cfg->alloc.min_on_s = gnc_alloc_valve(cfg->mission.thrusters)->min_on_s;
     cfg->fdir = gnc_fdir_config_default();
     // One source per fact: the FDIR's rigid body is the mission's.
     memcpy(cfg->fdir.inertia_kgm2, cfg->mission.sdre.inertia_kgm2, sizeof cfg->fdir.inertia_kgm2);
@@ -65,10 +64,23 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s)
     return gnc_node_config_ok(cfg);
 }
 
+bool gnc_node_config_set_thrusters(gnc_node_config_t *cfg, uint32_t model)
+{
+    GNC_ASSERT(cfg != NULL);
+    if (!gnc_mission_config_set_thrusters(&cfg->mission, model)) {
+        return false;
+    }
+    cfg->alloc.min_on_s = gnc_alloc_valve(model)->min_on_s;
+    return true;
+}
+
 bool gnc_node_config_ok(const gnc_node_config_t *cfg)
 {
+    // The allocation never plans a pulse the configured valves would drop (mission_config_ok has
+    // checked the model before it is looked up).
     return (cfg != NULL) && gnc_mission_config_ok(&cfg->mission) && gnc_fdir_config_ok(&cfg->fdir) &&
            gnc_alloc_check(gnc_alloc_flight_table(), &cfg->alloc) &&
+           (cfg->alloc.min_on_s >= gnc_alloc_valve(cfg->mission.thrusters)->min_on_s) &&
            (cfg->mission.att.dt_s == cfg->alloc.pwm_period_s) && (cfg->mission.guid.dt_s == cfg->alloc.pwm_period_s);
 }
 
@@ -101,7 +113,10 @@ bool gnc_node_init(gnc_node_t *node, const gnc_node_config_t *cfg)
         ok = false;
     }
     node->table = gnc_alloc_flight_table();
-    gnc_fdir_reset(&node->fdir, gnc_alloc_flight_geometry());
+    // The configured valves' efficiency model: the force the navigation is told was applied and what
+    // the FDIR expects of each pulse.
+    node->geom = gnc_alloc_geometry(node->cfg.mission.thrusters);
+    gnc_fdir_reset(&node->fdir, node->geom);
     gnc_rx_reset(&node->rx);
     gnc_tx_reset(&node->tx);
     node->mission_ok = arena_ready() && (gnc_mission_reset(&node->cfg.mission, &node->mission) == GNC_MISSION_RESET_OK);
@@ -267,7 +282,7 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     memcpy(o->on_ticks, alloc.on_ticks, sizeof o->on_ticks);
     // The navigation must propagate with what the thrusters will do, not with what was asked: the
     // next cycle's mission input.
-    gnc_alloc_realised(gnc_alloc_flight_geometry(), alloc.on_ticks, node->cfg.alloc.pwm_period_s,
+    gnc_alloc_realised(node->geom, alloc.on_ticks, node->cfg.alloc.pwm_period_s,
                        node->realised_force_n, node->realised_torque_nm);
     o->iso_mask = node->fdir.iso_mask;
     o->fdir_kind = node->fdir.last_kind;
@@ -285,6 +300,12 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap)
     const size_t n = gnc_tx_encode(&node->tx, o, out, cap);
     node->counters.cycles++;
     return n;
+}
+
+uint32_t gnc_node_thrusters(const gnc_node_t *node)
+{
+    GNC_ASSERT(node != NULL);
+    return node->cfg.mission.thrusters;
 }
 
 const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node)

@@ -2,13 +2,13 @@
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
  * Source: ground_sim/src/ground_sim/vehicles/heracles_lae.yaml (provenance: file and sha256).
  * SI units unless the name says otherwise; body axes are principal axes at the CoM.
- * Generator: ground_sim.tables 1.0.0; data sha256: 22d4aee7b95b61c2d3e768adde330a8bc0666644d5045ee4dd6bf62aac1b6168
+ * Generator: ground_sim.tables 1.0.0; data sha256: e7830f525a84096c63d9f744e5c1846e1d92940ee780f4bf8987c788271b9877
  */
 #ifndef GNC_VEHICLE_PARAMS_H
 #define GNC_VEHICLE_PARAMS_H
 
 #define GNC_VEHICLE_PARAMS_PROVENANCE \
-    "generator=ground_sim.tables 1.0.0; inputs={\"vehicle\":\"heracles_lae.yaml (packaged)\",\"vehicle_sha256\":\"5b1c103a61fd74f7eccf211acec42c535684a109f4ed4722eae3c239a41e9aaf\"}; sha256=22d4aee7b95b61c2d3e768adde330a8bc0666644d5045ee4dd6bf62aac1b6168"
+    "generator=ground_sim.tables 1.0.0; inputs={\"vehicle\":\"heracles_lae.yaml (packaged)\",\"vehicle_sha256\":\"5b1c103a61fd74f7eccf211acec42c535684a109f4ed4722eae3c239a41e9aaf\"}; sha256=e7830f525a84096c63d9f744e5c1846e1d92940ee780f4bf8987c788271b9877"
 
 /* data: everything below this line is covered by sha256 in the provenance string */
 /** chaser mass [kg] (chaser.mass_kg) */
@@ -35,6 +35,12 @@
 #define GNC_VEHICLE_THRUSTER_EFF_C1 5.0
 /** impulse-bit efficiency c2, [B21] eq 26 [-] (thrusters.efficiency.c2) */
 #define GNC_VEHICLE_THRUSTER_EFF_C2 50.0
+/** ideal valves: shortest on-time they make [s] (vehicle.thrusters.ideal_valves) */
+#define GNC_VEHICLE_THRUSTER_IDEAL_MIN_ON_S 0.0
+/** ideal valves: efficiency c1, 0 = eta 1 [-] (vehicle.thrusters.ideal_valves) */
+#define GNC_VEHICLE_THRUSTER_IDEAL_EFF_C1 0.0
+/** ideal valves: efficiency c2 [-] (vehicle.thrusters.ideal_valves) */
+#define GNC_VEHICLE_THRUSTER_IDEAL_EFF_C2 50.0
 /** target length [m] (target.length_m) */
 #define GNC_VEHICLE_TARGET_LENGTH_M 5.0
 /** target docking port r_pt, target body x [m] (target.docking_port_m[0]) */

@@ -56,8 +56,9 @@ class CanLog:
 class LoggedSilLink(SilLink):
     """The in-process flight core, with every frame sent and received written to a :class:`CanLog`."""
 
-    def __init__(self, library: Path, start_mode: str, period_s: float, log_path: Path) -> None:
-        super().__init__(library, start_mode, period_s)
+    def __init__(self, library: Path, start_mode: str, period_s: float, log_path: Path,
+                 thrusters: str = "nonideal") -> None:
+        super().__init__(library, start_mode, period_s, thrusters)
         self.canlog = CanLog(log_path, SIL_CHANNEL)
         self._stamp = time.time()
 

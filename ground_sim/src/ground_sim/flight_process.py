@@ -29,10 +29,14 @@ def _pump(stream: IO[str], sink: "queue.Queue[tuple[float, str]]") -> None:
         sink.put((time.monotonic(), line.rstrip("\n")))
 
 
-def flight_args(binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str) -> list[str]:
+def flight_args(binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str,
+                thrusters: str = "nonideal") -> list[str]:
     # The control period is the PWM period in lockstep too: --period sets the on-time scale and every
     # period-dependent GNC field (gnc_node_default_config_period), not only the real-time timer.
-    args = [str(binary), "--iface", channel, "--start-mode", start_mode, "--period", repr(period_s)]
+    # --thrusters: the valves the simulated vehicle has (the scenario's ideal:), so that the flight is
+    # configured for them (gnc_node_config_set_thrusters).
+    args = [str(binary), "--iface", channel, "--start-mode", start_mode, "--period", repr(period_s),
+            "--thrusters", thrusters]
     return args + (["--realtime"] if realtime else ["--lockstep"])
 
 
@@ -42,8 +46,10 @@ class FlightProcess:
     READY_MARK = "gnc_flight: ready"
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float,
-                 log_path: Path, start_mode: str = "init", ready_timeout_s: float = 30.0) -> None:
-        self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode)
+                 log_path: Path, start_mode: str = "init", ready_timeout_s: float = 30.0,
+                 thrusters: str = "nonideal") -> None:
+        self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode,
+                                thrusters=thrusters)
         self._spawn(self.args, log_path)
         self.ready_at = self._wait_for(self.READY_MARK, ready_timeout_s)
 
@@ -151,13 +157,14 @@ class VmFlight(FlightProcess):
     BRIDGE_MARK = "socketcand_bridge: waiting for the host"
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, log_path: Path,
-                 can_log: Path, start_mode: str = "init", batch_end_id: int | None = None,
+                 can_log: Path, start_mode: str = "init", batch_end_id: int | None = None, thrusters: str = "nonideal",
                  boot_timeout_s: float = 300.0) -> None:
         from ground_sim.icd import repo_root
 
         repo = repo_root()
         bridge = Path(os.environ.get("VM_BUILD_DIR", repo / "build" / "vm")) / "socketcand_bridge"
-        self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode)
+        self.args = flight_args(binary, channel, realtime=realtime, period_s=period_s, start_mode=start_mode,
+                                thrusters=thrusters)
         batch = ["--batch-end", f"{batch_end_id:X}"] if batch_end_id is not None else []
         listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         try:

@@ -109,6 +109,10 @@ class _GncAllocConfig(ctypes.Structure):
 
 
 
+#: gnc_thrusters_t (flight_sw/include/gnc/alloc.h): the valve models the flight can be configured for.
+THRUSTER_MODELS = {"nonideal": 0, "ideal": 1}
+
+
 class SilLink:
     """The flight core in-process: the same frames, no bus.
 
@@ -121,7 +125,10 @@ class SilLink:
 
     OUT_CAP = 64
 
-    def __init__(self, library: Path, start_mode: str = "init", period_s: float = 0.5) -> None:
+    def __init__(self, library: Path, start_mode: str = "init", period_s: float = 0.5,
+                 thrusters: str = "nonideal") -> None:
+        if thrusters not in THRUSTER_MODELS:
+            raise ValueError(f"thrusters: expected one of {sorted(THRUSTER_MODELS)}, got {thrusters!r}")
         self.mode = "sil"
         self.tx = 0
         self.rx = 0
@@ -132,6 +139,10 @@ class SilLink:
         lib.gnc_node_config_sizeof.argtypes = []
         lib.gnc_node_default_config_period.restype = ctypes.c_bool
         lib.gnc_node_default_config_period.argtypes = [ctypes.c_void_p, ctypes.c_double]
+        lib.gnc_node_config_set_thrusters.restype = ctypes.c_bool
+        lib.gnc_node_config_set_thrusters.argtypes = [ctypes.c_void_p, ctypes.c_uint32]
+        lib.gnc_node_thrusters.restype = ctypes.c_uint32
+        lib.gnc_node_thrusters.argtypes = [ctypes.c_void_p]
         lib.gnc_node_init.restype = ctypes.c_bool
         lib.gnc_node_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
         lib.gnc_node_receive.restype = ctypes.c_int
@@ -146,6 +157,9 @@ class SilLink:
         if not lib.gnc_node_default_config_period(cfg, float(period_s)):
             raise RuntimeError(f"{library}: no node configuration for a control period of {period_s!r} s "
                                "(gnc_node_default_config_period: 0.05 s .. 1 s)")
+        # The valves the simulated vehicle has (the scenario's ideal:), as gnc_flight --thrusters.
+        if not lib.gnc_node_config_set_thrusters(cfg, THRUSTER_MODELS[thrusters]):
+            raise RuntimeError(f"{library}: gnc_node_config_set_thrusters refused {thrusters!r}")
         self._cfg, self._start_mode = cfg, START_MODES[start_mode]   # kept for restart()
         if not lib.gnc_node_init(self._node, cfg):
             raise RuntimeError(f"{library}: gnc_node_init rejected its configuration (period {period_s!r} s)")
@@ -153,6 +167,8 @@ class SilLink:
         #: What the node really runs with (the summary reports it as ``flight_period_s``).
         self.period_s = float(alloc.pwm_period_s)
         self.min_on_s = float(alloc.min_on_s)
+        code = int(lib.gnc_node_thrusters(self._node))
+        self.thrusters = next(k for k, v in THRUSTER_MODELS.items() if v == code)
         lib.gnc_node_set_start_mode.restype = ctypes.c_bool
         lib.gnc_node_set_start_mode.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
         if not lib.gnc_node_set_start_mode(self._node, START_MODES[start_mode]):

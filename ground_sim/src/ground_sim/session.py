@@ -72,12 +72,12 @@ class HilSide:
     """
 
     def __init__(self, binary: Path, channel: str, *, realtime: bool, period_s: float, start_mode: str,
-                 log_path: Path, can_log: Path, external: bool = False) -> None:
+                 log_path: Path, can_log: Path, external: bool = False, thrusters: str = "nonideal") -> None:
         native, why = native_vcan(channel)
         self.vm = not native
         self.external = external
         self.binary, self.channel, self.realtime = binary, channel, realtime
-        self.period_s, self.start_mode = period_s, start_mode
+        self.period_s, self.start_mode, self.thrusters = period_s, start_mode, thrusters
         self.candump: CanDump | None = None
         self.flight: FlightProcess | ExternalFlight
         self.info: dict[str, Any] = {}
@@ -94,14 +94,15 @@ class HilSide:
                 raise
             self.info["transport"] = f"SocketCAN {channel}; the flight computer is external (already on the bus)"
             self.info["flight_expected"] = " ".join(flight_args(Path("gnc_flight"), channel, realtime=realtime,
-                                                                period_s=period_s, start_mode=start_mode))
+                                                                period_s=period_s, start_mode=start_mode,
+                                                                thrusters=thrusters))
             return
         if native:
             self.mode = "hil-vcan"
             self.candump = CanDump(channel, can_log)
             try:
                 self.flight = FlightProcess(binary, channel, realtime=realtime, period_s=period_s,
-                                            log_path=log_path, start_mode=start_mode)
+                                            log_path=log_path, start_mode=start_mode, thrusters=thrusters)
                 self.link = SocketCanLink(channel, self.mode)
             except BaseException:
                 self.kill()
@@ -113,7 +114,7 @@ class HilSide:
               file=sys.stderr)
         t_boot = time.monotonic()
         vm = VmFlight(binary, channel, realtime=realtime, period_s=period_s, log_path=log_path, can_log=can_log,
-                      start_mode=start_mode, batch_end_id=Icd().frame_id("GND_TICK"))
+                      start_mode=start_mode, batch_end_id=Icd().frame_id("GND_TICK"), thrusters=thrusters)
         self.flight = vm
         self.info["vm_boot_s"] = round(time.monotonic() - t_boot, 3)
         self.link = SocketCanLink(channel, self.mode, socketcand=vm.endpoint, connect=False)
@@ -141,7 +142,7 @@ class HilSide:
                                "starts the flight once per run")
         self.flight.stop()
         self.flight = FlightProcess(self.binary, self.channel, realtime=self.realtime, period_s=self.period_s,
-                                    log_path=log_path, start_mode=self.start_mode)
+                                    log_path=log_path, start_mode=self.start_mode, thrusters=self.thrusters)
 
     def stop(self) -> dict[str, Any]:
         if self.vm:
@@ -182,20 +183,24 @@ def execute(req: RunRequest) -> tuple[int, Path]:
     wall0 = time.monotonic()
     extra["allocation"] = req.actuation.label if req.actuation is not None else "flight LUT"
     extra["control_period_s"] = sc.control_period_s
+    # The flight is configured for the valves the simulated vehicle has (the scenario's ideal:).
+    thrusters = "ideal" if sc.ideal else "nonideal"
     if req.mode == "sil":
         lib = req.sil_lib or build_dir() / "lib" / "libgnc_sil.so"
-        sil = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"))
+        sil = LoggedSilLink(lib, sc.start_mode, sc.control_period_s, rd.file("can.log"), thrusters=thrusters)
         link = sil
         mode = "sil"
         extra["transport"] = "in-process shared library (no bus)"
         extra["flight_period_s"] = sil.period_s
+        extra["flight_thrusters"] = sil.thrusters   # what the node reports it runs with
         restart: Callable[[], None] = sil.restart
         if req.actuation is not None:
             req.actuation.start(rd, sil.period_s, sil.min_on_s)
     else:
         hil = HilSide(req.flight_bin or build_dir() / "bin" / "gnc_flight", req.channel, realtime=req.realtime,
                       period_s=sc.control_period_s, start_mode=sc.start_mode, log_path=rd.file("flight.log"),
-                      can_log=rd.file("can.log"), external=req.flight == "external")
+                      can_log=rd.file("can.log"), external=req.flight == "external", thrusters=thrusters)
+        extra["flight_thrusters"] = thrusters   # passed as --thrusters; the flight's summary echoes it
         link, mode = hil.link, hil.mode
         extra.update(hil.info)
         hil_side = hil
@@ -247,6 +252,8 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         extra["flight_process"] = flight_summary
         if "period_s" in flight_summary:
             extra["flight_period_s"] = flight_summary["period_s"]
+        if "thrusters" in flight_summary:
+            extra["flight_thrusters"] = flight_summary["thrusters"]
     if req.actuation is not None:
         extra["allocation_experiment"] = req.actuation.finish(runner.world.vehicle.mass_kg)
     cycle_us = result.cycle_us

@@ -17,6 +17,7 @@ from pathlib import Path
 from ground_sim.tables.cgen import c_double, emit_header
 from ground_sim import validate as v
 from ground_sim.vehicle.config import DEFAULT_VEHICLE, VehicleConfig, load_vehicle, load_vehicle_doc
+from ground_sim.vehicle.thrusters import ideal_valves
 
 VEHICLE_PATH = "flight_sw/src/tables/vehicle_params.h"
 
@@ -30,6 +31,7 @@ def _vehicle_bytes(source: str | Path | None) -> bytes:
 def _defines(veh: VehicleConfig, raw: dict[str, float]) -> list[tuple[str, str, str]]:
     """(name, C literal, comment) of every constant, in header order."""
     th, se = veh.thrusters, veh.sensors
+    ideal = ideal_valves(th)
     out: list[tuple[str, str, str]] = [
         ("MASS_KG", c_double(veh.mass_kg), "chaser mass [kg] (chaser.mass_kg)"),
     ]
@@ -47,6 +49,13 @@ def _defines(veh: VehicleConfig, raw: dict[str, float]) -> list[tuple[str, str, 
          "shortest on-time the valves make; shorter commands are dropped [s] (thrusters.min_on_time_s)"),
         ("THRUSTER_EFF_C1", c_double(th.c1), "impulse-bit efficiency c1, [B21] eq 26 [-] (thrusters.efficiency.c1)"),
         ("THRUSTER_EFF_C2", c_double(th.c2), "impulse-bit efficiency c2, [B21] eq 26 [-] (thrusters.efficiency.c2)"),
+        # The simulator's ideal valves (scenario ideal: true), for a flight configured for them.
+        ("THRUSTER_IDEAL_MIN_ON_S", c_double(ideal.min_on_time_s),
+         "ideal valves: shortest on-time they make [s] (vehicle.thrusters.ideal_valves)"),
+        ("THRUSTER_IDEAL_EFF_C1", c_double(ideal.c1),
+         "ideal valves: efficiency c1, 0 = eta 1 [-] (vehicle.thrusters.ideal_valves)"),
+        ("THRUSTER_IDEAL_EFF_C2", c_double(ideal.c2),
+         "ideal valves: efficiency c2 [-] (vehicle.thrusters.ideal_valves)"),
         ("TARGET_LENGTH_M", c_double(veh.target_length_m), "target length [m] (target.length_m)"),
     ]
     for i, axis in enumerate("XYZ"):

@@ -25,6 +25,7 @@ those coefficients, and ``impulses`` integrates each thruster's thrust in closed
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -40,6 +41,15 @@ Arr = NDArray[np.float64]
 N_THRUSTERS = THRUSTER_COUNT  # the vehicle file's layout has exactly the ICD's count
 BREAKPOINT_MERGE_S = 1e-9   # switching instants closer than this are one integration breakpoint
 _TAIL_TIME_CONSTANTS = 40.0   # exp(-40) ~ 4e-18: a pulse's tail is negligible after this many T
+
+
+def ideal_valves(cfg: ThrusterConfig) -> ThrusterConfig:
+    """The valves of ``ideal=True``: any commanded on-time is fired as commanded (no minimum on- or
+    off-time), eta = 1 (c1 = 0), no noise, misalignment, lag or delay. The one source of the ideal model,
+    for the simulator and for the flight's ideal configuration (``ground-sim tables generate``)."""
+    return dataclasses.replace(cfg, min_on_time_s=0.0, min_off_time_s=0.0, c1=0.0, sigma_min=0.0, sigma_coef1=0.0,
+                               sigma_sat=0.0, internal_sigma_rad=0.0, external_max_rad=0.0, time_constant_s=0.0,
+                               delay_s=0.0)
 
 
 def efficiency(t_on_s: float, t_off_s: float, c1: float, c2: float) -> float:
@@ -118,7 +128,7 @@ class ThrusterSet:
     """The 16 thrusters of one run: command -> pulses -> piecewise-smooth force and torque."""
 
     def __init__(self, cfg: ThrusterConfig, rng: np.random.Generator, ideal: bool = False) -> None:
-        self.cfg = cfg
+        self.cfg = ideal_valves(cfg) if ideal else cfg
         self.ideal = ideal
         self._rng = rng
         self.positions = cfg.positions_m
@@ -148,8 +158,7 @@ class ThrusterSet:
         return np.vstack((d.T, np.cross(self.positions, d).T))
 
     def effective_on_time(self, t_on: float, period_s: float) -> float:
-        if self.ideal:
-            return t_on
+        # Ideal valves (ideal_valves): both minima are 0, so every on-time in [0, period] passes unchanged.
         if t_on < self.cfg.min_on_time_s:
             if t_on > 0.0:
                 self.dropped_min_on += 1

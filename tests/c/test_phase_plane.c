@@ -153,15 +153,16 @@ typedef struct {
 
 // Closed loop about one axis: the flight law, the flight allocation and the flight's realised-torque
 // model with valve efficiency eff_c1 (c1 = 0: ideal valve), plus a constant disturbance torque.
-static cycle_stats_t limit_cycle(unsigned axis, double theta0, double w0, double eff_c1, double disturb_nm,
-                                 unsigned cycles)
+// The law configured as `cfg` and the allocation with minimum on-time `min_on_s`.
+static cycle_stats_t limit_cycle_of(const gnc_attitude_config_t *cfg_in, double min_on_s, unsigned axis, double theta0,
+                                    double w0, double eff_c1, double disturb_nm, unsigned cycles)
 {
-    const gnc_attitude_config_t cfg = default_cfg();
+    const gnc_attitude_config_t cfg = *cfg_in;
     gnc_attitude_state_t st;
     gnc_attitude_reset(&st);
     gnc_alloc_geometry_t geom = *gnc_alloc_flight_geometry();
     geom.eff_c1 = eff_c1;
-    const gnc_alloc_config_t acfg = {DT, GNC_VEHICLE_THRUSTER_MIN_ON_S};
+    const gnc_alloc_config_t acfg = {DT, min_on_s};
     cycle_stats_t s;
     memset(&s, 0, sizeof s);
     s.min_gap_s = 1e30;
@@ -200,6 +201,14 @@ static cycle_stats_t limit_cycle(unsigned axis, double theta0, double w0, double
         s.max_rate = fmax(s.max_rate, fabs(w));
     }
     return s;
+}
+
+// The flight's default law (configured for the vehicle's real valves) against valves of efficiency eff_c1.
+static cycle_stats_t limit_cycle(unsigned axis, double theta0, double w0, double eff_c1, double disturb_nm,
+                                 unsigned cycles)
+{
+    const gnc_attitude_config_t cfg = default_cfg();
+    return limit_cycle_of(&cfg, GNC_VEHICLE_THRUSTER_MIN_ON_S, axis, theta0, w0, eff_c1, disturb_nm, cycles);
 }
 
 // No disturbance, modelled valve: the symmetric cycle, one pulse per half-period 4 db / dw, amplitude db.
@@ -255,6 +264,40 @@ static void test_ideal_valve_still_one_pulse_per_half_period(void)
         const cycle_stats_t r = limit_cycle(i, 0.5 * db, 0.0, 0.0, 0.0, cycles);
         CHECK(r.same_side_repeats == 0U);
         CHECK(r.max_theta <= db + (DT * dw_real));
+    }
+}
+
+// A flight configured for the ideal valves it flies (gnc_attitude_set_thrusters, allocation minimum 0)
+// flies the symmetric cycle of its model again, at the real valves' impulse bit: the rate reverses
+// between +-dw/2, half-period 4 db / dw - T. Against the mismatch (configured for the real valves,
+// flown on ideal ones) it spends less than half the angular impulse per second.
+static void test_ideal_configuration_flies_its_own_cycle(void)
+{
+    gnc_attitude_config_t cfg = default_cfg();
+    const gnc_attitude_config_t real = cfg;
+    CHECK(gnc_attitude_set_thrusters(&cfg, (uint32_t)GNC_THRUSTERS_IDEAL) && gnc_attitude_config_ok(&cfg));
+    const double db = cfg.pp_deadband_rad[GNC_ATT_REF_POINTING];
+    const double eta = eta_min_pulse();
+    for (unsigned i = 0U; i < 3U; i++) {
+        const double dw = cfg.impulse_bit_nms[i] / INERTIA[i];
+        CHECK(cfg.impulse_bit_nms[i] >= real.impulse_bit_nms[i] && cfg.impulse_bit_nms[i] < 1.01 * real.impulse_bit_nms[i]);
+        CHECK(cfg.pulse_torque_nm[i] < 0.62 * real.pulse_torque_nm[i]);  // 6.125 ms against 10 ms
+        const double half_period = (4.0 * db / dw) - DT;
+        const unsigned cycles = (unsigned)(12.0 * half_period / DT);
+        const cycle_stats_t s = limit_cycle_of(&cfg, GNC_VEHICLE_THRUSTER_IDEAL_MIN_ON_S, i, 0.0, 0.5 * dw, 0.0, 0.0, cycles);
+        CHECK(s.same_side_repeats == 0U);
+        CHECK(s.pulses >= 11U && s.pulses <= 13U);
+        CHECK(fabs(s.min_gap_s - half_period) <= DT + 1e-9);
+        CHECK(fabs(s.max_gap_s - half_period) <= DT + 1e-9);
+        CHECK_NEAR(s.max_rate, 0.5 * dw, 1e-12);
+        CHECK(s.max_theta <= db + 1e-12);
+        // The same time with the law configured for the real valves, flown on ideal ones.
+        const cycle_stats_t m = limit_cycle(i, 0.0, 0.5 * real.impulse_bit_nms[i] / INERTIA[i], 0.0, 0.0, cycles);
+        const double spent_ideal = (double)s.pulses * cfg.impulse_bit_nms[i];
+        const double spent_mismatch = (double)m.pulses * real.impulse_bit_nms[i] / eta;
+        CHECK(spent_mismatch > 2.0 * spent_ideal);
+        printf("  axis %u: ideal-configured %u pulses, mismatch %u pulses, angular impulse ratio %.2f\n", i,
+               s.pulses, m.pulses, spent_mismatch / spent_ideal);
     }
 }
 
@@ -351,6 +394,7 @@ void suite_phase_plane(void)
     RUN_TEST(test_switching_logic);
     RUN_TEST(test_limit_cycle_matches_the_double_integrator);
     RUN_TEST(test_ideal_valve_still_one_pulse_per_half_period);
+    RUN_TEST(test_ideal_configuration_flies_its_own_cycle);
     RUN_TEST(test_disturbance_gives_the_one_sided_cycle);
     RUN_TEST(test_handover_to_and_from_the_pid_has_hysteresis);
 }

@@ -73,6 +73,9 @@ def test_missing_interface_names_it() -> None:
         (("--iface", "vcan0", "--start-mode", "hold"), "--start-mode must be init or final"),
         (("--iface", "vcan0", "--start-mode", "FINAL"), "--start-mode must be init or final"),
         (("--iface", "vcan0", "--start-mode", ""), "--start-mode must be init or final"),
+        (("--iface", "vcan0", "--thrusters"), "missing value for: --thrusters"),
+        (("--iface", "vcan0", "--thrusters", "perfect"), "--thrusters must be nonideal or ideal"),
+        (("--iface", "vcan0", "--thrusters", "IDEAL"), "--thrusters must be nonideal or ideal"),
     ],
 )
 def test_bad_options_exit_2_with_usage(args: tuple[str, ...], complaint: str) -> None:
@@ -98,6 +101,14 @@ def test_start_mode_is_accepted_and_reaches_the_bus_error(mode: str) -> None:
     assert r.returncode == 1, r.stderr
     assert "usage" not in r.stderr and "gncnosuch7" in r.stderr
     assert r.stdout == ""
+
+
+@pytest.mark.parametrize("model", ["nonideal", "ideal"])
+def test_thruster_model_is_accepted_and_reaches_the_bus_error(model: str) -> None:
+    # A valid model passes parsing and gnc_node_config_set_thrusters + gnc_node_init (exit 2 otherwise).
+    r = _run("--iface", "gncnosuch7", "--thrusters", model)
+    assert r.returncode == 1, r.stderr
+    assert "usage" not in r.stderr and "gncnosuch7" in r.stderr
 
 
 def test_help_lists_the_start_mode() -> None:

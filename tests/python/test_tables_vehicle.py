@@ -78,6 +78,21 @@ def test_the_vehicle_mass_reaches_the_flight_through_generation(tmp_path: Path) 
     assert flight_mass(tmp_path / "b", (ROOT / VEHICLE_PATH).read_text()) == load_vehicle().mass_kg == 1000.0
 
 
+def test_the_ideal_valves_reach_the_header_from_the_simulator_model() -> None:
+    # One source: the ideal model the simulator flies (ideal_valves), not a number typed again.
+    from ground_sim.vehicle.thrusters import ideal_valves
+    text = (ROOT / VEHICLE_PATH).read_text()
+    th = load_vehicle().thrusters
+    iv = ideal_valves(th)
+    for name, value in (("THRUSTER_MIN_ON_S", th.min_on_time_s), ("THRUSTER_EFF_C1", th.c1),
+                        ("THRUSTER_IDEAL_MIN_ON_S", iv.min_on_time_s), ("THRUSTER_IDEAL_EFF_C1", iv.c1),
+                        ("THRUSTER_IDEAL_EFF_C2", iv.c2)):
+        m = re.search(rf"^#define GNC_VEHICLE_{name} (\S+)$", text, re.MULTILINE)
+        assert m is not None, name
+        assert float(m.group(1)) == value, name
+    assert iv.min_on_time_s == 0.0 < th.min_on_time_s and iv.c1 == 0.0 < th.c1
+
+
 def test_a_hand_edit_of_the_generated_header_fails_the_drift_check(tmp_path: Path) -> None:
     for rel in generate_all():
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ground_sim.vehicle.config import load_vehicle
-from ground_sim.vehicle.thrusters import ThrusterSet, efficiency, efficiency_sigma, normal_basis
+from ground_sim.vehicle.thrusters import ThrusterSet, efficiency, efficiency_sigma, ideal_valves, normal_basis
 
 CFG = load_vehicle().thrusters
 Z = 5.0
@@ -78,3 +78,19 @@ def test_min_on_time_and_ideal_switch() -> None:
     assert all(p.magnitude_n == CFG.force_n and np.array_equal(p.direction, CFG.directions[p.thruster])
                and p.t_start == 0.0 for p in ip)
     assert ideal.time_constant_s == 0.0 and not ideal.external_angles.any()
+
+
+def test_ideal_valves_are_what_the_ideal_set_flies() -> None:
+    # ideal_valves is the one ideal model: the simulator's ideal set runs on it, and the flight's
+    # ideal configuration is generated from it (vehicle_params.h).
+    iv = ideal_valves(CFG)
+    assert iv.min_on_time_s == 0.0 and iv.min_off_time_s == 0.0 and iv.c1 == 0.0
+    assert efficiency(0.001, 0.499, iv.c1, iv.c2) == 1.0 > efficiency(0.001, 0.499, CFG.c1, CFG.c2)
+    ideal = ThrusterSet(CFG, np.random.default_rng(1), ideal=True)
+    assert ideal.cfg.min_on_time_s == iv.min_on_time_s and ideal.cfg.c1 == iv.c1
+    on = np.zeros(16)
+    on[3] = 0.000125                           # one ICD tick: fired as commanded, nothing dropped
+    on[5] = 0.5                                # the whole period
+    ip = ideal.command(0.0, on, 0.5)
+    assert [(p.thruster, p.t_end - p.t_start) for p in ip] == [(3, 0.000125), (5, 0.5)]
+    assert ideal.dropped_min_on == 0

@@ -139,7 +139,8 @@ typedef struct {
 /// Size of gnc_node_t in bytes (for callers that allocate it without the header, e.g. ctypes).
 size_t gnc_node_sizeof(void);
 
-/// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 10 ms (the valves' minimum, vehicle data).
+/// Defaults: the mission's (gnc_mission_config_default: the vehicle's real valves), PWM period 0.5 s,
+/// minimum on-time 10 ms (the valves' minimum, vehicle data).
 void gnc_node_default_config(gnc_node_config_t *cfg);
 
 /// True if GNC_NODE_PERIOD_MIN_S <= period_s <= GNC_NODE_PERIOD_MAX_S (and finite).
@@ -166,8 +167,9 @@ size_t gnc_node_config_sizeof(void);
 /// mission.thrusters and the attitude law's minimum pulse (gnc_mission_config_set_thrusters) and
 /// alloc.min_on_s = the model's minimum on-time (10 ms / 0 s). Together with the node's use of the
 /// model's efficiency (realised force for the navigation, FDIR): everything the flight sizes from its
-/// valves. Call before or after gnc_node_default_config_period (which keeps the model). Returns false
-/// (cfg unchanged) for an unknown model. SIL: ground_sim SilLink; HIL: gnc_flight --thrusters.
+/// valves. Call after gnc_node_default_config[_period] (they start from the defaults, the real valves);
+/// a later gnc_mission_config_set_period keeps the model. Returns false (cfg unchanged) for an unknown
+/// model. SIL: ground_sim SilLink (the scenario's ideal:); HIL: gnc_flight --thrusters.
 bool gnc_node_config_set_thrusters(gnc_node_config_t *cfg, uint32_t model);
 
 /// True if `cfg` is usable (mission and allocation configs valid, a known thruster model whose minimum

@@ -7,7 +7,9 @@
 // and its frames are sent at once (GNC_STATUS last, echoing the tick's cycle index).
 // Real time: a CLOCK_MONOTONIC timerfd runs one cycle per period on the latest inputs; timer
 // overruns and cycles longer than the period are deadline misses; the node counts periods
-// without a tick (missing) and extra ticks.
+// without a tick (missing) and extra ticks. The timer is phase-locked to the ground: the first
+// accepted GND_TICK after a cycle re-arms it so that the next cycle runs TICK_DELAY_FRACTION of a
+// period after that tick, then every period; without ticks it keeps cycling at the last phase.
 // Prints "gnc_flight: ready ..." on stderr once the socket is bound; on SIGINT/SIGTERM (or after
 // --max-cycles) prints one JSON summary line on stdout and exits 0. Exit 1: the interface is
 // missing, down or AF_CAN is unsupported (one clear line on stderr); exit 2: bad options.
@@ -31,6 +33,14 @@
 #include "platform/linux/socketcan.h"
 
 #define RX_BURST 64  // frames handled per wake-up before the timer is looked at again
+// Real time: the cycle runs this fraction of a period after the tick that phased it (50 ms at 2 Hz).
+// Why a delay and not the tick itself: the timer stays the only trigger of a cycle (one path, tick
+// or not), and a tick that arrives up to this much later than one period after the previous one
+// still finds its cycle not yet run (the re-arm moves it); later ticks cost one own-time cycle
+// first (a missing tick, its status not the ground's period's). Measured in the micro-VM: tick
+// intervals 487-510 ms (p1-p99), 451-563 ms at the extremes. Why not larger: the status must be
+// back on the ground within the period (delay + cycle + both transports; cycle p99 12 ms there).
+#define TICK_DELAY_FRACTION 0.1
 #define STR_(x) #x
 #define STR(x) STR_(x)
 #define PERIOD_RANGE STR(GNC_NODE_PERIOD_MIN_S) ", " STR(GNC_NODE_PERIOD_MAX_S)  // "0.05, 1.0"
@@ -48,6 +58,12 @@ typedef struct {
     uint32_t overruns;  // timer expirations beyond the first (real time)
     uint32_t long_cycles;  // cycle work longer than the period
     double prev_cycle_s;
+    // real time: phase lock to the ground's ticks
+    uint64_t tick_delay_ns;
+    uint32_t rephasings;       // re-arms of the timer by a tick
+    uint32_t rephase_errors;   // re-arms that failed (the timer kept its phase)
+    uint64_t phase_shift_max_ns;  // the largest move of the cycle a re-arm made (after the first)
+    int ticked;                // a tick has re-armed the timer since the last cycle
 } timing_t;
 
 static volatile sig_atomic_t stop_requested = 0;
@@ -69,7 +85,8 @@ static void usage(FILE *to)
                       "                  [--start-mode init|final]\n"
                       "  --iface NAME      SocketCAN interface (e.g. vcan0), required\n"
                       "  --lockstep        one GNC cycle per received GND_TICK (default)\n"
-                      "  --realtime        one GNC cycle per period of an own CLOCK_MONOTONIC timer\n"
+                      "  --realtime        one GNC cycle per period of an own CLOCK_MONOTONIC timer,\n"
+                      "                    phased by the ground's ticks (the cycle runs 0.1 period after one)\n"
                       "  --period SECONDS  control (= PWM) period in [" PERIOD_RANGE "] s (default 0.5);\n"
                       "                    lockstep too: on-times, attitude and guidance dt follow it\n"
                       "  --max-cycles N    exit after N cycles (default: run until SIGINT/SIGTERM)\n"
@@ -176,7 +193,34 @@ static void run_cycle(const options_t *o, timing_t *t)
     }
 }
 
-// Drains up to RX_BURST frames; in lockstep each accepted tick runs a cycle at once.
+// Real time: the first tick since the last cycle moves the next cycle to TICK_DELAY_FRACTION of a
+// period after it. Further ticks before that cycle leave it where it is (the node counts them as
+// extra), so a ground that sends too fast cannot hold the cycle off.
+static void rephase(timing_t *t, uint64_t rx_ns)
+{
+    if (t->ticked != 0) {
+        return;
+    }
+    const uint64_t first = rx_ns + t->tick_delay_ns;
+    if (t->rephasings != 0U) {
+        // the move against the nearest expiry of the free-running schedule: the tick's jitter (or,
+        // after a pause, the drift of the two clocks)
+        const int64_t period = (int64_t)timer.period_ns;
+        int64_t shift = (int64_t)(first - timer.next_ns);
+        shift = (shift < -(period / 2)) ? (shift + period) : shift;
+        const uint64_t mag = (uint64_t)((shift < 0) ? -shift : shift);
+        t->phase_shift_max_ns = (mag > t->phase_shift_max_ns) ? mag : t->phase_shift_max_ns;
+    }
+    if (gnc_timer_rephase(&timer, first) != 0) {
+        t->rephase_errors++;
+        return;
+    }
+    t->rephasings++;
+    t->ticked = 1;
+}
+
+// Drains up to RX_BURST frames; in lockstep each accepted tick runs a cycle at once, in real time it
+// phases the timer.
 static void drain_socket(const options_t *o, timing_t *t)
 {
     for (int i = 0; i < RX_BURST; i++) {
@@ -185,7 +229,12 @@ static void drain_socket(const options_t *o, timing_t *t)
         if (r <= 0) {
             return;
         }
-        if ((gnc_node_receive(&node, &f) == GNC_RX_TICK) && !o->realtime) {
+        const uint64_t rx_ns = gnc_clock_now_ns();
+        if (gnc_node_receive(&node, &f) == GNC_RX_TICK) {
+            if (o->realtime) {
+                rephase(t, rx_ns);
+                continue;
+            }
             run_cycle(o, t);
             if ((o->max_cycles != 0U) && (node.counters.cycles >= o->max_cycles)) {
                 return;
@@ -204,6 +253,7 @@ static void on_timer(const options_t *o, timing_t *t)
         t->overruns += (uint32_t)(n - 1);
         t->deadline_misses += (uint32_t)(n - 1);
     }
+    t->ticked = 0;
     run_cycle(o, t);
 }
 
@@ -259,13 +309,16 @@ static void print_summary(const options_t *o, const timing_t *t, const char *why
                  "\"extra_ticks\":%u,\"tx_errors\":%u,\"rx_errors\":%u,\"rx_nonstd\":%u,\"tx_nan\":%u,"
                  "\"tx_saturated\":%u,\"attitude_invalid\":%u,\"start_mode\":\"%s\",\"eph_sets\":%u,"
                  "\"eph_partial_dropped\":%u,\"eph_repeats\":%u,\"commands\":%u,\"mission_unavailable\":%u,"
+                 "\"tick_delay_s\":%.6g,\"rephasings\":%u,\"rephase_errors\":%u,\"phase_shift_us_max\":%llu,"
                  "\"cycle_us\":{\"p50\":%llu,\"p99\":%llu,\"max\":%llu,\"count\":%u},",
                  o->realtime ? "realtime" : "lockstep", can_if.name, gnc_node_alloc_config(&node)->pwm_period_s, why, c.cycles, can_if.tx_frames,
                  can_if.rx_frames, c.rx_accepted, c.rx_ignored, c.rx_bad_value, c.rej_crc, c.rej_counter, c.rej_dlc,
                  c.rej_stale, c.rej_unknown_id, t->deadline_misses, t->overruns, t->long_cycles, c.missing_ticks,
                  c.extra_ticks, can_if.tx_errors, can_if.rx_errors, can_if.rx_nonstd, c.tx_nan, c.tx_saturated,
                  c.attitude_invalid, (o->start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", c.eph_sets,
-                 c.eph_partial_dropped, c.eph_repeats, c.commands, c.mission_unavailable, (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
+                 c.eph_partial_dropped, c.eph_repeats, c.commands, c.mission_unavailable, (double)t->tick_delay_ns * 1e-9,
+                 t->rephasings, t->rephase_errors, (unsigned long long)((t->phase_shift_max_ns + 500U) / 1000U),
+                 (unsigned long long)gnc_cycle_stats_percentile(&stats, 50.0),
                  (unsigned long long)gnc_cycle_stats_percentile(&stats, 99.0), (unsigned long long)stats.max_us,
                  stats.count);
     print_e2e_detail(&c);
@@ -322,6 +375,7 @@ int main(int argc, char **argv)
                   (o.start_mode == (uint8_t)GNC_MODE_FINAL) ? "final" : "init", gnc_node_sizeof());
     timing_t t;
     memset(&t, 0, sizeof t);
+    t.tick_delay_ns = o.realtime ? (uint64_t)llround(o.period_s * TICK_DELAY_FRACTION * 1e9) : 0U;
     const int rc = loop(&o, &t);
     print_summary(&o, &t, (rc != 0) ? "error" : ((stop_requested != 0) ? "signal" : "max_cycles"));
     gnc_timer_stop(&timer);

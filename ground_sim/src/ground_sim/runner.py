@@ -6,13 +6,19 @@ thruster, telemetry and status frames (status last, echoing k); the ground
 waits for that status (timeout: counted, reported; three in a row end the run
 as ``failed``), applies the on-times over [t_k, t_k + T] and integrates.
 
-Real time (HIL only): the ground paces itself to the wall clock and the flight
-process runs on its own timer; commands received during period k are applied
-in period k+1; late or missing status frames are counted.
+Real time (HIL only): the ground paces itself to the wall clock (period k
+starts at t0 + k T) and the flight process runs on its own timer, phase-locked
+to the ticks (gnc_flight: its cycle runs a tenth of a period after each tick).
+Period k's command is applied over period k, as in lockstep, when its status
+(echoing k) comes within the period; a status that does not is late (counted)
+and the period runs with no command (valves closed), never with a stale one.
+Without a tick (a ground pause) the flight's own-timed cycle counts: its status
+echoes the last tick's cycle and its GNC_VALVE the periods since (``untimed``).
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import statistics
 import time
@@ -35,6 +41,8 @@ from ground_sim.world import World
 
 THRUSTERS = THRUSTER_COUNT
 MAX_CONSECUTIVE_TIMEOUTS = 3
+CYCLE_MOD = 1 << 24            # GND_TICK / GNC_STATUS cycle field
+UNTIMED_MAX = 255              # GNC_VALVE.untimed saturates here
 
 TELEMETRY_COLUMNS: tuple[str, ...] = (
     ("cycle", "t_s", "mode", "solver", "reason", "sdre_iter")
@@ -147,6 +155,20 @@ class Runner:
         self.actuation = actuation
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them
         self.valves = ValveLog()
+        if not lockstep:
+            self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Real time: run one cycle of the ground on a copy of the world before the clock starts.
+
+        The truth's numba kernels compile at their first call when their cache is cold (a fresh
+        checkout: 9.5 s measured in the first period of a real-time run, which then sent 22 periods
+        in one burst); the copy (and its own codec, so no E2E counter moves) leaves the run untouched.
+        """
+        w = copy.deepcopy(self.world)
+        w.uplink_frames(Icd(), 0)
+        w.telemetry_row(0, {}, np.zeros(3), np.zeros(3), np.zeros(THRUSTERS), {})
+        w.step(np.zeros(THRUSTERS), self.sc.control_period_s)
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
@@ -160,6 +182,31 @@ class Runner:
                 return out
             if out.status is not None:
                 out.status = None  # a status of an older cycle: keep waiting for ours
+        return None
+
+    def _collect_realtime(self, k: int, deadline: float, tick_withheld: bool) -> CycleOutput | None:
+        """Real time: period k's frames, up to its status, received before ``deadline`` (None: late).
+
+        Frames before a status of another period (a late one) belong to that period and are dropped
+        with it. A status counts for period k if it echoes k, or if the flight ran on its own time
+        (no tick since cycle c, ``untimed`` u periods) and c + u = k; with its GNC_VALVE lost or
+        ``untimed`` saturated, only when the ground knows it withheld period k's tick.
+        """
+        out = self._partial = CycleOutput()
+        while (left := deadline - time.monotonic()) > 0:
+            frame = self.link.recv(left)
+            if frame is None:
+                if self.faults is not None and self.faults.status_lost:
+                    return None  # the status was lost on the bus (injected): nothing more this period
+                continue
+            if not self._take(out, frame) or out.status is None:
+                continue
+            c = int(out.status["cycle"])
+            u = int(out.valve["untimed"]) if out.valve is not None else None
+            if c == k % CYCLE_MOD or (u is not None and 0 < u < UNTIMED_MAX and (c + u) % CYCLE_MOD == k % CYCLE_MOD) \
+                    or (tick_withheld and (u is None or u == UNTIMED_MAX)):
+                return out
+            out = self._partial = CycleOutput()  # another period's status: drop it and what came before it
         return None
 
     def _take(self, out: CycleOutput, frame: Frame) -> bool:
@@ -195,7 +242,6 @@ class Runner:
         r = self.result
         period = self.sc.control_period_s
         consecutive = 0
-        pending = CycleOutput()  # real time: commands of the previous period
         t0_wall = time.monotonic()
         try:
             for k in range(self.sc.cycles):
@@ -225,18 +271,20 @@ class Runner:
                         if self.actuation is not None and out.status is not None:
                             out.on_times = self.actuation.on_times(k, out)
                 else:
-                    deadline = t0_wall + (k + 1) * period
-                    while time.monotonic() < t0_wall + k * period:
+                    start, deadline = t0_wall + k * period, t0_wall + (k + 1) * period
+                    if (ahead := start - time.monotonic()) > 0.002:
+                        time.sleep(ahead - 0.002)
+                    while time.monotonic() < start:
                         time.sleep(0.0005)
                     self.link.send(frames)
-                    out = CycleOutput()
-                    while (left := deadline - time.monotonic()) > 0:
-                        frame = self.link.recv(left)
-                        if frame is not None:
-                            self._take(out, frame)
-                    if out.status is None:
+                    withheld = self.faults is not None and self.faults.tick_withheld
+                    got = self._collect_realtime(k, deadline, withheld)
+                    if got is None and self.faults is not None and self.faults.status_lost:
+                        got = self._partial  # the flight ran; only its status was lost (injected)
+                    if got is None:
                         r.late_status += 1
-                    out, pending = pending, out
+                        got = CycleOutput()  # no command in time: the valves stay closed this period
+                    out = got
                 self._record(k, out)
                 r.cycles = k + 1  # one telemetry row per counted cycle, even if interrupted below
                 self.world.note_status(out.status)
@@ -250,6 +298,11 @@ class Runner:
                 if event:
                     r.outcome, r.reason = "failed", event
                     break
+            if not self.lockstep:
+                # the last period lasts its period too (its command was taken early): the loop's wall
+                # time is the simulated time
+                while (left := t0_wall + r.cycles * period - time.monotonic()) > 0:
+                    time.sleep(left)
         except KeyboardInterrupt:
             r.outcome, r.reason = "failed", "interrupted"
         except (RuntimeError, ValueError, FloatingPointError, OSError) as exc:

@@ -213,9 +213,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
                         progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
         if hil is not None:
-            ready = hil.open()
-            if req.realtime and hil.vm:
-                _align_to_flight_clock(ready, sc.control_period_s)
+            hil.open()  # real time: no alignment needed, the flight phase-locks its timer to the ticks
         loop0 = time.monotonic()
         result = runner.run()
         extra["loop_wall_s"] = round(time.monotonic() - loop0, 3)
@@ -289,21 +287,6 @@ def _write_failure(rd: RunDir, exc: BaseException) -> None:
                                      "no summary.json; telemetry.csv and can.log hold the run up to here\n")
     except OSError:
         pass  # the directory itself is gone or unwritable: nothing more to say
-
-
-def _align_to_flight_clock(ready_at: float, period_s: float) -> None:
-    """Real time over the VM: start the ground's periods half a period off the flight's timer.
-
-    gnc_flight arms its timer (first expiry one period later) just before it prints "ready", and the
-    flight starts only once the host's bus is open, so the ground can place its sends in the middle of
-    the flight's periods: each flight cycle then sees exactly one tick, with half a period of margin
-    for the latency of either side.
-    """
-    start = ready_at + 0.5 * period_s
-    now = time.monotonic()
-    while start < now + 0.002:
-        start += period_s
-    time.sleep(start - now)
 
 
 def render_report(run_dir: Path) -> None:

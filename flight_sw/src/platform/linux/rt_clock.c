@@ -37,11 +37,27 @@ int gnc_timer_start(gnc_timer_t *t, double period_s, char *msg, size_t msg_len)
     its.it_interval.tv_sec = (time_t)(t->period_ns / 1000000000ULL);
     its.it_interval.tv_nsec = (long)(t->period_ns % 1000000000ULL);
     its.it_value = its.it_interval;
+    t->next_ns = gnc_clock_now_ns() + t->period_ns;
     if (timerfd_settime(t->fd, 0, &its, NULL) != 0) {
         (void)snprintf(msg, msg_len, "timerfd_settime failed (errno %d: %s)", errno, strerror(errno));
         gnc_timer_stop(t);
         return -1;
     }
+    return 0;
+}
+
+int gnc_timer_rephase(gnc_timer_t *t, uint64_t first_ns)
+{
+    struct itimerspec its;
+    memset(&its, 0, sizeof its);
+    its.it_interval.tv_sec = (time_t)(t->period_ns / 1000000000ULL);
+    its.it_interval.tv_nsec = (long)(t->period_ns % 1000000000ULL);
+    its.it_value.tv_sec = (time_t)(first_ns / 1000000000ULL);
+    its.it_value.tv_nsec = (long)(first_ns % 1000000000ULL);
+    if (timerfd_settime(t->fd, TFD_TIMER_ABSTIME, &its, NULL) != 0) {
+        return -1;
+    }
+    t->next_ns = first_ns;
     return 0;
 }
 
@@ -52,7 +68,11 @@ int64_t gnc_timer_take(gnc_timer_t *t)
     if (r < 0) {
         return ((errno == EAGAIN) || (errno == EINTR)) ? 0 : -1;
     }
-    return (r == (ssize_t)sizeof n) ? (int64_t)n : -1;
+    if (r != (ssize_t)sizeof n) {
+        return -1;
+    }
+    t->next_ns += n * t->period_ns;
+    return (int64_t)n;
 }
 
 void gnc_timer_stop(gnc_timer_t *t)

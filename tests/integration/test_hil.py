@@ -45,6 +45,8 @@ def session(tmp_path_factory: pytest.TempPathFactory) -> Path:
                            "--out", str(out / "noiface")])
     _step(out, "realtime", [*run, "--mode", "hil", "--realtime", "--duration", repr(RT_SECONDS),
                             "--out", str(out / "realtime")])
+    _step(out, "sil_rt", [*run, "--mode", "sil", "--duration", repr(RT_SECONDS), "--no-report",
+                          "--out", str(out / "sil_rt")])
     return out
 
 
@@ -157,6 +159,21 @@ def test_realtime_run_keeps_the_clock(session: Path) -> None:
     consumed = fp["cycles"] - fp["missing_ticks"] + fp["extra_ticks"]
     assert s["cycles"] - 1 <= consumed <= s["cycles"]
     assert fp["rx"] == s["frames"]["tx"]
+
+
+def test_realtime_applies_each_command_in_its_period(session: Path) -> None:
+    """The flight phase-locked to the ticks, each period's command applied in that period: real time is
+    the lockstep loop, bit for bit, whenever every period had exactly its tick and its status in time."""
+    s = _summary(session / "realtime")
+    fp = s["flight_process"]
+    assert fp["rephase_errors"] == 0 and fp["tick_delay_s"] == 0.1 * s["control_period_s"]
+    assert fp["rephasings"] >= s["cycles"] - fp["missing_ticks"] - 1
+    if s["late_status"] or fp["missing_ticks"] or fp["extra_ticks"]:
+        pytest.skip(f"not every period on time (late {s['late_status']}, missing ticks {fp['missing_ticks']}, "
+                    f"extra {fp['extra_ticks']}): the hash is expected to differ")
+    assert _rc(session, "sil_rt") == 0, _log(session, "sil_rt")
+    assert s["telemetry_sha256"] == _summary(session / "sil_rt")["telemetry_sha256"]
+    assert s["fdir"]["detections"] == []
 
 
 def _qemu_of(can_log: Path) -> list[int]:

@@ -120,6 +120,7 @@ typedef struct {
     const void *self;
     gnc_node_config_t cfg;
     const gnc_alloc_table_t *table;
+    const gnc_alloc_geometry_t *geom;  ///< Thruster geometry with the configured valves' efficiency.
     gnc_rx_t rx;
     gnc_tx_t tx;
     bool mission_ok;              ///< gnc_mission_reset succeeded.
@@ -139,7 +140,8 @@ typedef struct {
 /// Size of gnc_node_t in bytes (for callers that allocate it without the header, e.g. ctypes).
 size_t gnc_node_sizeof(void);
 
-/// Defaults: the mission's (gnc_mission_config_default), PWM period 0.5 s, minimum on-time 10 ms (the valves' minimum, vehicle data).
+/// Defaults: the mission's (gnc_mission_config_default: the vehicle's real valves), PWM period 0.5 s,
+/// minimum on-time 10 ms (the valves' minimum, vehicle data).
 void gnc_node_default_config(gnc_node_config_t *cfg);
 
 /// True if GNC_NODE_PERIOD_MIN_S <= period_s <= GNC_NODE_PERIOD_MAX_S (and finite).
@@ -152,7 +154,8 @@ bool gnc_node_period_ok(double period_s);
 ///   mission.att = gnc_attitude_default_config(inertia, torque limits of the default, period_s);
 ///   persistence counted in cycles keeps the default's TIME (rounded, at least 2 cycles):
 ///     modes.bad_input_cycles (3 s), modes.cone_cycles (2 s), tgt_att.max_coast_cycles (10 s),
-///     berth_dwell_cycles (3 s), sdre.hold_cycles_max (2.5 s) -- at 1 s: 3, 2, 10, 3, 3 cycles.
+///     berth.gate_dwell_cycles and berth.berth_dwell_cycles (3 s), sdre.hold_cycles_max (2.5 s) -- at 1 s:
+///     3, 2, 10, 3, 3, 3 cycles.
 /// gnc_node_default_config_period(cfg, 0.5) equals gnc_node_default_config(cfg) (unit-tested).
 /// Returns false for a period outside [GNC_NODE_PERIOD_MIN_S, GNC_NODE_PERIOD_MAX_S] or not finite;
 /// `cfg` then holds the 0.5 s defaults (never a half-set config).
@@ -161,7 +164,18 @@ bool gnc_node_default_config_period(gnc_node_config_t *cfg, double period_s);
 /// Size of gnc_node_config_t in bytes (ctypes allocates it to call gnc_node_default_config_period).
 size_t gnc_node_config_sizeof(void);
 
-/// True if `cfg` is usable (mission and allocation configs valid, dt = PWM period).
+/// Configures `cfg` for the valves the vehicle really has, `model` (gnc_thrusters_t, gnc/alloc.h:
+/// 0 = the vehicle's real valves, the default; 1 = ideal valves, as the simulator's `ideal: true`):
+/// mission.thrusters and the attitude law's minimum pulse (gnc_mission_config_set_thrusters) and
+/// alloc.min_on_s = the model's minimum on-time (10 ms / 0 s). Together with the node's use of the
+/// model's efficiency (realised force for the navigation, FDIR): everything the flight sizes from its
+/// valves. Call after gnc_node_default_config[_period] (they start from the defaults, the real valves);
+/// a later gnc_mission_config_set_period keeps the model. Returns false (cfg unchanged) for an unknown
+/// model. SIL: ground_sim SilLink (the scenario's ideal:); HIL: gnc_flight --thrusters.
+bool gnc_node_config_set_thrusters(gnc_node_config_t *cfg, uint32_t model);
+
+/// True if `cfg` is usable (mission and allocation configs valid, a known thruster model whose minimum
+/// on-time alloc.min_on_s does not undercut, dt = PWM period).
 bool gnc_node_config_ok(const gnc_node_config_t *cfg);
 
 /// Starts `node` with `cfg` (copied) or the defaults if cfg is NULL: zeroes it (releasing the
@@ -187,6 +201,9 @@ size_t gnc_node_cycle(gnc_node_t *node, gnc_frame_t *out, size_t cap);
 /// Platform timing for the next GNC_TLM_TIMING: the previous cycle's duration [s] and the
 /// deadline misses so far. Not used by GNC (and excluded from the deterministic telemetry).
 void gnc_node_set_timing(gnc_node_t *node, double prev_cycle_time_s, uint32_t deadline_misses);
+
+/// The thruster model the node runs with (gnc_thrusters_t).
+uint32_t gnc_node_thrusters(const gnc_node_t *node);
 
 /// The allocation config the node runs with (PWM period = control period, minimum on-time).
 const gnc_alloc_config_t *gnc_node_alloc_config(const gnc_node_t *node);

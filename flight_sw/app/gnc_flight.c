@@ -41,7 +41,7 @@
 // still finds its cycle not yet run (the re-arm moves it); later ticks cost one own-time cycle
 // first (a missing tick, its status not the ground's period's). Measured in the micro-VM: tick
 // intervals 487-510 ms (p1-p99), 451-563 ms at the extremes. Why not larger: the status must be
-// back on the ground within the period (delay + cycle + both transports; cycle p99 12 ms there).
+// back on the ground within the period (delay + cycle + both transports; cycle p99 7-47 ms there).
 #define TICK_DELAY_FRACTION 0.1
 #define STR_(x) #x
 #define STR(x) STR_(x)

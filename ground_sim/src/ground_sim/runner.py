@@ -13,7 +13,8 @@ Period k's command is applied over period k, as in lockstep, when its status
 (echoing k) comes within the period; a status that does not is late (counted)
 and the period runs with no command (valves closed), never with a stale one.
 Without a tick (a ground pause) the flight's own-timed cycle counts: its status
-echoes the last tick's cycle and its GNC_VALVE the periods since (``untimed``).
+echoes the last tick's cycle and its GNC_VALVE the periods since (``untimed``);
+a status echoing k wins over it.
 """
 
 from __future__ import annotations
@@ -188,10 +189,13 @@ class Runner:
         """Real time: period k's frames, up to its status, received before ``deadline`` (None: late).
 
         Frames before a status of another period (a late one) belong to that period and are dropped
-        with it. A status counts for period k if it echoes k, or if the flight ran on its own time
-        (no tick since cycle c, ``untimed`` u periods) and c + u = k; with its GNC_VALVE lost or
-        ``untimed`` saturated, only when the ground knows it withheld period k's tick.
+        with it. Period k's status echoes k. A cycle the flight ran on its own time (no tick since
+        cycle c, ``untimed`` u periods; with its GNC_VALVE lost or u saturated: any, if the ground
+        withheld this tick itself) counts when c + u = k and no status echoing k comes: at once if the
+        ground withheld the tick, else at the deadline (a late tick: the flight ran its own cycle just
+        before the tick and then the tick's, whose command, made with this period's inputs, wins).
         """
+        own: CycleOutput | None = None
         out = self._partial = CycleOutput()
         while (left := deadline - time.monotonic()) > 0:
             frame = self.link.recv(left)
@@ -202,12 +206,16 @@ class Runner:
             if not self._take(out, frame) or out.status is None:
                 continue
             c = int(out.status["cycle"])
-            u = int(out.valve["untimed"]) if out.valve is not None else None
-            if c == k % CYCLE_MOD or (u is not None and 0 < u < UNTIMED_MAX and (c + u) % CYCLE_MOD == k % CYCLE_MOD) \
-                    or (tick_withheld and (u is None or u == UNTIMED_MAX)):
+            if c == k % CYCLE_MOD:
                 return out
-            out = self._partial = CycleOutput()  # another period's status: drop it and what came before it
-        return None
+            u = int(out.valve["untimed"]) if out.valve is not None else None
+            placed = u is not None and 0 < u < UNTIMED_MAX and (c + u) % CYCLE_MOD == k % CYCLE_MOD
+            if own is None and (placed or (tick_withheld and (u is None or u == UNTIMED_MAX))):
+                if tick_withheld:
+                    return out
+                own = out
+            out = self._partial = CycleOutput()  # another cycle's status: what follows is a new cycle
+        return own
 
     def _take(self, out: CycleOutput, frame: Frame) -> bool:
         fid, data = frame

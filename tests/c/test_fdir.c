@@ -96,6 +96,21 @@ typedef struct {
 } run_t;
 
 
+// One FDIR cycle on the plant's gyro with last period's on-times (what the node hands it); the gyro
+// sample it used goes to w_meas.
+static void fdir_step(plant_t *p, const uint16_t on[GNC_ALLOC_THRUSTERS], double w_meas[3], gnc_fdir_output_t *out)
+{
+    gnc_fdir_input_t in;
+    (void)memset(&in, 0, sizeof in);
+    gyro(p, in.w_c_i_radps);
+    (void)memcpy(w_meas, in.w_c_i_radps, sizeof in.w_c_i_radps);
+    in.rate_valid = true;
+    in.q_c_l[0] = 1.0;
+    (void)memcpy(in.on_ticks, on, sizeof in.on_ticks);
+    in.period_s = T_S;
+    gnc_fdir_update(&cfg, &st, &in, out);
+}
+
 // Closed loop for n cycles: a rate damper plus a slowly turning force and torque demand (every
 // thruster gets work), allocated with the table of the current mask.
 static run_t run(plant_t *p, uint32_t n)
@@ -109,15 +124,9 @@ static run_t run(plant_t *p, uint32_t n)
     uint16_t on[GNC_ALLOC_THRUSTERS] = {0};
     uint16_t mask = 0U;
     for (uint32_t k = 0U; k < n; k++) {
-        gnc_fdir_input_t in;
-        (void)memset(&in, 0, sizeof in);
-        gyro(p, in.w_c_i_radps);
-        in.rate_valid = true;
-        in.q_c_l[0] = 1.0;
-        (void)memcpy(in.on_ticks, on, sizeof on);
-        in.period_s = T_S;
         gnc_fdir_output_t out;
-        gnc_fdir_update(&cfg, &st, &in, &out);
+        double w_meas[3];
+        fdir_step(p, on, w_meas, &out);
         if (out.changed) {
             gnc_alloc_carry_reset(&carry);
             if ((r.first_detection == 0U) && (k >= p->start)) {
@@ -135,7 +144,7 @@ static run_t run(plant_t *p, uint32_t n)
         wrench[1] = 6.0 * sin(1.3 * phase + 1.0);
         wrench[2] = 6.0 * sin(0.7 * phase + 2.0);
         for (unsigned i = 0U; i < 3U; i++) {
-            wrench[3U + i] = -cfg.inertia_kgm2[i] * (in.w_c_i_radps[i] / 5.0) + 2.0 * sin((0.9 + 0.3 * i) * phase);
+            wrench[3U + i] = -cfg.inertia_kgm2[i] * (w_meas[i] / 5.0) + 2.0 * sin((0.9 + 0.3 * i) * phase);
         }
         gnc_alloc_output_t ao;
         (void)gnc_alloc_run_carry(gnc_fdir_table(mask), &ac, wrench, &carry, &ao);
@@ -189,15 +198,9 @@ static uint32_t run_final_pulses(plant_t *p, uint32_t n, uint32_t *pulses)
     uint32_t isolated_at = 0U;
     *pulses = 0U;
     for (uint32_t k = 0U; k < n; k++) {
-        gnc_fdir_input_t in;
-        (void)memset(&in, 0, sizeof in);
-        gyro(p, in.w_c_i_radps);
-        in.rate_valid = true;
-        in.q_c_l[0] = 1.0;
-        (void)memcpy(in.on_ticks, on, sizeof on);
-        in.period_s = T_S;
         gnc_fdir_output_t out;
-        gnc_fdir_update(&cfg, &st, &in, &out);
+        double w_meas[3];
+        fdir_step(p, on, w_meas, &out);
         mask = out.iso_mask;
         if ((isolated_at == 0U) && (mask != 0U) && (k >= p->start)) {
             isolated_at = k - p->start + 1U;

@@ -109,6 +109,7 @@ static double closing(const gnc_berth_config_t *cfg, gnc_berth_state_t *st, cons
     // apart in a third of the dispersed runs. It decides then only once it puts the chaser past the
     // berthing point by more than its tolerance (an indication that failed silent).
     const bool estimate_decides = !in->contact_valid || (to_go < -cfg->berth_pos_tol_m);
+    // Past the point, the distance from it includes the overshoot itself: the tolerance is on the rest.
     const bool at_port = estimate_decides && (from_point(in, 0.0) <= cfg->berth_pos_tol_m + fmax(-to_go, 0.0)) &&
                          (gnc_v3_norm(in->rel_dot_t_mps) <= cfg->berth_vel_tol_mps) && inside;
     st->dwell = at_port ? (st->dwell + 1U) : 0U;

@@ -47,7 +47,9 @@ def conj(q: ArrayLike) -> Vec:
 def canonical(q: ArrayLike) -> Vec:
     """Unit norm and non-negative scalar part (the same rotation)."""
     v = np.asarray(q, dtype=np.float64)
-    n = norm4(v) if v.shape == (4,) else float(np.linalg.norm(v))
+    if v.shape != (4,):
+        raise ValueError(f"quaternion: expected 4 components, got shape {v.shape}")
+    n = norm4(v)
     if not math.isfinite(n) or n == 0.0:
         raise ValueError(f"quaternion: cannot normalise {v!r}")
     v = v / n

@@ -9,7 +9,7 @@
 #include "gnc_icd.h"
 
 typedef struct {
-    uint8_t counter[13];  // per ID 0x100..0x10C
+    uint8_t counter[15];  // per ID 0x100..0x10E
 } ground_tx_t;
 
 static gnc_frame_t ground_finish(ground_tx_t *g, uint32_t id, gnc_frame_t f)
@@ -112,6 +112,34 @@ static void ground_sensors(ground_tx_t *g, const double rho[3], const double v[3
     out[3] = ground_att(g, GNC_ICD_SNS_ATT_FRAME_ID, qv);
     out[4] = ground_rate(g, w);
     out[5] = ground_att(g, GNC_ICD_SNS_TGT_ATT_FRAME_ID, zero);
+}
+
+static inline gnc_frame_t ground_dcam_pos(ground_tx_t *g, const double rho[3], bool valid)
+{
+    struct gnc_icd_sns_dcam_pos_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.pos_x = gnc_icd_sns_dcam_pos_pos_x_encode(rho[0]);
+    m.pos_y = gnc_icd_sns_dcam_pos_pos_y_encode(rho[1]);
+    m.pos_z = gnc_icd_sns_dcam_pos_pos_z_encode(rho[2]);
+    m.valid = valid ? 1U : 0U;
+    (void)gnc_icd_sns_dcam_pos_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_DCAM_POS_FRAME_ID, f);
+}
+
+static inline gnc_frame_t ground_dcam_att(ground_tx_t *g, const double qv[3], bool valid)
+{
+    struct gnc_icd_sns_dcam_att_t m;
+    gnc_frame_t f;
+    memset(&m, 0, sizeof m);
+    memset(&f, 0, sizeof f);
+    m.q_x = gnc_icd_sns_dcam_att_q_x_encode(qv[0]);
+    m.q_y = gnc_icd_sns_dcam_att_q_y_encode(qv[1]);
+    m.q_z = gnc_icd_sns_dcam_att_q_z_encode(qv[2]);
+    m.valid = valid ? 1U : 0U;
+    (void)gnc_icd_sns_dcam_att_pack(f.data, &m, 8U);
+    return ground_finish(g, GNC_ICD_SNS_DCAM_ATT_FRAME_ID, f);
 }
 
 static gnc_frame_t ground_cmd(ground_tx_t *g, uint8_t command, uint8_t seq)

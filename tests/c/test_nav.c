@@ -242,8 +242,59 @@ static void test_reacquire_after_persistent_rejects(void)
     CHECK(out.reinitialised && fabs(out.x[0] - r1[0]) < 1e-12);
 }
 
+// The docking camera replaces the suite's position at close range: a hand-over to its position
+// (velocity kept), then gated fusion; a WAC biased 8 cm across the line of sight (the fault matrix's
+// 2 % of 4 m) no longer moves the estimate; the camera's outlier is an innovation reject; without
+// the camera the suite's position is used again.
+static void test_docking_camera_hand_over_and_fusion(void)
+{
+    const gnc_nav_config_t cfg = gnc_nav_config_default();
+    static gnc_nav_state_t st;
+    gnc_nav_reset(&st);
+    gnc_nav_output_t out;
+    const double truth[3] = {-4.0, 0.0, 0.0};
+    const double biased[3] = {-4.0, 0.08, 0.0};
+    const double v0[3] = {0.0, 0.0, 0.0};
+    double t = 0.0;
+    for (unsigned k = 0U; k < 40U; k++, t += 0.5) {  // 20 s on the biased WAC alone
+        gnc_nav_input_t in = wac_input(t, biased, v0);
+        gnc_nav_update(&cfg, &st, &in, &out);
+        CHECK(!out.dcam);
+    }
+    CHECK(fabs(out.x[1] - 0.08) < 0.03);
+    for (unsigned k = 0U; k < 40U; k++, t += 0.5) {
+        gnc_nav_input_t in = wac_input(t, biased, v0);
+        in.meas.dcam_valid = in.meas.dcam_fresh = true;
+        memcpy(in.meas.dcam_rho_m, truth, sizeof truth);
+        gnc_nav_update(&cfg, &st, &in, &out);
+        CHECK(out.dcam && out.pos_reject == GNC_NAV_REJ_NONE && out.vel_reject == GNC_NAV_REJ_NONE);
+        CHECK(fabs(out.x[1]) < 1e-3);  // the WAC's 8 cm are not in the estimate
+        if (k == 0U) {
+            CHECK(out.p_diag[0] == (0.001 + 0.001 * 4.0) * (0.001 + 0.001 * 4.0));  // the camera's sigma
+        }
+    }
+    const gnc_nav_counters_t c = gnc_nav_counters(&st);
+    CHECK(c.dcam_handovers == 1U && c.dcam_fused == 39U && c.vel_fused == 79U);  // the first WAC initialises
+    gnc_nav_input_t in = wac_input(t, biased, v0);  // an outlier of the camera: 0.3 m, ~60 sigma
+    in.meas.dcam_valid = in.meas.dcam_fresh = true;
+    const double jump[3] = {-4.3, 0.0, 0.0};
+    memcpy(in.meas.dcam_rho_m, jump, sizeof jump);
+    gnc_nav_update(&cfg, &st, &in, &out);
+    CHECK(out.dcam && out.pos_reject == GNC_NAV_REJ_INNOVATION && out.bad_input);
+    t += 0.5;
+    in = wac_input(t, biased, v0);  // the camera gone: the WAC again, inside its 8.5 cm sigma
+    gnc_nav_update(&cfg, &st, &in, &out);
+    CHECK(!out.dcam && out.pos_reject == GNC_NAV_REJ_NONE);
+    in = wac_input(t + 0.5, truth, v0);
+    in.meas.dcam_valid = true;  // flag set, frame not fresh: not used
+    memcpy(in.meas.dcam_rho_m, truth, sizeof truth);
+    gnc_nav_update(&cfg, &st, &in, &out);
+    CHECK(!out.dcam);
+}
+
 void suite_nav(void)
 {
+    RUN_TEST(test_docking_camera_hand_over_and_fusion);
     RUN_TEST(test_elerm_matches_ground);
     RUN_TEST(test_discretise);
     RUN_TEST(test_golden_run);

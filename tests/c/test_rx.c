@@ -359,8 +359,48 @@ static void test_window_setting(void)
     CHECK(rx.counter_wrong_sequence == 1U && rx.lost_total == 0U);
 }
 
+// The docking camera's frames: decoded within resolution, valid by their own flag, not stale-checked
+// (a cycle without them is a cycle without the camera), and an impossible attitude is a bad value
+// only when the frame says valid.
+static void test_docking_camera_frames(void)
+{
+    gnc_rx_t rx;
+    ground_tx_t g;
+    memset(&g, 0, sizeof g);
+    gnc_rx_reset(&rx);
+    const double rho[3] = {-3.1234, 0.0567, -0.0089};
+    const double qv[3] = {0.002, -0.0015, 0.0007};
+    feed_cycle(&rx, &g, 0U);
+    gnc_frame_t p = ground_dcam_pos(&g, rho, true);
+    gnc_frame_t a = ground_dcam_att(&g, qv, true);
+    CHECK(gnc_rx_frame(&rx, &p) == GNC_RX_ACCEPTED && gnc_rx_frame(&rx, &a) == GNC_RX_ACCEPTED);
+    gnc_meas_t m;
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.dcam_pos_valid && m.dcam_pos_fresh && m.dcam_att_valid && m.dcam_att_fresh);
+    for (unsigned i = 0U; i < 3U; i++) {
+        CHECK_NEAR(m.dcam_pos_m[i], rho[i], 0.5e-4);
+        CHECK_NEAR(m.dcam_q_c_t[1U + i], qv[i], 1e-5);
+    }
+    CHECK(rx.rejects.stale == 0U && gnc_rx_reject_total(&rx) == 0U);
+    feed_cycle(&rx, &g, 1U);  // a cycle without the camera's frames: invalid, not stale
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(!m.dcam_pos_valid && !m.dcam_att_valid && !m.dcam_pos_fresh && rx.rejects.stale == 0U);
+    feed_cycle(&rx, &g, 2U);  // not tracking: fresh but invalid
+    p = ground_dcam_pos(&g, rho, false);
+    a = ground_dcam_att(&g, qv, false);
+    CHECK(gnc_rx_frame(&rx, &p) == GNC_RX_ACCEPTED && gnc_rx_frame(&rx, &a) == GNC_RX_ACCEPTED);
+    gnc_rx_snapshot(&rx, &m);
+    CHECK(m.dcam_pos_fresh && !m.dcam_pos_valid && m.dcam_att_fresh && !m.dcam_att_valid);
+    const double bad[3] = {0.9, 0.9, 0.0};  // |v| > 1: not an attitude
+    a = ground_dcam_att(&g, bad, false);
+    CHECK(gnc_rx_frame(&rx, &a) == GNC_RX_ACCEPTED && rx.bad_value == 0U);
+    a = ground_dcam_att(&g, bad, true);
+    CHECK(gnc_rx_frame(&rx, &a) == GNC_RX_REJECTED && rx.bad_value == 1U);
+}
+
 void suite_rx(void)
 {
+    RUN_TEST(test_docking_camera_frames);
     RUN_TEST(test_ephemeris_set_assembly);
     RUN_TEST(test_ephemeris_mixed_sets_never_combine);
     RUN_TEST(test_ground_command_is_an_event);

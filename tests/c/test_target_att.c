@@ -67,6 +67,9 @@ static void test_config_checks(void)
     c.meas_sigma_rad = 0.0;
     CHECK(!gnc_target_att_config_ok(&c));
     c = gnc_target_att_config_default(0.5);
+    c.dcam_sigma_rad = -1.0;
+    CHECK(!gnc_target_att_config_ok(&c));
+    c = gnc_target_att_config_default(0.5);
     c.max_excursion_rad = 4.0;  // beyond pi
     CHECK(!gnc_target_att_config_ok(&c));
     c = gnc_target_att_config_default(0.5);
@@ -129,6 +132,75 @@ static void test_tracks_limit_cycle_through_wac_noise(void)
     CHECK(sqrt(sum_rate / (double)n) < 0.025 * DEG);
     CHECK(st.counters.rejected_gate == 0U);  // the 5 deg bound is inside the 4 sigma gate
     CHECK(st.counters.restarts == 1U);
+}
+
+// Gaussian N(0, 1) from the LCG (Box-Muller).
+static double normal(unsigned long long *s)
+{
+    const double u1 = 1.0 - uniform(s);
+    const double u2 = uniform(s);
+    return sqrt(-2.0 * log(u1)) * cos(2.0 * 3.14159265358979323846 * u2);
+}
+
+// The same limit cycle through the docking camera (0.1 deg per axis, Gaussian): the estimate is
+// tighter than the WAC's by the ratio the berthing margins need (docs/gnc.md §3.3): after 5 min
+// within 0.3 deg and 0.03 deg/s at every cycle, RMS below 0.1 deg and 0.01 deg/s, every update
+// counted as the camera's, and the reported sigma is the camera's steady state, not the WAC's.
+static void test_tracks_limit_cycle_through_docking_camera(void)
+{
+    const gnc_target_att_config_t c = gnc_target_att_config_default(0.5);
+    gnc_target_att_state_t st;
+    gnc_target_att_reset(&st);
+    unsigned long long seed = 7ULL;
+    const double phase[3] = {0.1, 0.35, 0.6};
+    double worst_att = 0.0;
+    double worst_rate = 0.0;
+    double sum_att = 0.0;
+    double sum_rate = 0.0;
+    unsigned n = 0U;
+    gnc_target_att_output_t out;
+    for (unsigned k = 0U; k < 2400U; k++) {
+        const double t = 0.5 * (double)k;
+        double th[3];
+        double w[3];
+        double z[3];
+        for (unsigned i = 0U; i < 3U; i++) {
+            tri(t, 1.0 * DEG, 0.01 * DEG, phase[i], &th[i], &w[i]);
+            z[i] = th[i] + (c.dcam_sigma_rad * normal(&seed));
+        }
+        gnc_target_att_input_t in;
+        memset(&in, 0, sizeof in);
+        gnc_q_from_rotvec(z, in.q_t_l_meas);
+        in.fresh = true;
+        in.dcam = true;
+        gnc_target_att_update(&c, &st, &in, &out);
+        if (t < 300.0) {
+            continue;
+        }
+        double q_true[4];
+        double q_err[4];
+        double q_conj[4];
+        gnc_q_from_rotvec(th, q_true);
+        gnc_q_conj(q_true, q_conj);
+        gnc_q_mul(q_conj, out.q_t_l, q_err);
+        const double e_att = gnc_q_angle(q_err);
+        double dw[3];
+        gnc_v3_sub(out.w_t_l, w, dw);
+        const double e_rate = gnc_v3_norm(dw);
+        worst_att = fmax(worst_att, e_att);
+        worst_rate = fmax(worst_rate, e_rate);
+        sum_att += e_att * e_att;
+        sum_rate += e_rate * e_rate;
+        n++;
+    }
+    CHECK(worst_att < 0.3 * DEG);
+    CHECK(worst_rate < 0.03 * DEG);
+    CHECK(sqrt(sum_att / (double)n) < 0.1 * DEG);
+    CHECK(sqrt(sum_rate / (double)n) < 0.01 * DEG);
+    // a rate reversal may leave one innovation outside the 4 sigma gate; the filter never restarts
+    CHECK(st.counters.dcam_updates == st.counters.updates && st.counters.rejected_gate <= 2U);
+    CHECK(st.counters.updates + st.counters.rejected_gate == 2400U && st.counters.restarts == 1U);
+    CHECK(out.sigma_rad < 0.05 * DEG && out.sigma_radps < 0.01 * DEG);
 }
 
 static gnc_target_att_input_t fresh_meas(const double rotvec[3])
@@ -226,6 +298,7 @@ void suite_target_att(void)
     RUN_TEST(test_rotvec_round_trip);
     RUN_TEST(test_config_checks);
     RUN_TEST(test_tracks_limit_cycle_through_wac_noise);
+    RUN_TEST(test_tracks_limit_cycle_through_docking_camera);
     RUN_TEST(test_rejections_leave_the_estimate_untouched);
     RUN_TEST(test_coast_then_invalid_then_restart);
 }

@@ -81,9 +81,10 @@ def test_frame_loss_counts_and_reproducible(tmp_path: Path) -> None:
 def test_sensor_frames_lost_in_window_are_exactly_the_window(tmp_path: Path) -> None:
     s, rows = run(tmp_path, write(tmp_path, "attitude_slew", [{"type": "frame_loss", "frames": "sensors",
                                                                 "probability": 1.0, **WINDOW}]), "r")
-    # every SNS_ frame of the ICD, every cycle of the window (six sensors and the docking mechanism)
+    # every SNS_ frame of the ICD, every cycle of the window (six sensors, the docking mechanism and
+    # the docking camera's two)
     n_sensor_frames = sum(1 for m in icd.load_database().messages if str(m.name).startswith("SNS_"))
-    assert n_sensor_frames == 7
+    assert n_sensor_frames == 9
     assert s["faults"][0]["applied"]["frames_lost"] == n_sensor_frames * WINDOW_CYCLES
     assert [r["fault_mask"] for r in rows] == ["0", "0", "1", "1", "1", "1", "0", "0", "0", "0"]
 

@@ -18,7 +18,10 @@
 ///             the end of an asymptotic creep. While the tracking error of the relative attitude or
 ///             rate exceeds criterion - pause_k sigma the speed is 0 (the chaser holds) -- except in
 ///             the last `commit_m` before the berthing point, inside the navigation's uncertainty of
-///             where contact is: there it goes on.
+///             where contact is: there it goes on. The velocity is aimed at a point `close_lead_m`
+///             past the berthing point: an estimate a few mm ahead of the truth must not turn the
+///             velocity around short of the port (it did: 1.2 % of final_approach_mc timed out 1-4 mm
+///             short, docs/validation.md §10).
 ///   BERTHED   at the docking mechanism's contact indication (soft capture, ICD DOCK_STATUS), at
 ///             once: no force and no torque from this cycle on (`stop`). Without that indication
 ///             (frame lost, mechanism silent) the estimate decides, as before the gate existed: at
@@ -52,6 +55,8 @@ typedef struct {
     double gate_vel_tol_mps;    ///< ...and estimated speed below this [m/s] (> 0)
     uint32_t gate_dwell_cycles; ///< gate conditions held this many cycles before closing [-] (>= 1)
     double close_speed_mps;     ///< speed of the regulation point while closing [m/s] (> 0)
+    double close_lead_m;        ///< the closing flies toward a point this far PAST the berthing point on
+                                ///< the docking axis, so that it never stops short of the port [m] (> 0)
     double commit_m;            ///< within this of the berthing point the closing no longer stops [m] (>= 0)
     double att_tol_rad;         ///< judged criterion on the relative attitude [rad] (> 0)
     double rate_tol_radps;      ///< judged criterion on the relative rate [rad/s] (> 0)

@@ -113,6 +113,9 @@ typedef struct {
     double q_c_t[4];                ///< SNS_TGT_ATT, scalar first
     bool tgt_att_valid;             ///< SNS_POS_Z.valid_tgt_att
     bool tgt_att_fresh;             ///< SNS_TGT_ATT arrived this cycle
+    double q_c_t_dcam[4];           ///< SNS_DCAM_ATT (docking camera), scalar first; preferred to the WAC's
+    bool dcam_att_valid;            ///< SNS_DCAM_ATT.valid
+    bool dcam_att_fresh;            ///< SNS_DCAM_ATT arrived this cycle
     gnc_ephem_t ephem;              ///< target ephemeris uplink (GND_EPH_* frames)
     bool ephem_fresh;               ///< a complete ephemeris set arrived this cycle
     uint8_t command;                ///< GND_CMD.command

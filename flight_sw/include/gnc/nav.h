@@ -22,6 +22,14 @@
 ///   4. range gate of the suite: |rho| inside [range_min_m, range_max_m];
 ///   5. innovation gate: nu' S^-1 nu <= gate_chi2 (3 degrees of freedom; position and velocity
 ///      gated separately), S = H P H' + R.
+/// Docking camera (close range, not a suite: it does not switch with the hold points): while its
+/// position is usable (its own flag, fresh, finite, inside its range gate) and the filter runs, it
+/// is THE position measurement and the suite's position is not examined; the suite's velocity is
+/// still fused. Its first position, or its first after more than `stale_s` without it, or after
+/// `reacquire_rejects` innovation rejects in a row, is a hand-over: the position and its covariance are replaced by the camera's,
+/// the velocity and its covariance are kept (counted). A WAC whose position is biased across the
+/// line of sight is thereby replaced at close range by an independent sensor, and the jump at the
+/// hand-over is the WAC's error, not a gated reject.
 /// Measurement noise per axis, per suite: sigma_pos = floor + frac |rho| + quad |rho|^2 and
 /// sigma_vel = vel_floor + vel_per_s * sigma_pos ([B21] eq 23: velocity error ~ position error).
 /// Update: sequential scalar updates (R diagonal, so identical to the batch update), each in
@@ -76,6 +84,7 @@ typedef struct {
 /// Configuration. SI units.
 typedef struct {
     gnc_nav_suite_config_t suite[GNC_SUITE_COUNT]; ///< indexed by gnc_suite_t (NONE unused)
+    gnc_nav_suite_config_t dcam;   ///< docking camera (its velocity terms unused: it measures no velocity)
     double gm_moon_m3s2;       ///< Moon gravitational parameter of the ELERM [m^3/s^2]
     double gm_earth_m3s2;      ///< Earth gravitational parameter of the ELERM [m^3/s^2]
     double q_acc_psd;          ///< unmodelled acceleration PSD per axis [m^2/s^3]
@@ -112,11 +121,14 @@ typedef enum {
 typedef struct {
     double rho_m[3];          ///< measured relative position [m]
     double rho_dot_mps[3];    ///< measured relative velocity [m/s]
+    double dcam_rho_m[3];     ///< docking camera's relative position [m]
     uint8_t suite;            ///< gnc_suite_t of the measurement
     bool pos_valid;           ///< sensor flag (SNS_POS_Z.valid_pos)
     bool pos_fresh;           ///< both position frames arrived this cycle
     bool vel_valid;           ///< sensor flag (SNS_POS_Z.valid_vel)
     bool vel_fresh;           ///< the velocity frame arrived this cycle
+    bool dcam_valid;          ///< docking camera flag (SNS_DCAM_POS.valid)
+    bool dcam_fresh;          ///< SNS_DCAM_POS arrived this cycle
 } gnc_nav_meas_t;
 
 /// Inputs of one cycle.
@@ -137,6 +149,7 @@ typedef struct {
     gnc_nav_reject_t vel_reject; ///< NONE if the velocity was fused
     bool bad_input;              ///< a measurement was present but wrong (nonfinite, suite, range, innovation)
     bool reinitialised;          ///< the filter restarted from a measurement this cycle
+    bool dcam;                   ///< the docking camera's position was the measurement this cycle
     double nis_pos;              ///< normalised innovation squared of the position (0 if not formed)
     double since_update_s;       ///< time since the last fused position [s]
     uint8_t suite;               ///< suite the filter runs on
@@ -150,6 +163,8 @@ typedef struct {
     uint32_t rejects[GNC_NAV_REJ_COUNT];   ///< position and velocity rejects by kind
     uint32_t reinits;                      ///< restarts from a measurement (suite change, reacquire, gap)
     uint32_t suite_changes;
+    uint32_t dcam_fused;                   ///< docking-camera positions fused (hand-overs not included)
+    uint32_t dcam_handovers;               ///< positions replaced by the docking camera's
     uint32_t model_fallbacks;              ///< cycles propagated without an ephemeris
     uint32_t accel_nonfinite;              ///< non-finite applied accelerations (treated as 0)
     uint32_t time_errors;                  ///< tick time not increasing, or a gap > dt_max_s
@@ -168,12 +183,15 @@ typedef struct {
     double t_fused_s;
     uint8_t suite;
     uint32_t innovation_streak;
+    bool dcam_tracking;          ///< a docking-camera position has been used...
+    double t_dcam_s;             ///< ...last at this time [s]
     gnc_nav_counters_t counters;
 } gnc_nav_state_t;
 
 /// Defaults from the vehicle file's sensor model (ISL 3 % R; NAC 5 m lateral + eq 20 range error;
 /// WAC 2 % R; velocity error 0.01/s x position error), gates ISL [1, 120] km, NAC [50 m, 25 km],
-/// WAC [1 m, 3 km], the ELERM constants of the ground simulator (mu = 0.01215, n, a), q = 1e-12 m^2/s^3,
+/// WAC [1 m, 3 km], docking camera [0.5 m, 1.2 x its range] with its floor + fraction of the range,
+/// the ELERM constants of the ground simulator (mu = 0.01215, n, a), q = 1e-12 m^2/s^3,
 /// 5 % thrust error, chi2 gate 16.27 (99.9 %), stale after 10 s, reacquire after 20 rejects.
 gnc_nav_config_t gnc_nav_config_default(void);
 

@@ -14,7 +14,9 @@
 /// `bad_value` (not an ICD reject kind).
 /// At each cycle `gnc_rx_snapshot` hands GNC the measurements: a sensor frame not received since
 /// the previous snapshot is `stale` (counted once per frame kind per cycle) and its data are
-/// marked invalid. Validity also needs the sensor's flag in the latest accepted SNS_POS_Z.
+/// marked invalid. Validity also needs the sensor's flag in the latest accepted SNS_POS_Z (the
+/// docking camera's SNS_DCAM_POS and SNS_DCAM_ATT carry their own `valid`; an SNS_DCAM_ATT whose
+/// attitude is not one is `bad_value` only when it says valid).
 ///
 /// Low-rate and event frames are not stale-checked:
 ///  - Ephemeris uplink GND_EPH_W, _WDOT, _R, _E (one set every 10 s): the parts are assembled by
@@ -42,11 +44,13 @@
 
 #define GNC_RX_FIRST_ID 0x100U  ///< First ID of the ground->flight block.
 #define GNC_RX_LAST_ID 0x1FFU   ///< Last ID of the ground->flight block.
-#define GNC_RX_ICD_IDS 13U      ///< ICD frames 0x100 (tick) .. 0x107 (command), 0x108..0x10B (ephemeris),
-                                ///< 0x10C (docking mechanism).
+#define GNC_RX_ICD_IDS 15U      ///< ICD frames 0x100 (tick) .. 0x107 (command), 0x108..0x10B (ephemeris),
+                                ///< 0x10C (docking mechanism), 0x10D..0x10E (docking camera).
 #define GNC_RX_EPH_PARTS 4U     ///< GND_EPH_W, _WDOT, _R, _E.
 
-/// Sensor frames that must arrive every cycle.
+/// Sensor frames with freshness and a validity flag; the first GNC_RX_STALE_KINDS must arrive every
+/// cycle (stale-checked), the docking camera's are sent every cycle but used only at close range, so
+/// a cycle without them is not counted (like SNS_DOCK).
 typedef enum {
     GNC_RX_POS_XY = 0,
     GNC_RX_POS_Z = 1,
@@ -54,8 +58,11 @@ typedef enum {
     GNC_RX_ATT = 3,
     GNC_RX_RATE = 4,
     GNC_RX_TGT_ATT = 5,
-    GNC_RX_SENSOR_KINDS = 6,
+    GNC_RX_DCAM_POS = 6,   ///< SNS_DCAM_POS (its validity is its own `valid` signal)
+    GNC_RX_DCAM_ATT = 7,   ///< SNS_DCAM_ATT (likewise)
+    GNC_RX_SENSOR_KINDS = 8,
 } gnc_rx_sensor_t;
+#define GNC_RX_STALE_KINDS 6U   ///< POS_XY .. TGT_ATT: counted `stale` when missing from a cycle.
 
 /// What one received frame was.
 typedef enum {
@@ -81,16 +88,22 @@ typedef struct {
     double q_c_l[4];     ///< Chaser attitude w.r.t. LVLH, unit, eta >= 0.
     double w_c_i[3];     ///< Gyro rate w.r.t. inertial, body axes [rad/s].
     double q_c_t[4];     ///< Chaser attitude w.r.t. target (camera), unit, eta >= 0.
+    double dcam_pos_m[3];///< Docking camera: rho, LVLH [m].
+    double dcam_q_c_t[4];///< Docking camera: q_c/t, unit, eta >= 0.
     bool pos_valid;      ///< Both position frames fresh and the sensor flag set (likewise below).
     bool vel_valid;
     bool att_valid;
     bool rate_valid;
     bool tgt_att_valid;
+    bool dcam_pos_valid;
+    bool dcam_att_valid;
     bool pos_fresh;      ///< Both position frames arrived since the previous snapshot (likewise below).
     bool vel_fresh;
     bool att_fresh;
     bool rate_fresh;
     bool tgt_att_fresh;
+    bool dcam_pos_fresh;
+    bool dcam_att_fresh;
     uint8_t suite;       ///< Active relative sensor suite (ICD VAL_ table).
     uint32_t tick_cycle;     ///< Cycle index of the latest accepted tick.
     double tick_time_s;      ///< Simulation time of the latest accepted tick [s].

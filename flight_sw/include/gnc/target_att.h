@@ -14,8 +14,10 @@
 ///   theta_i' = omega_i,  omega_i' = w_i,  E[w w] = accel_psd delta(t).
 /// The small-angle kinematics omega_t/l ~ d(theta)/dt are exact to O(|theta| |omega|), a few
 /// 1e-6 rad/s for a 1 deg, 0.01 deg/s limit cycle. Measurement: z = theta(q_c/l (x) q_c/t*), the
-/// measured target attitude, isotropic noise of `meas_sigma_rad` per axis. Because noise and
-/// model are the same on every axis, the three axes share one 2x2 covariance.
+/// measured target attitude, isotropic noise of `meas_sigma_rad` per axis (the WAC), or of
+/// `dcam_sigma_rad` when the measurement is the docking camera's (close range: the caller prefers
+/// it when both arrive). Because noise and model are the same on every axis, the three axes share
+/// one 2x2 covariance.
 ///
 /// Validation: a measurement whose innovation exceeds `gate_sigma` standard deviations on any axis,
 /// or that puts the target more than `max_excursion_rad` away from LVLH, is rejected and counted
@@ -34,6 +36,7 @@
 typedef struct {
     double dt_s;                 ///< Control period [s] (> 0).
     double meas_sigma_rad;       ///< WAC relative-attitude error, 1 sigma per axis [rad] (> 0).
+    double dcam_sigma_rad;       ///< Docking-camera relative-attitude error, 1 sigma per axis [rad] (> 0).
     double accel_psd;            ///< Target angular-acceleration noise density [rad^2/s^3] (>= 0).
     double init_rate_sigma_radps;///< 1 sigma of the rate at (re)start [rad/s] (> 0).
     double gate_sigma;           ///< Innovation gate per axis [sigma of the innovation] (> 0).
@@ -43,7 +46,8 @@ typedef struct {
 
 /// Counters since reset.
 typedef struct {
-    uint32_t updates;            ///< Measurements accepted.
+    uint32_t updates;            ///< Measurements accepted...
+    uint32_t dcam_updates;       ///< ...of which the docking camera's.
     uint32_t rejected_gate;      ///< ... rejected by the innovation gate.
     uint32_t rejected_range;     ///< ... not a unit quaternion, or beyond max_excursion_rad.
     uint32_t restarts;           ///< Filter (re)initialisations from a measurement.
@@ -63,6 +67,7 @@ typedef struct {
 typedef struct {
     double q_t_l_meas[4];        ///< Measured target attitude w.r.t. LVLH = q_c/l (x) q_c/t* [-].
     bool fresh;                  ///< A new measurement arrived this cycle.
+    bool dcam;                   ///< It is the docking camera's (else the WAC's).
 } gnc_target_att_input_t;
 
 typedef enum {
@@ -84,7 +89,7 @@ typedef struct {
 } gnc_target_att_output_t;
 
 /// Defaults for the HERACLES WAC at 2 Hz: 5 deg / 3 per axis (the per-axis sigma of an error angle
-/// uniform in [0, 5 deg] about a random axis), accel_psd 1e-9 rad^2/s^3, rate 0.002 rad/s at start,
+/// uniform in [0, 5 deg] about a random axis), the docking camera's sigma from the vehicle file, accel_psd 1e-9 rad^2/s^3, rate 0.002 rad/s at start,
 /// gate 4 sigma, excursion 10 deg, coast 20 cycles.
 gnc_target_att_config_t gnc_target_att_config_default(double dt_s);
 

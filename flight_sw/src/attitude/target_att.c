@@ -16,6 +16,7 @@ gnc_target_att_config_t gnc_target_att_config_default(double dt_s)
     gnc_target_att_config_t c;
     c.dt_s = dt_s;
     c.meas_sigma_rad = (GNC_VEHICLE_WAC_ATTITUDE_MAX_DEG / 3.0) * PI / 180.0;  // the WAC's 5 deg bound as 3 sigma
+    c.dcam_sigma_rad = GNC_VEHICLE_DCAM_ATTITUDE_SIGMA_DEG * PI / 180.0;
     c.accel_psd = 1e-9;
     c.init_rate_sigma_radps = 0.002;
     c.gate_sigma = 4.0;
@@ -31,7 +32,8 @@ static bool pos(double v)
 
 bool gnc_target_att_config_ok(const gnc_target_att_config_t *cfg)
 {
-    return (cfg != NULL) && pos(cfg->dt_s) && pos(cfg->meas_sigma_rad) && (cfg->accel_psd >= 0.0) &&
+    return (cfg != NULL) && pos(cfg->dt_s) && pos(cfg->meas_sigma_rad) && pos(cfg->dcam_sigma_rad) &&
+           (cfg->accel_psd >= 0.0) &&
            isfinite(cfg->accel_psd) && pos(cfg->init_rate_sigma_radps) && pos(cfg->gate_sigma) &&
            pos(cfg->max_excursion_rad) && (cfg->max_excursion_rad < PI) && (cfg->max_coast_cycles >= 1U);
 }
@@ -42,11 +44,11 @@ void gnc_target_att_reset(gnc_target_att_state_t *st)
     (void)memset(st, 0, sizeof(*st));
 }
 
-static void restart(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *st, const double z[3])
+static void restart(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *st, const double z[3], double r)
 {
     gnc_v3_copy(z, st->theta);
     gnc_v3_set(st->rate, 0.0, 0.0, 0.0);
-    st->p00 = cfg->meas_sigma_rad * cfg->meas_sigma_rad;
+    st->p00 = r;
     st->p01 = 0.0;
     st->p11 = cfg->init_rate_sigma_radps * cfg->init_rate_sigma_radps;
     st->running = true;
@@ -71,9 +73,8 @@ static void predict(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *
 }
 
 // Measurement z = theta: returns false (nothing changed) if an innovation is outside the gate.
-static bool correct(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *st, const double z[3])
+static bool correct(const gnc_target_att_config_t *cfg, gnc_target_att_state_t *st, const double z[3], double r)
 {
-    const double r = cfg->meas_sigma_rad * cfg->meas_sigma_rad;
     const double s = st->p00 + r;
     const double gate = cfg->gate_sigma * sqrt(s);
     double nu[3];
@@ -137,17 +138,21 @@ void gnc_target_att_update(const gnc_target_att_config_t *cfg, gnc_target_att_st
         st->coast++;
     }
     if (in->fresh) {
+        const double sig = in->dcam ? cfg->dcam_sigma_rad : cfg->meas_sigma_rad;
+        const double r = sig * sig;
         double z[3];
         if (!measurement(cfg, in->q_t_l_meas, z)) {
             st->counters.rejected_range++;
             status = GNC_TGT_ATT_REJECTED;
         } else if (!st->running) {
-            restart(cfg, st, z);
+            restart(cfg, st, z, r);
             st->counters.updates++;
+            st->counters.dcam_updates += in->dcam ? 1U : 0U;
             status = GNC_TGT_ATT_UPDATED;
-        } else if (correct(cfg, st, z)) {
+        } else if (correct(cfg, st, z, r)) {
             st->coast = 0U;
             st->counters.updates++;
+            st->counters.dcam_updates += in->dcam ? 1U : 0U;
             status = GNC_TGT_ATT_UPDATED;
         } else {
             st->counters.rejected_gate++;

@@ -20,6 +20,7 @@ void gnc_rx_reset(gnc_rx_t *rx)
     rx->max_delta = (uint8_t)GNC_E2E_MAX_DELTA;
     gnc_q_identity(rx->latest.q_c_l);
     gnc_q_identity(rx->latest.q_c_t);
+    gnc_q_identity(rx->latest.dcam_q_c_t);
 }
 
 bool gnc_rx_set_max_delta(gnc_rx_t *rx, uint8_t max_delta)
@@ -121,6 +122,36 @@ static bool on_tgt_att(gnc_rx_t *rx, const uint8_t *d)
     }
     gnc_q_copy(q, rx->latest.q_c_t);
     rx->fresh[GNC_RX_TGT_ATT] = true;
+    return true;
+}
+
+static void on_dcam_pos(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_dcam_pos_t m;
+    (void)gnc_icd_sns_dcam_pos_unpack(&m, d, 8U);
+    rx->latest.dcam_pos_m[0] = gnc_icd_sns_dcam_pos_pos_x_decode(m.pos_x);
+    rx->latest.dcam_pos_m[1] = gnc_icd_sns_dcam_pos_pos_y_decode(m.pos_y);
+    rx->latest.dcam_pos_m[2] = gnc_icd_sns_dcam_pos_pos_z_decode(m.pos_z);
+    rx->flag[GNC_RX_DCAM_POS] = (m.valid != 0U);
+    rx->fresh[GNC_RX_DCAM_POS] = true;
+}
+
+// An attitude that is not one is a bad value only when the camera says it is a measurement.
+static bool on_dcam_att(gnc_rx_t *rx, const uint8_t *d)
+{
+    struct gnc_icd_sns_dcam_att_t m;
+    (void)gnc_icd_sns_dcam_att_unpack(&m, d, 8U);
+    double q[4];
+    const bool ok = att_from_vector(gnc_icd_sns_dcam_att_q_x_decode(m.q_x), gnc_icd_sns_dcam_att_q_y_decode(m.q_y),
+                                    gnc_icd_sns_dcam_att_q_z_decode(m.q_z), q);
+    if (!ok && (m.valid != 0U)) {
+        return false;
+    }
+    if (ok) {
+        gnc_q_copy(q, rx->latest.dcam_q_c_t);
+    }
+    rx->flag[GNC_RX_DCAM_ATT] = ok && (m.valid != 0U);
+    rx->fresh[GNC_RX_DCAM_ATT] = true;
     return true;
 }
 
@@ -243,6 +274,8 @@ static bool store(gnc_rx_t *rx, uint32_t id, const uint8_t *d)
     case GNC_ICD_GND_EPH_R_FRAME_ID: on_eph_r(rx, d); break;
     case GNC_ICD_GND_EPH_E_FRAME_ID: on_eph_e(rx, d); break;
     case GNC_ICD_SNS_DOCK_FRAME_ID: on_dock(rx, d); break;
+    case GNC_ICD_SNS_DCAM_POS_FRAME_ID: on_dcam_pos(rx, d); break;
+    case GNC_ICD_SNS_DCAM_ATT_FRAME_ID: ok = on_dcam_att(rx, d); break;
     default: GNC_ASSERT(false); break;  // the caller checked the ID
     }
     return ok;
@@ -304,7 +337,7 @@ static bool usable(gnc_rx_t *rx, gnc_rx_sensor_t kind)
 void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out)
 {
     GNC_ASSERT((rx != NULL) && (out != NULL));
-    for (unsigned k = 0U; k < (unsigned)GNC_RX_SENSOR_KINDS; k++) {
+    for (unsigned k = 0U; k < GNC_RX_STALE_KINDS; k++) {
         if (!rx->fresh[k]) {
             rx->rejects.stale++;
         }
@@ -315,11 +348,15 @@ void gnc_rx_snapshot(gnc_rx_t *rx, gnc_meas_t *out)
     out->att_valid = usable(rx, GNC_RX_ATT);
     out->rate_valid = usable(rx, GNC_RX_RATE);
     out->tgt_att_valid = usable(rx, GNC_RX_TGT_ATT);
+    out->dcam_pos_valid = usable(rx, GNC_RX_DCAM_POS);
+    out->dcam_att_valid = usable(rx, GNC_RX_DCAM_ATT);
     out->pos_fresh = rx->fresh[GNC_RX_POS_XY] && rx->fresh[GNC_RX_POS_Z];
     out->vel_fresh = rx->fresh[GNC_RX_VEL];
     out->att_fresh = rx->fresh[GNC_RX_ATT];
     out->rate_fresh = rx->fresh[GNC_RX_RATE];
     out->tgt_att_fresh = rx->fresh[GNC_RX_TGT_ATT];
+    out->dcam_pos_fresh = rx->fresh[GNC_RX_DCAM_POS];
+    out->dcam_att_fresh = rx->fresh[GNC_RX_DCAM_ATT];
     memset(rx->fresh, 0, sizeof rx->fresh);
     rx->latest.ticks = 0U;
     rx->latest.command_new = false;

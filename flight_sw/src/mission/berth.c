@@ -23,6 +23,9 @@ gnc_berth_config_t gnc_berth_config_default(double dt_s)
     c.gate_dwell_cycles = (uint32_t)floor((1.0 / dt_s) + 0.5);
     // 5 mm/s: the flight's own berthing tolerance, half the 10 mm/s criterion.
     c.close_speed_mps = 0.005;
+    // Past the point by more than the estimate-decides overshoot (berth_pos_tol_m) and the navigation's
+    // along-axis error: the direction stays within a few degrees of the docking axis to the end.
+    c.close_lead_m = 0.10;
     // The last 4 cm (the navigation's along-axis uncertainty): no more holding for the attitude.
     c.commit_m = 0.04;
     c.att_tol_rad = 1.0 * DEG;
@@ -52,7 +55,7 @@ static bool nonneg(double v)
 bool gnc_berth_config_ok(const gnc_berth_config_t *cfg)
 {
     return (cfg != NULL) && pos(cfg->dt_s) && pos(cfg->gate_standoff_m) && pos(cfg->gate_pos_tol_m) &&
-           pos(cfg->gate_vel_tol_mps) && (cfg->gate_dwell_cycles >= 1U) && pos(cfg->close_speed_mps) &&
+           pos(cfg->gate_vel_tol_mps) && (cfg->gate_dwell_cycles >= 1U) && pos(cfg->close_speed_mps) && pos(cfg->close_lead_m) &&
            nonneg(cfg->commit_m) && (cfg->commit_m < cfg->gate_standoff_m) &&
            pos(cfg->att_tol_rad) && pos(cfg->rate_tol_radps) && nonneg(cfg->margin_k) &&
            nonneg(cfg->pause_k) && (cfg->pause_k <= cfg->margin_k) &&

@@ -278,17 +278,19 @@ static bool recent(bool have, double t_then, double t_now, double max_age)
     return have && (t_now - t_then <= max_age) && (t_now >= t_then);
 }
 
-// Step 3: the target attitude estimate from the WAC's q_c/t (validated here, filtered by
-// gnc/target_att.h). Without a valid estimate the target is taken to hold the LVLH attitude
+// Step 3: the target attitude estimate from the docking camera's q_c/t when it arrives, else the
+// WAC's (validated here, filtered by gnc/target_att.h). Without a valid estimate the target is taken to hold the LVLH attitude
 // (its limit cycle is ~1 deg): q_t/l = identity, w_t/l = 0.
 static void target_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, const gnc_mission_input_t *in,
                             gnc_target_att_output_t *est, bool *bad)
 {
     gnc_target_att_input_t ti;
     (void)memset(&ti, 0, sizeof(ti));
-    if (in->tgt_att_valid && in->tgt_att_fresh) {
+    const bool dcam = in->dcam_att_valid && in->dcam_att_fresh;
+    if (dcam || (in->tgt_att_valid && in->tgt_att_fresh)) {
         double q[4];
-        if (gnc_q_unit(in->q_c_t, cfg->quat_norm_tol, q)) {
+        ti.dcam = dcam;
+        if (gnc_q_unit(dcam ? in->q_c_t_dcam : in->q_c_t, cfg->quat_norm_tol, q)) {
             double conj[4];
             gnc_q_conj(q, conj);
             gnc_q_mul(st->q_c_l, conj, ti.q_t_l_meas);  // q_t/l = q_c/l (x) q_c/t*
@@ -384,14 +386,23 @@ static void final_attitude(const gnc_mission_config_t *cfg, gnc_mission_state_t 
     gnc_q_copy(ao.q_e, out->q_e);
 }
 
-// The closing (gnc/berth.h): the velocity toward the berthing point at the commanded speed (0: hold),
-// reached with a 2 s time constant and left alone within 0.3 mm/s (no pulses against the attitude
-// while coasting in), replacing the SDRE's translation.
-static void closing_accel(const gnc_mission_config_t *cfg, const gnc_nav_output_t *nav, const double berth_l[3],
-                          double speed_mps, double accel_lvlh[3])
+// The closing (gnc/berth.h): the velocity toward the point close_lead_m past the berthing point on
+// the docking axis at the commanded speed (0: hold), reached with a 2 s time constant and left alone
+// within 0.3 mm/s (no pulses against the attitude while coasting in), replacing the SDRE's translation.
+static void closing_accel(const gnc_mission_config_t *cfg, const gnc_nav_output_t *nav,
+                          const gnc_target_att_output_t *est, const double berth_l[3], double speed_mps,
+                          double accel_lvlh[3])
 {
+    double q_l_t[4];
+    double axis_l[3];
+    const double x_t[3] = {1.0, 0.0, 0.0};
+    gnc_q_conj(est->q_t_l, q_l_t);
+    gnc_q_rotate(q_l_t, x_t, axis_l);
+    double aim[3];
     double to[3];
-    gnc_v3_sub(berth_l, nav->x, to);
+    gnc_v3_scale(axis_l, cfg->berth.close_lead_m, aim);
+    gnc_v3_add(berth_l, aim, aim);
+    gnc_v3_sub(aim, nav->x, to);
     const double d = gnc_v3_norm(to);
     double v_ref[3] = {0.0, 0.0, 0.0};
     if (d > 1e-6) {
@@ -454,7 +465,7 @@ static void run_sdre(const gnc_mission_config_t *cfg, gnc_mission_state_t *st, c
     gnc_v3_copy(&st->sdre_out.u[3], out->torque_body_nm);
     gnc_q_copy(si.q_err, out->q_e);
     if (bo.phase == GNC_BERTH_CLOSING) {
-        closing_accel(cfg, nav, berth_l, bo.ref_speed_mps, out->accel_lvlh_mps2);
+        closing_accel(cfg, nav, est, berth_l, bo.ref_speed_mps, out->accel_lvlh_mps2);
     }
     if (est->valid && (gnc_v3_norm(si.rho_m) <= cfg->att_final_range_m)) {
         final_attitude(cfg, st, nav, est, w_l_i, out);

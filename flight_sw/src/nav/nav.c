@@ -42,6 +42,9 @@ gnc_nav_config_t gnc_nav_config_default(void)
               (0.5 * GNC_VEHICLE_ANG_PX_RAD / GNC_VEHICLE_TARGET_LENGTH_M) / 1.7320508075688772);
     // WAC: 2 % R range (its 0.2 % R lateral is inside that).
     suite_set(&c.suite[GNC_SUITE_WAC], 1.0, 3000.0, 0.005, GNC_VEHICLE_WAC_RANGE_SIGMA_FRAC, 0.0);
+    // Docking camera: its own per-axis model; the gate leaves 20 % for its range noise.
+    suite_set(&c.dcam, 0.5, 1.2 * GNC_VEHICLE_DCAM_MAX_RANGE_M, GNC_VEHICLE_DCAM_POS_FLOOR_M, GNC_VEHICLE_DCAM_POS_FRAC,
+              0.0);
     const double gm = NAV_N_RADPS * NAV_N_RADPS * NAV_A_M * NAV_A_M * NAV_A_M;
     c.gm_moon_m3s2 = NAV_MU * gm;
     c.gm_earth_m3s2 = (1.0 - NAV_MU) * gm;
@@ -67,8 +70,8 @@ bool gnc_nav_config_ok(const gnc_nav_config_t *cfg)
         return false;
     }
     bool ok = true;
-    for (size_t s = 1U; s < (size_t)GNC_SUITE_COUNT; s++) {
-        const gnc_nav_suite_config_t *sc = &cfg->suite[s];
+    for (size_t s = 1U; s <= (size_t)GNC_SUITE_COUNT; s++) {
+        const gnc_nav_suite_config_t *sc = (s < (size_t)GNC_SUITE_COUNT) ? &cfg->suite[s] : &cfg->dcam;
         ok = ok && pos_finite(sc->range_min_m) && isfinite(sc->range_max_m) && (sc->range_max_m > sc->range_min_m);
         ok = ok && (sc->pos_floor_m > 0.0) && isfinite(sc->pos_floor_m) && pos_finite(sc->pos_frac);
         ok = ok && pos_finite(sc->pos_quad_per_m) && (sc->vel_floor_mps > 0.0) && isfinite(sc->vel_floor_mps);
@@ -280,6 +283,7 @@ static void initialise_from(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, co
     }
     st->initialised = true;
     st->innovation_streak = 0U;
+    st->dcam_tracking = false;
     st->counters.reinits++;
 }
 
@@ -354,6 +358,61 @@ static void propagate(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gn
     }
 }
 
+// The docking camera's position is usable this cycle: its flag, fresh, finite, inside its gate.
+static bool dcam_usable(const gnc_nav_config_t *cfg, const gnc_nav_meas_t *m)
+{
+    if (!m->dcam_valid || !m->dcam_fresh || !gnc_mat_all_finite(m->dcam_rho_m, 3U)) {
+        return false;
+    }
+    const double r = range_of(m->dcam_rho_m);
+    return (r >= cfg->dcam.range_min_m) && (r <= cfg->dcam.range_max_m);
+}
+
+// Hand-over: the position and its covariance become the camera's; the velocity block is kept.
+static void dcam_handover(gnc_nav_state_t *st, const double z[3], double sp)
+{
+    for (size_t i = 0U; i < 3U; i++) {
+        st->x[i] = z[i];
+        for (size_t j = 0U; j < NX; j++) {
+            st->p[i * NX + j] = 0.0;
+            st->p[j * NX + i] = 0.0;
+        }
+        st->p[i * NX + i] = sp * sp;
+    }
+    st->innovation_streak = 0U;
+    st->counters.dcam_handovers++;
+}
+
+// The docking camera's position (the filter runs): hand-over or gated fusion; returns the rejection.
+static gnc_nav_reject_t fuse_dcam(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_nav_input_t *in,
+                                  gnc_nav_output_t *out)
+{
+    const gnc_nav_meas_t *m = &in->meas;
+    const bool tracking = st->dcam_tracking && ((in->t_s - st->t_dcam_s) <= cfg->stale_s);
+    double sp = 0.0;
+    double unused = 0.0;
+    gnc_nav_sigma(&cfg->dcam, range_of(m->dcam_rho_m), &sp, &unused);
+    out->dcam = true;
+    if (!tracking || (st->innovation_streak >= cfg->reacquire_rejects)) {
+        dcam_handover(st, m->dcam_rho_m, sp);
+        st->dcam_tracking = true;
+        st->t_dcam_s = in->t_s;
+        return GNC_NAV_REJ_NONE;
+    }
+    out->nis_pos = nis3(st, 0U, m->dcam_rho_m, sp * sp);
+    if (out->nis_pos > cfg->gate_chi2) {
+        st->innovation_streak++;
+        return GNC_NAV_REJ_INNOVATION;
+    }
+    for (size_t i = 0U; i < 3U; i++) {
+        joseph_scalar(st, i, m->dcam_rho_m[i], sp * sp);
+    }
+    st->innovation_streak = 0U;
+    st->t_dcam_s = in->t_s;
+    st->counters.dcam_fused++;
+    return GNC_NAV_REJ_NONE;
+}
+
 // Velocity fusion (after the position); returns the rejection kind.
 static gnc_nav_reject_t fuse_velocity(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_nav_meas_t *m,
                                       double sv)
@@ -419,11 +478,24 @@ void gnc_nav_update(const gnc_nav_config_t *cfg, gnc_nav_state_t *st, const gnc_
     bool gap = false;
     const bool time_ok = advance_time(cfg, st, in, &gap);
     bool suite_change = false;
-    gnc_nav_reject_t pr = time_ok ? check_position(cfg, st, in, &suite_change) : GNC_NAV_REJ_MISSING;
+    const bool dcam = time_ok && !gap && st->initialised && dcam_usable(cfg, &in->meas);
+    gnc_nav_reject_t pr = GNC_NAV_REJ_MISSING;
     gnc_nav_reject_t vr = GNC_NAV_REJ_MISSING;
     double sp = 0.0;
     double sv = 0.0;
-    if (pr == GNC_NAV_REJ_NONE) {
+    if (dcam) {
+        pr = fuse_dcam(cfg, st, in, out);
+        if ((pr == GNC_NAV_REJ_NONE) && (st->suite > (uint8_t)GNC_SUITE_NONE) && (st->suite < (uint8_t)GNC_SUITE_COUNT)) {
+            // the suite's velocity, with the suite's own error model at this range
+            gnc_nav_sigma(&cfg->suite[st->suite], range_of(in->meas.dcam_rho_m), &sp, &sv);
+            vr = fuse_velocity(cfg, st, &in->meas, sv);
+        }
+    } else if (time_ok) {
+        pr = check_position(cfg, st, in, &suite_change);
+    } else {
+        // a time error: prediction only
+    }
+    if (!dcam && (pr == GNC_NAV_REJ_NONE)) {
         gnc_nav_sigma(&cfg->suite[in->meas.suite], range_of(in->meas.rho_m), &sp, &sv);
         const bool restart = !st->initialised || suite_change || gap ||
                              (st->innovation_streak >= cfg->reacquire_rejects);

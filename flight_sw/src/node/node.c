@@ -167,6 +167,9 @@ static void mission_input(const gnc_meas_t *m, double t_s, gnc_mission_input_t *
     in->rel.pos_fresh = m->pos_fresh;
     in->rel.vel_valid = m->vel_valid;
     in->rel.vel_fresh = m->vel_fresh;
+    gnc_v3_copy(m->dcam_pos_m, in->rel.dcam_rho_m);
+    in->rel.dcam_valid = m->dcam_pos_valid;
+    in->rel.dcam_fresh = m->dcam_pos_fresh;
     gnc_q_copy(m->q_c_l, in->q_c_l);
     in->att_valid = m->att_valid;
     in->att_fresh = m->att_fresh;
@@ -176,6 +179,9 @@ static void mission_input(const gnc_meas_t *m, double t_s, gnc_mission_input_t *
     gnc_q_copy(m->q_c_t, in->q_c_t);
     in->tgt_att_valid = m->tgt_att_valid;
     in->tgt_att_fresh = m->tgt_att_fresh;
+    gnc_q_copy(m->dcam_q_c_t, in->q_c_t_dcam);
+    in->dcam_att_valid = m->dcam_att_valid;
+    in->dcam_att_fresh = m->dcam_att_fresh;
     in->contact = m->contact;
     in->contact_fresh = m->contact_fresh;
     in->ephem = m->ephem;

@@ -2,13 +2,13 @@
  * GENERATED FILE - do not edit. Regenerate with: ground-sim tables generate
  * Source: ground_sim/src/ground_sim/vehicles/heracles_lae.yaml (provenance: file and sha256).
  * SI units unless the name says otherwise; body axes are principal axes at the CoM.
- * Generator: ground_sim.tables 1.0.0; data sha256: e7830f525a84096c63d9f744e5c1846e1d92940ee780f4bf8987c788271b9877
+ * Generator: ground_sim.tables 1.0.0; data sha256: 94bafe072662bad5f82735a213eb472f2f2d5e1a31ddd1cfecaf75b511aed09a
  */
 #ifndef GNC_VEHICLE_PARAMS_H
 #define GNC_VEHICLE_PARAMS_H
 
 #define GNC_VEHICLE_PARAMS_PROVENANCE \
-    "generator=ground_sim.tables 1.0.0; inputs={\"vehicle\":\"heracles_lae.yaml (packaged)\",\"vehicle_sha256\":\"5b1c103a61fd74f7eccf211acec42c535684a109f4ed4722eae3c239a41e9aaf\"}; sha256=e7830f525a84096c63d9f744e5c1846e1d92940ee780f4bf8987c788271b9877"
+    "generator=ground_sim.tables 1.0.0; inputs={\"vehicle\":\"heracles_lae.yaml (packaged)\",\"vehicle_sha256\":\"10117a86a3a1db4793ee8bdf79a42ac0ec29b4d31e0ae32a215ebba5a6d3b296\"}; sha256=94bafe072662bad5f82735a213eb472f2f2d5e1a31ddd1cfecaf75b511aed09a"
 
 /* data: everything below this line is covered by sha256 in the provenance string */
 /** chaser mass [kg] (chaser.mass_kg) */
@@ -65,6 +65,14 @@
 #define GNC_VEHICLE_WAC_RANGE_SIGMA_FRAC 0.02
 /** WAC relative-attitude error bound [deg] (sensors.wac_attitude_max_deg) */
 #define GNC_VEHICLE_WAC_ATTITUDE_MAX_DEG 5.0
+/** docking camera below this range [m] (sensors.dcam_max_range_m) */
+#define GNC_VEHICLE_DCAM_MAX_RANGE_M 5.0
+/** docking camera position error, 1 sigma floor per axis [m] (sensors.dcam_pos_floor_m) */
+#define GNC_VEHICLE_DCAM_POS_FLOOR_M 0.001
+/** docking camera position error, 1 sigma per metre of range [-] (sensors.dcam_pos_frac) */
+#define GNC_VEHICLE_DCAM_POS_FRAC 0.001
+/** docking camera relative-attitude error, 1 sigma per axis [deg] (sensors.dcam_attitude_sigma_deg) */
+#define GNC_VEHICLE_DCAM_ATTITUDE_SIGMA_DEG 0.10000000000000001
 /** velocity error per metre of position error, eq 23 [1/s] (sensors.velocity_noise_sigma_per_s) */
 #define GNC_VEHICLE_VELOCITY_NOISE_SIGMA_PER_S 0.01
 

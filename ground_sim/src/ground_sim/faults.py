@@ -19,11 +19,12 @@ Fault types (``type:``)
   a hit flips ``bits`` distinct random bits of its 8 bytes (the receiver's CRC check then rejects it).
 * ``sensor_outage`` {sensor, mode, window}: ``mode: invalid`` (default) clears the sensor's validity
   flag in SNS_POS_Z (isl/nac/wac: valid_pos and valid_vel, wac also valid_tgt_att; star_tracker:
-  valid_att; gyro: valid_rate); ``mode: absent`` does not send the frames that carry it (isl/nac/wac:
-  SNS_POS_XY and SNS_VEL, wac also SNS_TGT_ATT; star_tracker: SNS_ATT; gyro: SNS_RATE). A relative
-  sensor (isl, nac, wac) is out only while it is the active suite (SNS_POS_Z.suite).
+  valid_att; gyro: valid_rate; dcam: the `valid` of SNS_DCAM_POS and SNS_DCAM_ATT); ``mode: absent``
+  does not send the frames that carry it (isl/nac/wac: SNS_POS_XY and SNS_VEL, wac also SNS_TGT_ATT;
+  star_tracker: SNS_ATT; gyro: SNS_RATE; dcam: SNS_DCAM_POS and SNS_DCAM_ATT). A relative sensor
+  (isl, nac, wac) is out only while it is the active suite (SNS_POS_Z.suite).
 * ``sensor_bias`` {sensor, bias, window}: adds ``bias`` to what the sensor reports: isl/nac/wac
-  position [m, LVLH] while that suite is active; star_tracker a rotation vector [deg, body axes]
+  position [m, LVLH] while that suite is active; dcam position [m, LVLH]; star_tracker a rotation vector [deg, body axes]
   composed on the right of q_c/l; gyro [rad/s, body axes].
 * ``thruster_stuck_on`` / ``thruster_stuck_off`` {thruster, window}: the valve is open (full period) or
   closed whatever the flight commands.
@@ -182,14 +183,14 @@ class FrameCorrupt(_FrameFault):
 
 class SensorOutage(_Windowed):
     type: Literal["sensor_outage"]
-    sensor: Literal["isl", "nac", "wac", "star_tracker", "gyro"]
+    sensor: Literal["isl", "nac", "wac", "dcam", "star_tracker", "gyro"]
     mode: Literal["invalid", "absent"] = "invalid"
 
 
 class SensorBias(_Windowed):
     type: Literal["sensor_bias"]
-    sensor: Literal["isl", "nac", "wac", "star_tracker", "gyro"]
-    bias: tuple[BiasEl, BiasEl, BiasEl] = Field(description="isl/nac/wac: m (LVLH); star_tracker: deg "
+    sensor: Literal["isl", "nac", "wac", "dcam", "star_tracker", "gyro"]
+    bias: tuple[BiasEl, BiasEl, BiasEl] = Field(description="isl/nac/wac/dcam: m (LVLH); star_tracker: deg "
                                                             "(rotation vector, body); gyro: rad/s (body)")
 
 
@@ -255,7 +256,9 @@ _SUITE_OF = {"isl": icd.SUITES.get("ISL", 1), "nac": icd.SUITES.get("NAC", 2), "
 _FLAG = {"isl": ("valid_pos", "valid_vel"), "nac": ("valid_pos", "valid_vel"),
          "wac": ("valid_pos", "valid_vel", "valid_tgt_att"), "star_tracker": ("valid_att",), "gyro": ("valid_rate",)}
 _CARRIERS = {"isl": ("SNS_POS_XY", "SNS_VEL"), "nac": ("SNS_POS_XY", "SNS_VEL"),
-             "wac": ("SNS_POS_XY", "SNS_VEL", "SNS_TGT_ATT"), "star_tracker": ("SNS_ATT",), "gyro": ("SNS_RATE",)}
+             "wac": ("SNS_POS_XY", "SNS_VEL", "SNS_TGT_ATT"), "star_tracker": ("SNS_ATT",), "gyro": ("SNS_RATE",),
+             "dcam": ("SNS_DCAM_POS", "SNS_DCAM_ATT")}
+_OWN_FLAG = ("dcam",)  # sensors whose frames carry their own `valid` signal (not SNS_POS_Z's flags)
 
 
 class FaultInjector:
@@ -390,7 +393,10 @@ class FaultInjector:
                     if f.mode == "absent" and name in _CARRIERS[f.sensor]:
                         keep = False
                         self._count(i, "frames_withheld")
-                    elif f.mode == "invalid" and name == "SNS_POS_Z":
+                    elif f.mode == "invalid" and f.sensor in _OWN_FLAG and name in _CARRIERS[f.sensor]:
+                        frame = self._rewrite(frame, lambda v: v.update(valid=0))
+                        self._count(i, "cycles_invalid")
+                    elif f.mode == "invalid" and f.sensor not in _OWN_FLAG and name == "SNS_POS_Z":
                         frame = self._rewrite(frame, lambda v, s=f.sensor: v.update({k: 0 for k in _FLAG[s]}))
                         self._count(i, "cycles_invalid")
                 elif (edit := self._bias(f, name)) is not None:
@@ -407,6 +413,8 @@ class FaultInjector:
             return lambda v: v.update(pos_x=v["pos_x"] + b[0], pos_y=v["pos_y"] + b[1])
         if f.sensor in _SUITE_OF and name == "SNS_POS_Z":
             return lambda v: v.update(pos_z=v["pos_z"] + b[2])
+        if f.sensor == "dcam" and name == "SNS_DCAM_POS":
+            return lambda v: v.update(pos_x=v["pos_x"] + b[0], pos_y=v["pos_y"] + b[1], pos_z=v["pos_z"] + b[2])
         if f.sensor == "gyro" and name == "SNS_RATE":
             return lambda v: v.update(rate_x=v["rate_x"] + b[0], rate_y=v["rate_y"] + b[1], rate_z=v["rate_z"] + b[2])
         if f.sensor == "star_tracker" and name == "SNS_ATT":

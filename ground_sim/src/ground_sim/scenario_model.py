@@ -133,6 +133,10 @@ class Sensors(Model):
     velocity_noise_sigma_per_s: float = F(ge=0.0, le=10.0)
     rate_noise_sigma_per_s: float = F(ge=0.0, le=10.0)
     attitude_sigma_deg: float = F(ge=0.0, le=180.0)
+    dcam_max_range_m: float = F(ge=0.0, le=100.0)
+    dcam_pos_floor_m: float = F(ge=0.0, le=10.0)
+    dcam_pos_frac: Frac
+    dcam_attitude_sigma_deg: float = F(ge=0.0, le=180.0)
 
     @model_validator(mode="after")
     def _bands(self) -> Sensors:

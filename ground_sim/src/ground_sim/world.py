@@ -24,7 +24,7 @@ from ground_sim.scenario import Scenario
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle import truth_jit
-from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite
+from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite, dcam_tracks
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
 
 Arr = NDArray[np.float64]
@@ -98,8 +98,10 @@ class World:
         if self.ideal_sensors:
             # Perfect sensors (as in [B21] Table 6), with the same suite bookkeeping.
             suite = self.sensors.select(float(s.range_m), switch)
+            dcam = dcam_tracks(float(s.range_m), self.sensors.cfg)
             return Measurement(s.t_s, suite, True, s.rho_m.copy(), s.rho_dot_mps.copy(), float(s.range_m),
-                               s.q_cl.copy(), s.w_ci_body_rps.copy(), suite is Suite.WAC, s.q_ct.copy())
+                               s.q_cl.copy(), s.w_ci_body_rps.copy(), suite is Suite.WAC, s.q_ct.copy(),
+                               dcam, s.rho_m.copy(), s.q_ct.copy())
         return self.sensors.measure(s, self.sensor_rng, hold_point_switch=switch)
 
     def note_status(self, status: dict[str, Any] | None) -> None:
@@ -162,6 +164,10 @@ class World:
             # The docking mechanism's soft-capture indication: the capture ring touched, from the truth
             # judge's contact geometry (hulls touching at any instant so far; the mechanism latches it).
             icd.encode("SNS_DOCK", {"contact": int(self.truth_judge.contact is not None)}),
+            icd.encode("SNS_DCAM_POS", {"pos_x": m.dcam_rho_m[0], "pos_y": m.dcam_rho_m[1],
+                                        "pos_z": m.dcam_rho_m[2], "valid": int(m.dcam_valid)}),
+            icd.encode("SNS_DCAM_ATT", {**dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.dcam_q_ct))),
+                                        "valid": int(m.dcam_valid)}),
         ]
         return frames
 

@@ -17,6 +17,8 @@ Phases (start state, fault time t_f, run length):
   half hour of the glideslope's five hours, near 100 m).
 * ``final``: the SDRE final approach from 12 m (``final_approach_short``, under 10 m from ~100 s);
   t_f = 100 s, 900 s in all (nominal contact at 564 s).
+* ``docking``: the same run with t_f = 250 s, at 3.8 m, inside the docking camera's 5 m: its relative
+  sensor is the docking camera (``dcam``), whose outage falls back on the WAC.
 
 Faults (one per row, from t_f to the end unless a window is given): ``frame_loss`` 10 % of every frame,
 both directions; ``frame_delay`` sensor frames 2 cycles for 60 s; ``frame_corrupt`` 5 % of every frame,
@@ -82,6 +84,8 @@ PHASES: dict[str, Phase] = {p.name: p for p in (
     Phase("transfer", "heracles_full", 1500.0, TRANSFER_S, "nac", 2_100.0),
     Phase("glideslope", "final_approach", 900.0, 1800.0, "wac", 100.0),
     Phase("final", "final_approach_short", 100.0, 900.0, "wac", 10.0),
+    # Inside the docking camera's 5 m (from ~160 s): its own outage and bias, and every other fault there.
+    Phase("docking", "final_approach_short", 250.0, 900.0, "dcam", 3.8),
 )}
 
 

@@ -22,6 +22,9 @@ dispersions:
   # WAC noise levels: up to 50 % worse than the nominal, 20 % better.
   vehicle.chaser.sensors.wac_range_sigma_frac: {uniform: {low: -0.2, high: 0.5}, apply: scale}
   vehicle.chaser.sensors.wac_lateral_sigma_frac: {uniform: {low: -0.2, high: 0.5}, apply: scale}
+  # Docking camera noise levels (truth only; the flight keeps its nominal model): as the WAC's.
+  vehicle.chaser.sensors.dcam_pos_frac: {uniform: {low: -0.2, high: 0.5}, apply: scale}
+  vehicle.chaser.sensors.dcam_attitude_sigma_deg: {uniform: {low: -0.2, high: 0.5}, apply: scale}
   # Gateway attitude limit cycle: amplitude within its 1 deg dead band, rate +-30 %, phase unknown.
   vehicle.target.attitude_limit_cycle.amplitude_deg: {uniform: {low: 0.5, high: 1.0}, apply: set}
   vehicle.target.attitude_limit_cycle.rate_rps: {uniform: {low: -0.3, high: 0.3}, apply: scale}

@@ -75,6 +75,14 @@ def _defines(veh: VehicleConfig, raw: dict[str, float]) -> list[tuple[str, str, 
          "WAC range error, 1 sigma per metre of range [-] (sensors.wac_range_sigma_frac)"),
         ("WAC_ATTITUDE_MAX_DEG", c_double(raw["wac_att_deg"]),
          "WAC relative-attitude error bound [deg] (sensors.wac_attitude_max_deg)"),
+        ("DCAM_MAX_RANGE_M", c_double(se.dcam_max_range_m),
+         "docking camera below this range [m] (sensors.dcam_max_range_m)"),
+        ("DCAM_POS_FLOOR_M", c_double(se.dcam_pos_floor_m),
+         "docking camera position error, 1 sigma floor per axis [m] (sensors.dcam_pos_floor_m)"),
+        ("DCAM_POS_FRAC", c_double(se.dcam_pos_frac),
+         "docking camera position error, 1 sigma per metre of range [-] (sensors.dcam_pos_frac)"),
+        ("DCAM_ATTITUDE_SIGMA_DEG", c_double(raw["dcam_att_deg"]),
+         "docking camera relative-attitude error, 1 sigma per axis [deg] (sensors.dcam_attitude_sigma_deg)"),
         ("VELOCITY_NOISE_SIGMA_PER_S", c_double(se.velocity_noise_sigma_per_s),
          "velocity error per metre of position error, eq 23 [1/s] (sensors.velocity_noise_sigma_per_s)"),
     ]
@@ -90,7 +98,8 @@ def _raw_numbers(source: str | Path | None) -> dict[str, float]:
     s = v.mapping(v.get(c, "sensors", "vehicle.chaser"), "vehicle.chaser.sensors")
     return {"radius_m": v.number(c, "radius_m", "vehicle.chaser", lo=0.0, lo_open=True),
             "cone_deg": v.number(t, "approach_cone_half_angle_deg", "vehicle.target"),
-            "wac_att_deg": v.number(s, "wac_attitude_max_deg", "vehicle.chaser.sensors")}
+            "wac_att_deg": v.number(s, "wac_attitude_max_deg", "vehicle.chaser.sensors"),
+            "dcam_att_deg": v.number(s, "dcam_attitude_sigma_deg", "vehicle.chaser.sensors")}
 
 
 def _literal(x: float) -> str:

@@ -57,6 +57,10 @@ class SensorConfig:
     rate_noise_sigma_per_s: float
     attitude_sigma_rad: float
     target_length_m: float
+    dcam_max_range_m: float         # docking camera: tracked below this range (0: no docking camera)
+    dcam_pos_floor_m: float         # its position error per axis, 1 sigma = floor + frac * range
+    dcam_pos_frac: float
+    dcam_attitude_sigma_rad: float  # its relative-attitude error per axis, 1 sigma
 
 
 @dataclass(frozen=True)
@@ -136,6 +140,10 @@ def _sensors(node: Any, path: str, target_length_m: float) -> SensorConfig:
         rate_noise_sigma_per_s=v.number(n, "rate_noise_sigma_per_s", path, **nn),
         attitude_sigma_rad=math.radians(v.number(n, "attitude_sigma_deg", path, lo=0.0, hi=180.0)),
         target_length_m=target_length_m,
+        dcam_max_range_m=v.number(n, "dcam_max_range_m", path, **nn),
+        dcam_pos_floor_m=v.number(n, "dcam_pos_floor_m", path, **nn),
+        dcam_pos_frac=v.number(n, "dcam_pos_frac", path, **nn),
+        dcam_attitude_sigma_rad=math.radians(v.number(n, "dcam_attitude_sigma_deg", path, lo=0.0, hi=180.0)),
     )
     if cfg.wac_max_range_m >= cfg.isl_min_range_m:
         raise v.ConfigError(f"{path}.wac_max_range_m",

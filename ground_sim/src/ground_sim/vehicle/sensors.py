@@ -8,7 +8,13 @@
 | WAC   | R <= 1 km          | Gaussian, σ = 2 % R                    | Gaussian, σ = 0.2 % R (as an angle 0.002)   |
 
 At WAC range the relative attitude q_c/t is measured too, with an error rotation about a
-uniformly random axis by an angle uniform in [0, 5°]. Velocity (eq 23):
+uniformly random axis by an angle uniform in [0, 5°].
+
+Docking camera (DCAM, below ``dcam_max_range_m``, whatever the suite): the target's docking-port pattern
+gives ρ (LVLH, Gaussian per axis, σ = floor + frac R) and q_c/t (error rotation vector Gaussian per
+axis); it has no band of the seeds (their sensors end at 5 m), so every figure is an ASSUMPTION
+(docs/gnc.md §3.3). Its draws come after every other draw of the cycle and only while it tracks, so a
+run that never comes within its range draws exactly what it drew before it existed. Velocity (eq 23):
 ρ̇̃ = ρ̇ + |ρ̃ - ρ| n_ρ̇; gyro (eq 24): ω̃_c/i = ω_c/i + |θ̃ - θ| n_ω with θ the chaser
 attitude (q_c/l, measured with a small Gaussian error at all ranges). n are white,
 per-axis Gaussian with the configured σ (1/s).
@@ -57,6 +63,25 @@ class Measurement:
     w_ci_body_rps: Arr         # gyro
     q_ct_valid: bool           # relative attitude available (WAC only)
     q_ct: Arr
+    dcam_valid: bool           # docking camera tracking the port pattern (below dcam_max_range_m)
+    dcam_rho_m: Arr            # its relative position, LVLH (zero when not valid)
+    dcam_q_ct: Arr             # its relative attitude q_c/t (identity when not valid)
+
+
+def dcam_tracks(range_m: float, cfg: SensorConfig) -> bool:
+    """The docking camera sees the target's port pattern (the controllers keep it in view)."""
+    return 0.0 < range_m <= cfg.dcam_max_range_m
+
+
+def dcam_measure(snap: TruthSnapshot, rng: np.random.Generator, cfg: SensorConfig) -> tuple[bool, Arr, Arr]:
+    """(valid, ρ LVLH, q_c/t) of the docking camera; draws 6 normals only while it tracks."""
+    r = float(snap.range_m)
+    if not dcam_tracks(r, cfg):
+        return False, np.zeros(3), quat.IDENTITY.copy()
+    sig = cfg.dcam_pos_floor_m + cfg.dcam_pos_frac * r
+    rho = snap.rho_m + rng.normal(0.0, sig, size=3)
+    dq = quat.from_rotvec(rng.normal(0.0, cfg.dcam_attitude_sigma_rad, size=3))
+    return True, rho, quat.canonical(quat.mul(snap.q_ct, dq))
 
 
 def nac_range_error_frac(range_m: float, cfg: SensorConfig) -> float:
@@ -126,8 +151,9 @@ class SensorSuite:
         o = np.empty(18)
         truth_jit.measurement(snap.rho_m, float(r), valid, r_meas, a1, a2, math.hypot(a1, a2), snap.rho_dot_mps,
                               n_vel, snap.q_cl, n_att, snap.w_ci_body_rps, n_rate, wac, snap.q_ct, axis, u, o)
+        dcam = dcam_measure(snap, rng, c)
         return Measurement(snap.t_s, self.active, valid, o[0:3], o[3:6], float(o[17]), o[6:10], o[10:13],
-                           wac, o[13:17])
+                           wac, o[13:17], *dcam)
 
     def measure_numpy(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
         """The reference spelling of ``measure`` with the quaternion and vector helpers."""
@@ -154,5 +180,6 @@ class SensorSuite:
             q_ct = quat.canonical(quat.mul(snap.q_ct, quat.from_rotvec(axis * rng.uniform(0.0, c.wac_attitude_max_rad))))
         else:
             q_ct = quat.IDENTITY.copy()
+        dcam = dcam_measure(snap, rng, c)
         return Measurement(snap.t_s, self.active, valid, rho_m, rho_dot, norm(rho_m), q_cl, w,
-                           q_ct_valid, q_ct)
+                           q_ct_valid, q_ct, *dcam)

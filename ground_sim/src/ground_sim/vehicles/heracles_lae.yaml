@@ -59,6 +59,14 @@ chaser:
     velocity_noise_sigma_per_s: 0.01   # n_rho_dot of eq (23), 1/s per axis: ASSUMPTION
     rate_noise_sigma_per_s: 0.1        # n_omega of eq (24), 1/s per axis: ASSUMPTION
     attitude_sigma_deg: 0.01      # chaser q_c/l (star tracker + navigation) per axis: ASSUMPTION
+    # Docking camera on the target's docking-port pattern (ATV's videometer, the video guidance sensors):
+    # the seeds' sensor bands end at 5 m ([B21] §5.1: WAC 1 km - 5 m), so the last metres need their own
+    # sensor. ASSUMPTION on every figure (docs/gnc.md §3.3): a pattern of ~0.5 m seen with the NAC's
+    # 50 urad pixels gives ~0.02 deg and ~1 mm at 3 m; the values below are 5x that, Gaussian per axis.
+    dcam_max_range_m: 5.0         # centre-to-centre range below which the pattern is tracked
+    dcam_pos_floor_m: 0.001       # position error per axis, 1 sigma: floor ...
+    dcam_pos_frac: 0.001          # ... plus this fraction of the range
+    dcam_attitude_sigma_deg: 0.1  # relative attitude q_c/t error per axis, 1 sigma
 target:
   length_m: 5.0                    # [B21] §5.1 camera model
   docking_port_m: [-2.5, 0.0, 0.0] # r_pt in target body axes; the approach axis is p = [-1, 0, 0] (cone axis)

@@ -61,15 +61,26 @@ static bool in_icd(uint32_t id)
     case GNC_ICD_GND_EPH_R_FRAME_ID:
     case GNC_ICD_GND_EPH_E_FRAME_ID:
     case GNC_ICD_SNS_DOCK_FRAME_ID:
+    case GNC_ICD_SNS_DCAM_POS_FRAME_ID:
+    case GNC_ICD_SNS_DCAM_ATT_FRAME_ID:
         return true;
     default:
         return false;
     }
 }
 
-// An attitude frame whose vector part cannot belong to a unit quaternion.
+// An attitude frame whose vector part cannot belong to a unit quaternion (the docking camera's
+// only when its `valid` says it is a measurement).
 static bool impossible_attitude(uint32_t id, const uint8_t data[8])
 {
+    if (id == GNC_ICD_SNS_DCAM_ATT_FRAME_ID) {
+        struct gnc_icd_sns_dcam_att_t c;
+        (void)gnc_icd_sns_dcam_att_unpack(&c, data, 8U);
+        const double cx = gnc_icd_sns_dcam_att_q_x_decode(c.q_x);
+        const double cy = gnc_icd_sns_dcam_att_q_y_decode(c.q_y);
+        const double cz = gnc_icd_sns_dcam_att_q_z_decode(c.q_z);
+        return (c.valid != 0U) && (((cx * cx) + (cy * cy) + (cz * cz)) > 1.001);
+    }
     if ((id != GNC_ICD_SNS_ATT_FRAME_ID) && (id != GNC_ICD_SNS_TGT_ATT_FRAME_ID)) {
         return false;
     }

@@ -6,7 +6,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define MODEL_IDS 13U  // ICD ground->flight frames 0x100..0x10C
+#define MODEL_IDS 15U  // ICD ground->flight frames 0x100..0x10E
 
 // What the ICD says happens to one frame at the flight receiver.
 typedef enum {

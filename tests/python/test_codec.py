@@ -45,8 +45,18 @@ def test_bytes_and_values_equal_cantools_on_random_values_of_every_signal() -> N
             ref[7] = crc8(msg.frame_id, bytes(ref))
             got = codec.encode(msg.name, values, counter)
             assert got == bytes(ref), (msg.name, values)
+            # the fused encoder (saturation, pack, CRC in one function) writes the same bytes; values beyond
+            # the DBC range come out as the saturated value
+            assert mc.encode(values, counter) == bytes(ref), (msg.name, values)
+            if mc.payload:
+                i = rng.randrange(len(mc.payload))
+                name = mc.payload[i]
+                beyond = {**values, name: values[name] + (1e6 if rng.random() < 0.5 else -1e6)}
+                clamped = {**values, name: min(max(beyond[name], mc.lows[i]), mc.highs[i])}
+                assert mc.encode(beyond, counter) == codec.encode(msg.name, clamped, counter)
             # decode arbitrary payloads too, not only ones we produced
             data = bytes(rng.getrandbits(8) for _ in range(8)) if rng.random() < 0.5 else got
+            assert mc.crc_ok(int.from_bytes(data, "little")) == (crc8(msg.frame_id, data) == data[7])
             want = msg.decode(data, decode_choices=False, scaling=True)
             mine = codec.decode(msg.frame_id, data)
             assert set(mine) == set(want) - {"counter", "crc"}

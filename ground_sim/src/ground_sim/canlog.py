@@ -30,8 +30,7 @@ class CanLog:
 
     def add(self, stamp: float, frames: Sequence[Frame]) -> None:
         head = f"({stamp:.6f}) {self._channel} "
-        for fid, data in frames:
-            self._lines.append(f"{head}{fid:03X}#{data.hex().upper()}\n")
+        self._lines.extend(f"{head}{fid:03X}#{data.hex().upper()}\n" for fid, data in frames)
         self.frames += len(frames)
         if len(self._lines) >= self._batch:
             self.flush()
@@ -61,8 +60,15 @@ class LoggedSilLink(SilLink):
         super().__init__(library, start_mode, period_s, thrusters)
         self.canlog = CanLog(log_path, SIL_CHANNEL)
         self._stamp = time.time()
+        self._received: list[Frame] = []   # received since the last send, logged before the next one
+
+    def _log_received(self) -> None:
+        if self._received:
+            self.canlog.add(self._stamp, self._received)
+            self._received.clear()
 
     def send(self, frames: Sequence[Frame]) -> None:
+        self._log_received()   # the same lines in the same order as logging each frame on receipt
         self._stamp = time.time()
         self.canlog.add(self._stamp, frames)
         super().send(frames)
@@ -70,9 +76,10 @@ class LoggedSilLink(SilLink):
     def recv(self, timeout_s: float) -> Frame | None:
         frame = super().recv(timeout_s)
         if frame is not None:
-            self.canlog.add(self._stamp, (frame,))
+            self._received.append(frame)
         return frame
 
     def close(self) -> None:
+        self._log_received()
         super().close()
         self.canlog.close()

@@ -17,6 +17,7 @@ the register after the two ID bytes is precomputed per frame ID.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -40,6 +41,9 @@ def _crc_table() -> tuple[int, ...]:
 
 
 CRC_TABLE: tuple[int, ...] = _crc_table()
+#: Two bytes per lookup: CRC_TABLE2[w ^ c] is the register after the bytes w & 0xFF then w >> 8 (a
+#: little-endian 16-bit word of the frame) from register c (c < 256 xors into the first byte only).
+CRC_TABLE2: tuple[int, ...] = tuple(CRC_TABLE[CRC_TABLE[i & 0xFF] ^ (i >> 8)] for i in range(1 << 16))
 
 
 def crc8_register(frame_id: int) -> int:
@@ -58,6 +62,8 @@ def crc8(frame_id: int, data: bytes | bytearray) -> int:
 
 
 Packer = Callable[..., int]
+Encoder = Callable[[Mapping[str, Any], int], "bytes | None"]
+CrcCheck = Callable[[int], bool]
 _CONVERSIONS = {"IdentityConversion": "identity", "LinearIntegerConversion": "integer",
                 "LinearConversion": "linear"}
 Unpacker = Callable[[int], dict[str, Any]]
@@ -91,6 +97,10 @@ class MessageCodec:
     pack: Packer                      # pack(v0, v1, ..., counter) -> 64-bit frame without CRC (payload order)
     unpack: Unpacker                  # unpack(frame as int) -> {signal: physical value}, no counter/crc
     crc_register: int
+    # encode(values, counter) -> the 8 bytes with saturation and CRC; None when a value is not finite
+    # (KeyError when one is missing): the caller then names the field (Icd.encode)
+    encode: Encoder
+    crc_ok: CrcCheck                  # crc_ok(frame as int): byte 7 is the CRC of the ID and bytes 0..6
 
 
 def _layout(msg: Any) -> tuple[SignalLayout, ...]:
@@ -119,12 +129,23 @@ def _int_raw(value: float, offset: int, scale: int) -> int:
     return round(quotient if remainder == 0 else raw / scale)
 
 
-def _generate(name: str, layout: tuple[SignalLayout, ...], payload: tuple[str, ...]) -> tuple[Packer, Unpacker]:
-    """Source of the two functions of one message, compiled once (constants folded in as literals).
+def _crc_lines(register: int) -> list[str]:
+    """The CRC register over bytes 0..6 of ``x``, unrolled: three two-byte lookups and one single."""
+    return [f"    c = _T2[(x & 0xFFFF) ^ {register:#x}]",
+            "    c = _T2[((x >> 16) & 0xFFFF) ^ c]",
+            "    c = _T2[((x >> 32) & 0xFFFF) ^ c]",
+            "    c = _T[c ^ ((x >> 48) & 0xFF)]"]
+
+
+def _generate(name: str, layout: tuple[SignalLayout, ...], payload: tuple[str, ...], lows: tuple[float, ...],
+              highs: tuple[float, ...], register: int) -> tuple[Packer, Unpacker, Encoder, CrcCheck]:
+    """Source of the functions of one message, compiled once (constants folded in as literals).
 
     Encode follows cantools' ``numeric_scaled_to_raw``: round((value - offset) / scale) (Python's round,
     half to even), round(value) for an identity conversion; two's complement into ``length`` bits at
     ``start``. Decode follows ``raw_to_scaled``: raw (sign-extended) * scale + offset, or the raw integer.
+    ``encode`` is ``Icd.encode``'s saturation (``min(max(v, lo), hi)`` of the float) and ``pack`` and
+    ``finish`` in one function.
     """
     args = [f"v{i}" for i in range(len(payload))]
     index = {n: i for i, n in enumerate(payload)}
@@ -144,8 +165,9 @@ def _generate(name: str, layout: tuple[SignalLayout, ...], payload: tuple[str, .
         else:
             raw = f"round(({src} - {s.offset!r}) / {s.scale!r})"
         terms.append(f"(({raw} & {mask:#x}) << {s.start})")
+    packed = " | ".join(terms) if terms else "0"
     lines = [f"def pack_{name}({', '.join(args + ['counter'])}):",
-             f"    return {' | '.join(terms) if terms else '0'}",
+             f"    return {packed}",
              "", f"def unpack_{name}(x):"]
     fields = []
     for s in layout:
@@ -159,9 +181,24 @@ def _generate(name: str, layout: tuple[SignalLayout, ...], payload: tuple[str, .
         value = raw if s.kind == "identity" else f"{raw} * {s.scale!r} + {s.offset!r}"
         fields.append(f"{s.name!r}: {value}")
     lines.append("    return {" + ", ".join(fields) + "}")
-    namespace: dict[str, Any] = {"_int_raw": _int_raw}
+    # bounds as literals (repr round-trips a float exactly); an infinite bound leaves a finite value alone
+    lines += ["", f"def encode_{name}(values, counter):"]
+    lines += [f"    {a} = float(values[{n!r}])" for a, n in zip(args, payload)]
+    if args:
+        lines.append(f"    if not ({' and '.join(f'_isfinite({a})' for a in args)}):")
+        lines.append("        return None")
+    for a, lo, hi in zip(args, lows, highs):
+        lo_s, hi_s = ("_NEG_INF" if lo == -math.inf else repr(lo)), ("_INF" if hi == math.inf else repr(hi))
+        lines.append(f"    {a} = min(max({a}, {lo_s}), {hi_s})")
+    lines.append(f"    x = {packed}")
+    lines += _crc_lines(register)
+    lines.append("    return (x | ((c ^ 0xFF) << 56)).to_bytes(8, 'little')")
+    lines += ["", f"def crc_ok_{name}(x):"] + _crc_lines(register) + ["    return (x >> 56) == (c ^ 0xFF)"]
+    namespace: dict[str, Any] = {"_int_raw": _int_raw, "_T": CRC_TABLE, "_T2": CRC_TABLE2,
+                                 "_isfinite": math.isfinite, "_INF": math.inf, "_NEG_INF": -math.inf}
     exec(compile("\n".join(lines) + "\n", f"<icd codec {name}>", "exec"), namespace)  # noqa: S102
-    return namespace[f"pack_{name}"], namespace[f"unpack_{name}"]
+    return (namespace[f"pack_{name}"], namespace[f"unpack_{name}"], namespace[f"encode_{name}"],
+            namespace[f"crc_ok_{name}"])
 
 
 class Codec:
@@ -176,13 +213,15 @@ class Codec:
             if not set(PROTECTION) <= names:
                 raise ValueError(f"ICD message {msg.name}: lacks the counter/crc signals")
             payload = tuple(s.name for s in layout if s.name not in PROTECTION)
-            pack, unpack = _generate(str(msg.name), layout, payload)
             by = {s.name: s for s in layout}
+            lows = tuple(float("-inf") if by[n].minimum is None else by[n].minimum for n in payload)
+            highs = tuple(float("inf") if by[n].maximum is None else by[n].maximum for n in payload)
+            register = crc8_register(int(msg.frame_id))
+            pack, unpack, encode, crc_ok = _generate(str(msg.name), layout, payload, lows, highs, register)
             mc = MessageCodec(
                 name=str(msg.name), frame_id=int(msg.frame_id), signals=layout, payload=payload,
-                lows=tuple(float("-inf") if by[n].minimum is None else by[n].minimum for n in payload),
-                highs=tuple(float("inf") if by[n].maximum is None else by[n].maximum for n in payload),
-                pack=pack, unpack=unpack, crc_register=crc8_register(int(msg.frame_id)))
+                lows=lows, highs=highs, pack=pack, unpack=unpack, crc_register=register, encode=encode,
+                crc_ok=crc_ok)
             self.by_name[mc.name] = mc
             self.by_id[mc.frame_id] = mc
 

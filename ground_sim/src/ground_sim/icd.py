@@ -27,12 +27,12 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import cantools
 import cantools.database
 
-from ground_sim.codec import Codec, crc8  # noqa: F401  (re-exported)
+from ground_sim.codec import Codec, MessageCodec, crc8  # noqa: F401  (re-exported)
 
 #: Frame-ID blocks of the two directions (ICD).
 GROUND_TO_FLIGHT = range(0x100, 0x200)
@@ -179,19 +179,27 @@ class Icd:
             mc = self._codec.by_name[name]
         except KeyError:
             raise ValueError(f"{name}: not a message of the ICD") from None
-        phys: list[float] = []
-        for sig, lo, hi in zip(mc.payload, mc.lows, mc.highs):
+        fid = mc.frame_id
+        ctr = (self._tx_counter.get(fid, -1) + 1) & 0xF
+        try:
+            data = mc.encode(values, ctr)     # saturation, pack and CRC in one generated function
+        except KeyError:
+            data = None
+        if data is None:
+            self._refuse(mc, values)
+        self._tx_counter[fid] = ctr
+        return fid, data
+
+    @staticmethod
+    def _refuse(mc: MessageCodec, values: Mapping[str, float]) -> NoReturn:
+        """The error of a frame ``mc.encode`` did not encode: the first missing or non-finite signal."""
+        for sig in mc.payload:
             if sig not in values:
-                raise ValueError(f"{name}.{sig}: value missing")
+                raise ValueError(f"{mc.name}.{sig}: value missing")
             v = float(values[sig])
             if not math.isfinite(v):
-                raise ValueError(f"{name}.{sig}: non-finite value {v!r}")
-            phys.append(min(max(v, lo), hi))
-        fid = mc.frame_id
-        ctr = self._tx_counter.get(fid, -1)
-        ctr = (ctr + 1) & 0xF
-        self._tx_counter[fid] = ctr
-        return fid, Codec.finish(mc, mc.pack(*phys, ctr))
+                raise ValueError(f"{mc.name}.{sig}: non-finite value {v!r}")
+        raise AssertionError(f"{mc.name}: encoder refused finite values")
 
     # -- receive ----------------------------------------------------------------------------
     def check(self, frame_id: int, data: bytes, *, block: range = FLIGHT_TO_GROUND) -> dict[str, Any] | None:
@@ -209,10 +217,11 @@ class Icd:
         if len(data) != 8:
             self.rejects.dlc += 1
             return None
-        if not Codec.crc_ok(mc, data):
+        x = int.from_bytes(data, "little")
+        if not mc.crc_ok(x):
             self.rejects.crc += 1
             return None
-        ctr = (data[6] >> 4) & 0xF
+        ctr = (x >> 52) & 0xF
         verdict, lost = counter_verdict(self._rx_counter.get(frame_id), ctr, self.max_delta)
         if verdict == "repeated":
             self.rejects.counter += 1
@@ -225,7 +234,7 @@ class Icd:
             return None
         if lost:
             self.lost[frame_id] = self.lost.get(frame_id, 0) + lost
-        return mc.unpack(int.from_bytes(data, "little"))
+        return mc.unpack(x)
 
     def name_of(self, frame_id: int) -> str:
         return self._codec.by_id[frame_id].name

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import struct
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
@@ -101,6 +102,12 @@ class _GncFrame(ctypes.Structure):
     _fields_ = [("id", ctypes.c_uint32), ("dlc", ctypes.c_uint8), ("data", ctypes.c_uint8 * 8)]
 
 
+#: _GncFrame as bytes (native layout of gnc_frame_t: checked against ctypes' own at import)
+_OUT_LAYOUT = struct.Struct(f"=IB8s{ctypes.sizeof(_GncFrame) - 13}x")
+assert (_OUT_LAYOUT.size == ctypes.sizeof(_GncFrame) and _GncFrame.dlc.offset == 4
+        and _GncFrame.data.offset == 5), "gnc_frame_t layout"
+
+
 class _GncAllocConfig(ctypes.Structure):
     """gnc_alloc_config_t (flight_sw/include/gnc/alloc.h)."""
 
@@ -175,6 +182,14 @@ class SilLink:
             raise RuntimeError(f"{library}: start mode {start_mode!r} refused")
         self._out = (_GncFrame * self.OUT_CAP)()
         self._queue: collections.deque[Frame] = collections.deque()
+        # Preallocated per-frame argument and bound entry points: ctypes' per-call conversions (a new
+        # structure and array per frame, attribute lookups) cost more than the flight's own receive.
+        self._in = _GncFrame()
+        self._in_ref = ctypes.byref(self._in)
+        self._in_data = ctypes.addressof(self._in) + _GncFrame.data.offset
+        self._receive = lib.gnc_node_receive
+        self._cycle = lib.gnc_node_cycle
+        self._out_addr = ctypes.addressof(self._out)
 
     def fdir_margins(self) -> dict[str, float]:
         """The flight FDIR's margins to its thresholds and its residual energy against the noise model
@@ -196,15 +211,18 @@ class SilLink:
         self._queue.clear()
 
     def send(self, frames: Sequence[Frame]) -> None:
+        f, ref, dst, node = self._in, self._in_ref, self._in_data, self._node
         for fid, data in frames:
-            f = _GncFrame(fid, len(data), (ctypes.c_uint8 * 8)(*data.ljust(8, b"\0")[:8]))
+            f.id = fid
+            f.dlc = len(data)
+            ctypes.memmove(dst, data.ljust(8, b"\0"), 8)
             self.tx += 1
-            if self._lib.gnc_node_receive(self._node, ctypes.byref(f)) == GNC_RX_TICK:
+            if self._receive(node, ref) == GNC_RX_TICK:
                 # The flight process runs one cycle per accepted tick; so does SIL.
-                n = int(self._lib.gnc_node_cycle(self._node, self._out, self.OUT_CAP))
-                for i in range(n):
-                    o = self._out[i]
-                    self._queue.append((int(o.id), bytes(o.data[: o.dlc])))
+                n = int(self._cycle(node, self._out, self.OUT_CAP))
+                # all output frames read in one copy of the array (gnc_frame_t: id, dlc, data[8])
+                raw = ctypes.string_at(self._out_addr, n * ctypes.sizeof(_GncFrame))
+                self._queue.extend((fid_out, payload[:dlc]) for fid_out, dlc, payload in _OUT_LAYOUT.iter_unpack(raw))
 
     def recv(self, timeout_s: float) -> Frame | None:
         if not self._queue:

@@ -133,6 +133,9 @@ def read_column_file(path: Path, wanted: Sequence[str] | None = None, chunk_rows
         return None
 
 
+_PLAIN_NUMBERS = frozenset((int, float))
+
+
 class TelemetryWriter:
     """Streams telemetry rows to CSV and hashes the bytes as they are written.
 
@@ -155,25 +158,23 @@ class TelemetryWriter:
         self._pending: list[str] = []
         self._pending_rows: list[Sequence[Any]] = []
         self._last_flush = time.monotonic()
+        self._formats: dict[int, str] = {}
         self._pending.append(self._line(self.columns))
         self._flush()
 
     def _line(self, fields: Sequence[Any]) -> str:
-        self._numeric = True
-        out = []
-        for f in fields:
-            t = type(f)
-            if t is float:
-                out.append(repr(f))
-            elif t is int:
-                out.append(str(f))
-            else:
-                # anything else (text, numpy scalars): the csv module's quoting rules, as before
-                self._numeric = False
-                buf = io.StringIO()
-                csv.writer(buf, lineterminator="\n").writerow([_fmt(x) for x in fields])
-                return buf.getvalue()
-        return ",".join(out) + "\n"
+        if set(map(type, fields)) <= _PLAIN_NUMBERS:
+            # ints and floats only: one %-format of the row (%r of a float is its repr, of an int its str)
+            self._numeric = True
+            fmt = self._formats.get(len(fields))
+            if fmt is None:
+                fmt = self._formats[len(fields)] = ",".join(("%r",) * len(fields)) + "\n"
+            return fmt % tuple(fields)
+        # anything else (text, numpy scalars): the csv module's quoting rules, as before
+        self._numeric = False
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([_fmt(x) for x in fields])
+        return buf.getvalue()
 
     def _flush(self) -> None:
         if self._pending:

@@ -24,6 +24,7 @@ import math
 import statistics
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -76,26 +77,47 @@ class CycleOutput:
     valve: dict[str, Any] | None = None   # GNC_VALVE: the FDIR's latch-valve command and counters
 
 
-def _absorb(out: CycleOutput, name: str, sig: dict[str, Any]) -> None:
+Absorber = Callable[[CycleOutput, dict[str, Any]], None]
+
+
+def absorber(name: str) -> Absorber | None:
+    """How a decoded flight frame of message ``name`` goes into the cycle's output (None: not used).
+
+    Built once per frame ID (the runner's table), so the per-frame work is one call with its keys fixed.
+    """
     if name.startswith("GNC_THR_"):
         base = 4 * "ABCD".index(name[-1])
-        for j in range(4):
-            out.on_times[base + j] = float(sig[f"t_on_{base + j}"])
-    elif name == "GNC_STATUS":
-        out.status = sig
-    elif name == "GNC_TLM_TORQUE":
-        out.torque = np.array([sig["torque_x"], sig["torque_y"], sig["torque_z"]], dtype=float)
-    elif name == "GNC_TLM_FORCE":
-        out.force = np.array([sig["force_x"], sig["force_y"], sig["force_z"]], dtype=float)
-    elif name == "GNC_TLM_TIMING":
-        out.timing = sig
-    elif name == "GNC_TLM_RX":
-        out.flight_rejects = sig
-    elif name == "GNC_VALVE":
-        out.valve = sig
-    elif name in NAV_FIELDS:
-        for key in NAV_FIELDS[name]:
-            out.nav[key] = float(sig[key])
+        keys = tuple((base + j, f"t_on_{base + j}") for j in range(4))
+
+        def thr(out: CycleOutput, sig: dict[str, Any]) -> None:
+            on = out.on_times
+            for j, key in keys:
+                on[j] = float(sig[key])
+        return thr
+    if name in NAV_FIELDS:
+        nav_keys = NAV_FIELDS[name]
+
+        def nav(out: CycleOutput, sig: dict[str, Any]) -> None:
+            for key in nav_keys:
+                out.nav[key] = float(sig[key])
+        return nav
+    vectors = {"GNC_TLM_TORQUE": ("torque", ("torque_x", "torque_y", "torque_z")),
+               "GNC_TLM_FORCE": ("force", ("force_x", "force_y", "force_z"))}
+    if name in vectors:
+        attr, (kx, ky, kz) = vectors[name]
+
+        def vec(out: CycleOutput, sig: dict[str, Any]) -> None:
+            setattr(out, attr, np.array([sig[kx], sig[ky], sig[kz]], dtype=float))
+        return vec
+    whole = {"GNC_STATUS": "status", "GNC_TLM_TIMING": "timing", "GNC_TLM_RX": "flight_rejects",
+             "GNC_VALVE": "valve"}
+    if name in whole:
+        attr_whole = whole[name]
+
+        def keep(out: CycleOutput, sig: dict[str, Any]) -> None:
+            setattr(out, attr_whole, sig)
+        return keep
+    return None
 
 
 @dataclass
@@ -156,6 +178,7 @@ class Runner:
         self.actuation = actuation
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them
         self.valves = ValveLog()
+        self._absorbers: dict[int, Absorber | None] = {}   # frame ID -> absorber (built at first sight)
         if not lockstep:
             self._warm_up()
 
@@ -222,7 +245,11 @@ class Runner:
         sig = self.icd.check(fid, data, block=FLIGHT_TO_GROUND)
         if sig is None:
             return False
-        _absorb(out, self.icd.name_of(fid), sig)
+        fn = self._absorbers.get(fid)
+        if fn is None and fid not in self._absorbers:
+            fn = self._absorbers[fid] = absorber(self.icd.name_of(fid))
+        if fn is not None:
+            fn(out, sig)
         return True
 
     def _record(self, k: int, out: CycleOutput) -> None:

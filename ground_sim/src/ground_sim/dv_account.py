@@ -73,6 +73,13 @@ class DeltaVAccount:
 
     def command(self, mode: int | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:
         """The flight's commanded wrench and on-times of this cycle (before any injected fault)."""
+        name = self._names.get(int(mode), str(mode)) if mode is not None else "none"
+        self._bucket = self.by_mode.setdefault(name, _Bucket())
+        if not (any(force_n) or any(torque_nm) or any(on_times_s)):
+            # Nothing demanded, nothing fired (most cycles of a hold): the general case below gives
+            # exactly this (zero duties keep every split, zero on-times add +0.0 to sums that are >= +0.0)
+            self._att_frac = self._last_frac.copy()
+            return
         zero = np.zeros(3)
         d_force = self._duty(np.concatenate([np.asarray(force_n, dtype=float), zero]))
         d_torque = self._duty(np.concatenate([zero, np.asarray(torque_nm, dtype=float)]))
@@ -83,8 +90,6 @@ class DeltaVAccount:
         fired = on > 0.0
         self._last_frac = np.where(asked & fired, frac, self._last_frac)
         self._att_frac = frac
-        name = self._names.get(int(mode), str(mode)) if mode is not None else "none"
-        self._bucket = self.by_mode.setdefault(name, _Bucket())
         dv = on * self._force_n / self._mass
         split = np.array([float(np.sum(dv * (1.0 - frac))), float(np.sum(dv * frac))])
         n_fired = int(np.count_nonzero(fired))
@@ -95,11 +100,16 @@ class DeltaVAccount:
 
     def deliver(self, impulses_ns: Arr) -> None:
         """The truth's impulse per thruster over the step just flown [N s]."""
+        if self._bucket is None:
+            self._bucket = self.by_mode.setdefault("none", _Bucket())
+        if not any(impulses_ns):
+            # no impulse: the split adds +0.0 to sums that are >= +0.0 (the general case, exactly)
+            self._bucket = None
+            self._att_frac = np.zeros_like(self._att_frac)
+            return
         dv = np.asarray(impulses_ns, dtype=float) / self._mass
         split = np.array([float(np.sum(dv * (1.0 - self._att_frac))), float(np.sum(dv * self._att_frac))])
         self.total.delivered += split
-        if self._bucket is None:
-            self._bucket = self.by_mode.setdefault("none", _Bucket())
         self._bucket.delivered += split
         self._bucket = None
         self._att_frac = np.zeros_like(self._att_frac)

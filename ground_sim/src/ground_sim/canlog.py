@@ -79,6 +79,16 @@ class LoggedSilLink(SilLink):
             self._received.append(frame)
         return frame
 
+    def drain(self) -> list[Frame]:
+        frames = super().drain()
+        self._received.extend(frames)
+        return frames
+
+    def unread(self, frames: Sequence[Frame]) -> None:
+        super().unread(frames)
+        if frames:
+            del self._received[-len(frames):]
+
     def close(self) -> None:
         self._log_received()
         super().close()

@@ -222,7 +222,14 @@ class Icd:
             self.rejects.crc += 1
             return None
         ctr = (x >> 52) & 0xF
-        verdict, lost = counter_verdict(self._rx_counter.get(frame_id), ctr, self.max_delta)
+        last = self._rx_counter.get(frame_id)
+        if last is not None and 0 < (ctr - last) % COUNTER_MODULUS <= self.max_delta:
+            # the next frame in the window: counter_verdict's "ok", inline (every frame of a healthy link)
+            self._rx_counter[frame_id] = ctr
+            if (lost := (ctr - last) % COUNTER_MODULUS - 1):
+                self.lost[frame_id] = self.lost.get(frame_id, 0) + lost
+            return mc.unpack(x)
+        verdict, lost = counter_verdict(last, ctr, self.max_delta)
         if verdict == "repeated":
             self.rejects.counter += 1
             self.counter_repeated += 1

@@ -230,5 +230,17 @@ class SilLink:
         self.rx += 1
         return self._queue.popleft()
 
+    def drain(self) -> list[Frame]:
+        """Every frame waiting, as ``recv`` would return them one by one (in SIL no more can come)."""
+        frames = list(self._queue)
+        self._queue.clear()
+        self.rx += len(frames)
+        return frames
+
+    def unread(self, frames: Sequence[Frame]) -> None:
+        """Put the tail of a ``drain`` back, unreceived (the next ``recv`` or ``drain`` returns it first)."""
+        self._queue.extendleft(reversed(frames))
+        self.rx -= len(frames)
+
     def close(self) -> None:
         self._queue.clear()

@@ -179,6 +179,8 @@ class Runner:
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them
         self.valves = ValveLog()
         self._absorbers: dict[int, Absorber | None] = {}   # frame ID -> absorber (built at first sight)
+        # the in-process flight (no fault injector between): its frames are collected in one drain
+        self._sil = link if isinstance(link, SilLink) else None
         if not lockstep:
             self._warm_up()
 
@@ -197,6 +199,17 @@ class Runner:
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:
         out = self._partial = CycleOutput()   # kept: what came before a status lost to a fault
+        sil = self._sil
+        if sil is not None:
+            # in-process flight: its whole output is there already; what follows our status stays queued
+            frames = sil.drain()
+            for i, frame in enumerate(frames):
+                if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % (1 << 24):
+                    sil.unread(frames[i + 1:])
+                    return out
+                if out.status is not None:
+                    out.status = None  # a status of an older cycle: keep waiting for ours
+            return None
         end = time.monotonic() + self.timeout
         while (left := end - time.monotonic()) > 0:
             frame = self.link.recv(left)

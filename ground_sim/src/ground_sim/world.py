@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.dv_account import DeltaVAccount
-from ground_sim.dynamics.vec3 import cross, dot, mv, norm
+from ground_sim.dynamics.vec3 import cross, dot, mv, norm, norm4
 from ground_sim.icd import COMMANDS, MODES, Icd
 from ground_sim.judge import judge_for
 from ground_sim.scenario import Scenario
@@ -44,9 +44,16 @@ def relative_attitude_deg(snap: TruthSnapshot) -> float:
     return math.degrees(quat.angle(snap.q_ct))
 
 
-def _vec_part(q: Arr) -> Arr:
-    q = quat.canonical(q)
-    return q[1:4]
+def _vec_part(q: Arr) -> list[float]:
+    """The vector part of ``quat.canonical(q)`` in plain floats (the same operations: ``norm4``, a
+    division per component, the sign of the scalar part; numpy's per-call cost dominated 3 values)."""
+    w, x, y, z = q.tolist() if isinstance(q, np.ndarray) else (float(c) for c in q)
+    n = norm4((w, x, y, z))
+    if not math.isfinite(n) or n == 0.0:
+        quat.canonical(q)  # raises, naming the quaternion
+    if w / n < 0.0:
+        return [-(x / n), -(y / n), -(z / n)]
+    return [x / n, y / n, z / n]
 
 
 class World:

@@ -11,6 +11,7 @@ three elements (np.cross costs ~30 µs on two 3-vectors).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,38 +19,62 @@ from numpy.typing import NDArray
 Arr = NDArray[np.float64]
 
 
+_F64 = np.dtype(np.float64)
+
+
+def _plain(a: Any) -> Any:
+    """A float64 array as nested Python floats (the same doubles, so the same roundings: CPython and
+    numpy both do one IEEE operation per ``*``/``+``); anything else as given. Indexing an array element
+    by element costs ~0.1 µs per element in numpy scalars, which dominated these 3-element helpers."""
+    return a.tolist() if isinstance(a, np.ndarray) and a.dtype == _F64 else a
+
+
 def cross(a: Arr, b: Arr) -> Arr:
     """a × b for two 3-vectors."""
+    a, b = _plain(a), _plain(b)
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def dot(a: Arr, b: Arr) -> float:
     """a · b of two 3-vectors: (a0 b0 + a1 b1) + a2 b2."""
+    a, b = _plain(a), _plain(b)
     return float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
 
 
 def norm(a: Arr) -> float:
     """|a| of a 3-vector: sqrt(a · a)."""
+    a = _plain(a)
     return math.sqrt(float(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]))
 
 
 def norm4(q: Arr) -> float:
     """|q| of a 4-vector (a quaternion): sqrt(((q0² + q1²) + q2²) + q3²)."""
+    q = _plain(q)
     return math.sqrt(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]))
 
 
 def mv(m: Arr, v: Arr) -> Arr:
     """m v of a 3x3 matrix and a 3-vector, each row as ``dot``."""
-    return np.array([m[0, 0] * v[0] + m[0, 1] * v[1] + m[0, 2] * v[2],
-                     m[1, 0] * v[0] + m[1, 1] * v[1] + m[1, 2] * v[2],
-                     m[2, 0] * v[0] + m[2, 1] * v[1] + m[2, 2] * v[2]])
+    if isinstance(m, np.ndarray) and m.dtype == _F64:
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m.tolist()
+    else:
+        m00, m01, m02, m10, m11, m12, m20, m21, m22 = (m[i, j] for i in range(3) for j in range(3))
+    v = _plain(v)
+    return np.array([m00 * v[0] + m01 * v[1] + m02 * v[2],
+                     m10 * v[0] + m11 * v[1] + m12 * v[2],
+                     m20 * v[0] + m21 * v[1] + m22 * v[2]])
 
 
 def mtv(m: Arr, v: Arr) -> Arr:
     """mᵀ v of a 3x3 matrix and a 3-vector, each column as ``dot``."""
-    return np.array([m[0, 0] * v[0] + m[1, 0] * v[1] + m[2, 0] * v[2],
-                     m[0, 1] * v[0] + m[1, 1] * v[1] + m[2, 1] * v[2],
-                     m[0, 2] * v[0] + m[1, 2] * v[1] + m[2, 2] * v[2]])
+    if isinstance(m, np.ndarray) and m.dtype == _F64:
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m.tolist()
+    else:
+        m00, m01, m02, m10, m11, m12, m20, m21, m22 = (m[i, j] for i in range(3) for j in range(3))
+    v = _plain(v)
+    return np.array([m00 * v[0] + m10 * v[1] + m20 * v[2],
+                     m01 * v[0] + m11 * v[1] + m21 * v[2],
+                     m02 * v[0] + m12 * v[1] + m22 * v[2]])
 
 
 def inverse3(m: Arr) -> Arr:

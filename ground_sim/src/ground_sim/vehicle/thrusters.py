@@ -67,22 +67,31 @@ def efficiency_sigma(t_on_s: float, cfg: ThrusterConfig) -> float:
 
 def normal_basis(d: Arr) -> tuple[Arr, Arr]:
     """Two unit vectors completing the unit vector d to a right-handed orthonormal basis."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    helper = (1.0, 0.0, 0.0) if abs(d[0]) < 0.9 else (0.0, 1.0, 0.0)
     e1 = cross(d, helper)
-    e1 /= norm(e1)
+    n = norm(e1)
+    e1 = np.array([x / n for x in e1.tolist()])
     return e1, cross(d, e1)
 
 
 def tilt(d: Arr, a1: float, a2: float) -> Arr:
-    """d rotated by the small angles a1, a2 (rad) about its two normal axes (exact rotation)."""
+    """d rotated by the small angles a1, a2 (rad) about its two normal axes (exact rotation).
+
+    Per component in plain floats, the operations numpy did on the arrays (phi = a1 e1 + a2 e2, k = phi / th,
+    d cos th + (k × d) sin th): the same bits at a fraction of numpy's per-call cost.
+    """
     e1, e2 = normal_basis(d)
-    phi = a1 * e1 + a2 * e2
     th = math.hypot(a1, a2)
     if th == 0.0:
         return d.copy()
-    k = phi / th
+    k = [(a1 * x + a2 * y) / th for x, y in zip(e1.tolist(), e2.tolist())]
+    c, s = math.cos(th), math.sin(th)
     # Rodrigues; k ⟂ d so the k(k·d) term vanishes.
-    return d * math.cos(th) + cross(k, d) * math.sin(th)
+    return np.array([x * c + y * s for x, y in zip(_plain3(d), cross(k, d).tolist())])
+
+
+def _plain3(d: Arr) -> list[float]:
+    return d.tolist() if isinstance(d, np.ndarray) else [float(x) for x in d]
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
 """Thread CPU time per stage of the SIL loop (µs per cycle), for docs/performance.md.
 
-    scripts/profile_stages.py -- ground-sim run arguments (e.g. --scenario final_approach_short --mode sil ...)
+    scripts/profile_stages.py [--loop-only] -- ground-sim run arguments (e.g. --scenario final_approach_short ...)
 
 Wraps the loop's stage functions (class attributes, so every instance is timed) with
 ``time.thread_time_ns`` accumulators, runs ``ground-sim run`` in this process and prints, per stage, the
 inclusive thread CPU per cycle. The first ``SKIP`` calls of each stage are not counted (compiled code loads
 then). A measuring tool, not part of the product: the wrappers add ~0.3 µs per call to what they time.
 A stage that does not exist in a tree is skipped (so the same script profiles main and a branch).
+``--loop-only``: no stage wrappers, only the loop's thread CPU (for A/B runs of two trees; run the script
+with each tree's own ``.venv/bin/python``).
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ STAGES: list[tuple[str, str, str]] = [
     ("    ThrusterSet.command", "ground_sim.vehicle.thrusters", "ThrusterSet.command"),
     ("    Truth._segment", "ground_sim.vehicle.truth", "Truth._segment"),
     ("  Truth.snapshot", "ground_sim.vehicle.truth", "Truth.snapshot"),
+    ("  Judge.update", "ground_sim.judge", "Judge.update"),
+    ("  DeltaVAccount.deliver", "ground_sim.dv_account", "DeltaVAccount.deliver"),
     ("loop: note_status + note_command", "ground_sim.world", "World.note_command"),
 ]
 ACC: dict[str, list[int]] = {}
@@ -59,7 +63,11 @@ def _wrap(label: str, fn: Callable[..., Any]) -> Callable[..., Any]:
 def main() -> int:
     import importlib
 
-    for label, mod, attr in STAGES:
+    args = sys.argv[1:]
+    loop_only = bool(args) and args[0] == "--loop-only"
+    if loop_only:
+        args = args[1:]
+    for label, mod, attr in ([] if loop_only else STAGES):
         try:
             cls_name, meth = attr.split(".")
             cls = getattr(importlib.import_module(mod), cls_name)
@@ -79,7 +87,6 @@ def main() -> int:
         return r
     Runner.run = run_timed  # type: ignore[method-assign]
     from ground_sim.cli import main as cli_main
-    args = sys.argv[1:]
     if args and args[0] == "--":
         args = args[1:]
     try:

@@ -86,15 +86,22 @@ class State:
         return State(s.t_s, s.rho_m, s.rho_dot_mps, s.q_cl, s.q_tl, s.rho_pp_m, s.rho_pp_dot_mps, w_ct)
 
 
+def _blend(x: Arr, y: Arr, u: float) -> list[float]:
+    """(1 - u) x + u y per component in plain floats (numpy's operations on the arrays, the same bits)."""
+    w = 1.0 - u
+    return [w * a + u * b for a, b in zip(x.tolist(), y.tolist())]
+
+
 def _nlerp(a: Arr, b: Arr, u: float) -> Arr:
     b = b if float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]) >= 0.0 else -b
-    q = (1.0 - u) * a + u * b
-    return q / norm4(q)
+    q = _blend(a, b, u)
+    n = norm4(q)
+    return np.array([c / n for c in q])
 
 
 def interpolate(a: State, b: State, u: float) -> State:
     def lin(x: Arr, y: Arr) -> Arr:
-        return (1.0 - u) * x + u * y
+        return np.array(_blend(x, y, u))
     return State(a.t_s + u * (b.t_s - a.t_s), lin(a.rho_m, b.rho_m), lin(a.rho_dot_mps, b.rho_dot_mps),
                  _nlerp(a.q_cl, b.q_cl, u), _nlerp(a.q_tl, b.q_tl, u), lin(a.rho_pp_m, b.rho_pp_m),
                  lin(a.rho_pp_dot_mps, b.rho_pp_dot_mps), lin(a.w_ct_body_rps, b.w_ct_body_rps))

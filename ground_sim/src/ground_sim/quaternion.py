@@ -26,10 +26,17 @@ Vec = NDArray[np.float64]
 IDENTITY: Vec = np.array([1.0, 0.0, 0.0, 0.0])
 
 
+def _components(q: ArrayLike) -> NDArray[np.float64] | list[float]:
+    """A 4-vector as Python floats (the same doubles and, in the expressions below, the same roundings as
+    numpy's scalars, at a fraction of their per-operation cost); a stack of quaternions stays an array."""
+    v = np.asarray(q, dtype=np.float64)
+    return v.tolist() if v.ndim == 1 else v
+
+
 def mul(a: ArrayLike, b: ArrayLike) -> Vec:
     """Hamilton product a ⊗ b (scalar first)."""
-    aw, ax, ay, az = np.asarray(a, dtype=np.float64)
-    bw, bx, by, bz = np.asarray(b, dtype=np.float64)
+    aw, ax, ay, az = _components(a)
+    bw, bx, by, bz = _components(b)
     return np.array([
         aw * bw - ax * bx - ay * by - az * bz,
         aw * bx + bw * ax + ay * bz - az * by,
@@ -40,7 +47,7 @@ def mul(a: ArrayLike, b: ArrayLike) -> Vec:
 
 def conj(q: ArrayLike) -> Vec:
     """Conjugate (the inverse of a unit quaternion): q_y/x = conj(q_x/y)."""
-    w, x, y, z = np.asarray(q, dtype=np.float64)
+    w, x, y, z = _components(q)
     return np.array([w, -x, -y, -z])
 
 
@@ -58,7 +65,7 @@ def canonical(q: ArrayLike) -> Vec:
 
 def dcm(q: ArrayLike) -> NDArray[np.float64]:
     """R_xy(q_x/y): maps Y components to X components ([B20] R_cl, seed notes 1.7)."""
-    q1, q2, q3, q4 = np.asarray(q, dtype=np.float64)
+    q1, q2, q3, q4 = _components(q)
     return np.array([
         [1 - 2 * (q3 * q3 + q4 * q4), 2 * (q2 * q3 + q1 * q4), 2 * (q2 * q4 - q1 * q3)],
         [2 * (q2 * q3 - q1 * q4), 1 - 2 * (q2 * q2 + q4 * q4), 2 * (q3 * q4 + q1 * q2)],

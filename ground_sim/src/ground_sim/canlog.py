@@ -27,10 +27,15 @@ class CanLog:
         self._lines: list[str] = []
         self._batch = batch
         self.frames = 0
+        self._ids: dict[int, str] = {}   # frame ID -> "ID#" as candump writes it
 
     def add(self, stamp: float, frames: Sequence[Frame]) -> None:
         head = f"({stamp:.6f}) {self._channel} "
-        self._lines.extend(f"{head}{fid:03X}#{data.hex().upper()}\n" for fid, data in frames)
+        ids = self._ids
+        for fid, data in frames:
+            if fid not in ids:
+                ids[fid] = f"{fid:03X}#"
+            self._lines.append(f"{head}{ids[fid]}{data.hex().upper()}\n")
         self.frames += len(frames)
         if len(self._lines) >= self._batch:
             self.flush()

@@ -117,10 +117,12 @@ def hull_gap_m(s: State, hulls: Hulls) -> float:
 
 def segment_min_range(a: Arr, b: Arr) -> float:
     """Closest approach to the origin of the straight segment a -> b."""
-    d = b - a
+    # in plain floats, numpy's element-wise operations on the arrays (the same bits)
+    a_, b_ = np.asarray(a, dtype=np.float64).tolist(), np.asarray(b, dtype=np.float64).tolist()
+    d = [y - x for x, y in zip(a_, b_)]
     dd = dot(d, d)
-    u = 0.0 if dd == 0.0 else min(1.0, max(0.0, -dot(a, d) / dd))
-    return norm(a + u * d)
+    u = 0.0 if dd == 0.0 else min(1.0, max(0.0, -dot(a_, d) / dd))
+    return norm([x + u * y for x, y in zip(a_, d)])
 
 
 def outside_corridor(s: State | TruthSnapshot, half_angle_rad: float) -> bool:

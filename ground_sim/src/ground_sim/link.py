@@ -104,6 +104,7 @@ class _GncFrame(ctypes.Structure):
 
 #: _GncFrame as bytes (native layout of gnc_frame_t: checked against ctypes' own at import)
 _OUT_LAYOUT = struct.Struct(f"=IB8s{ctypes.sizeof(_GncFrame) - 13}x")
+_IN_LAYOUT = struct.Struct("=IB8s")
 assert (_OUT_LAYOUT.size == ctypes.sizeof(_GncFrame) and _GncFrame.dlc.offset == 4
         and _GncFrame.data.offset == 5), "gnc_frame_t layout"
 
@@ -186,7 +187,7 @@ class SilLink:
         # structure and array per frame, attribute lookups) cost more than the flight's own receive.
         self._in = _GncFrame()
         self._in_ref = ctypes.byref(self._in)
-        self._in_data = ctypes.addressof(self._in) + _GncFrame.data.offset
+        self._in_bytes = memoryview(self._in).cast("B")
         self._receive = lib.gnc_node_receive
         self._cycle = lib.gnc_node_cycle
         self._out_addr = ctypes.addressof(self._out)
@@ -211,11 +212,9 @@ class SilLink:
         self._queue.clear()
 
     def send(self, frames: Sequence[Frame]) -> None:
-        f, ref, dst, node = self._in, self._in_ref, self._in_data, self._node
+        ref, buf, node, pack = self._in_ref, self._in_bytes, self._node, _IN_LAYOUT.pack_into
         for fid, data in frames:
-            f.id = fid
-            f.dlc = len(data)
-            ctypes.memmove(dst, data.ljust(8, b"\0"), 8)
+            pack(buf, 0, fid, len(data) & 0xFF, data)   # id, dlc, data zero-padded to 8 bytes
             self.tx += 1
             if self._receive(node, ref) == GNC_RX_TICK:
                 # The flight process runs one cycle per accepted tick; so does SIL.

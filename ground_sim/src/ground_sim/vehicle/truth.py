@@ -309,17 +309,21 @@ class Truth:
         imp = np.zeros(N_THRUSTERS)
         y = self._y
         segments = 0
+        # no pulse at all (a coasting period): every segment's impulses are zeros, imp stays as it is
+        thrust = bool(self.thrusters.pulses)
         for a, b in zip(bps[:-1], bps[1:]):
             seg = self.thrusters.segment(a, b)
             t_reached, y, event = self._segment(a, b, y, seg)
             segments += 1
             if event is not None:
                 self.events.append(event)
-                imp += Segment(a, t_reached, seg.time_constant_s, seg.force_a, seg.force_b, seg.torque_a,
-                               seg.torque_b, seg.mag_a, seg.mag_b).impulses()
+                if thrust:
+                    imp += Segment(a, t_reached, seg.time_constant_s, seg.force_a, seg.force_b, seg.torque_a,
+                                   seg.torque_b, seg.mag_a, seg.mag_b).impulses()
                 t_end = t_reached
                 break
-            imp += seg.impulses()
+            if thrust:
+                imp += seg.impulses()
         y[12:16] = quat.canonical(y[12:16])
         self._y = y
         self._t = t_end

@@ -55,7 +55,7 @@ from ground_sim.dynamics.er3bp import accel_m, jerk_m
 from ground_sim.dynamics.lvlh import dcm_lm, kinematics_from, omega_li_only
 from ground_sim.dynamics.nrho import state_at_mean_anomaly
 from ground_sim.dynamics.primaries import MoonOrbit
-from ground_sim.dynamics.vec3 import cross, mtv, mv, norm
+from ground_sim.dynamics.vec3 import cross, mtv, mv, norm, norm4
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
@@ -137,6 +137,17 @@ class StepResult:
     impulse_ns: Arr                         # (16,) per-thruster ∫ |F_j| dt
     events: tuple[str, ...] = field(default=())
     segments: int = 0                       # integration segments (breakpoints + 1)
+
+
+def _canonical_floats(q: Arr) -> list[float]:
+    """``quat.canonical(q)`` of a float64 4-vector, in plain floats (the same operations: ``norm4``, one
+    division per component, the sign of the scalar part), for the once-per-step renormalisation."""
+    c = q.tolist()
+    n = norm4(c)
+    if not math.isfinite(n) or n == 0.0:
+        quat.canonical(q)   # raises, naming the quaternion
+    c = [x / n for x in c]
+    return [-x for x in c] if c[0] < 0.0 else c
 
 
 class Truth:
@@ -324,13 +335,16 @@ class Truth:
                 break
             if thrust:
                 imp += seg.impulses()
-        y[12:16] = quat.canonical(y[12:16])
+        y[12:16] = _canonical_floats(y[12:16])
         self._y = y
         self._t = t_end
         self.thrusters.prune(t_end)
-        dv = float(imp.sum()) / self._mass
-        self.delta_v_mps += dv
-        self.impulse_ns += imp
+        if thrust:
+            dv = float(imp.sum()) / self._mass
+            self.delta_v_mps += dv
+            self.impulse_ns += imp
+        else:
+            dv = 0.0   # 0.0 / m; adding zeros changes no sum (they are >= +0.0)
         return StepResult(t_end, dv, imp, tuple(self.events), segments)
 
     # -- outputs ------------------------------------------------------------------------------------

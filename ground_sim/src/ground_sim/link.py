@@ -221,7 +221,8 @@ class SilLink:
                 n = int(self._cycle(node, self._out, self.OUT_CAP))
                 # all output frames read in one copy of the array (gnc_frame_t: id, dlc, data[8])
                 raw = ctypes.string_at(self._out_addr, n * ctypes.sizeof(_GncFrame))
-                self._queue.extend((fid_out, payload[:dlc]) for fid_out, dlc, payload in _OUT_LAYOUT.iter_unpack(raw))
+                self._queue.extend((fid_out, payload[:dlc])
+                                   for fid_out, dlc, payload in _OUT_LAYOUT.iter_unpack(raw))
 
     def recv(self, timeout_s: float) -> Frame | None:
         if not self._queue:

@@ -67,6 +67,8 @@ class DeltaVAccount:
         self.total = _Bucket()
         self.by_mode: dict[str, _Bucket] = {}
         self.firing_cycles = 0             # periods with any thruster commanded on
+        self._tau_force = np.zeros(6)      # work vectors of command()
+        self._tau_torque = np.zeros(6)
 
     def _duty(self, tau: Arr) -> Arr:
         return np.maximum(tau, 0.0) @ self._pos + np.maximum(-tau, 0.0) @ self._neg
@@ -74,34 +76,54 @@ class DeltaVAccount:
     def command(self, mode: int | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:
         """The flight's commanded wrench and on-times of this cycle (before any injected fault)."""
         name = self._names.get(int(mode), str(mode)) if mode is not None else "none"
-        self._bucket = self.by_mode.setdefault(name, _Bucket())
+        self._bucket = self._bucket_of(name)
         if not (any(force_n) or any(torque_nm) or any(on_times_s)):
             # Nothing demanded, nothing fired (most cycles of a hold): the general case below gives
             # exactly this (zero duties keep every split, zero on-times add +0.0 to sums that are >= +0.0)
             self._att_frac = self._last_frac.copy()
             return
-        zero = np.zeros(3)
-        d_force = self._duty(np.concatenate([np.asarray(force_n, dtype=float), zero]))
-        d_torque = self._duty(np.concatenate([zero, np.asarray(torque_nm, dtype=float)]))
-        demand = d_force + d_torque
-        asked = demand > 0.0
-        frac = np.where(asked, d_torque / np.where(asked, demand, 1.0), self._last_frac)
-        on = np.asarray(on_times_s, dtype=float)
-        fired = on > 0.0
-        self._last_frac = np.where(asked & fired, frac, self._last_frac)
-        self._att_frac = frac
-        dv = on * self._force_n / self._mass
-        split = np.array([float(np.sum(dv * (1.0 - frac))), float(np.sum(dv * frac))])
-        n_fired = int(np.count_nonzero(fired))
+        tau_f, tau_n = self._tau_force, self._tau_torque     # [F; 0] and [0; N], as np.concatenate made them
+        tau_f[:3] = np.asarray(force_n, dtype=float)
+        tau_n[3:] = np.asarray(torque_nm, dtype=float)
+        d_force = self._duty(tau_f).tolist()
+        d_torque = self._duty(tau_n).tolist()
+        last = self._last_frac.tolist()
+        on = np.asarray(on_times_s, dtype=float).tolist()
+        # per thruster in plain floats, the element-wise numpy of before (the same operations and bits):
+        # frac = where(demand > 0, d_torque / demand, last); last = where(demand > 0 and on > 0, frac, last)
+        frac, kept = [], []
+        for ft, tq, lf, t_on in zip(d_force, d_torque, last, on):
+            demand = ft + tq
+            if demand > 0.0:
+                fr = tq / demand
+                frac.append(fr)
+                kept.append(fr if t_on > 0.0 else lf)
+            else:
+                frac.append(lf)
+                kept.append(lf)
+        self._last_frac = np.array(kept)
+        self._att_frac = np.array(frac)
+        force, mass = self._force_n, self._mass
+        dv = [t_on * force / mass for t_on in on]
+        # the two sums stay numpy's (pairwise) sums over the same 16 products
+        split = np.array([float(np.sum(np.array([x * (1.0 - fr) for x, fr in zip(dv, frac)]))),
+                          float(np.sum(np.array([x * fr for x, fr in zip(dv, frac)])))])
+        n_fired = sum(1 for t_on in on if t_on > 0.0)
         for b in (self.total, self._bucket):
             b.commanded += split
             b.firings += n_fired
         self.firing_cycles += int(n_fired > 0)
 
+    def _bucket_of(self, name: str) -> _Bucket:
+        b = self.by_mode.get(name)
+        if b is None:
+            b = self.by_mode[name] = _Bucket()
+        return b
+
     def deliver(self, impulses_ns: Arr) -> None:
         """The truth's impulse per thruster over the step just flown [N s]."""
         if self._bucket is None:
-            self._bucket = self.by_mode.setdefault("none", _Bucket())
+            self._bucket = self._bucket_of("none")
         if not any(impulses_ns):
             # no impulse: the split adds +0.0 to sums that are >= +0.0 (the general case, exactly)
             self._bucket = None

@@ -85,30 +85,18 @@ class DeltaVAccount:
         tau_f, tau_n = self._tau_force, self._tau_torque     # [F; 0] and [0; N], as np.concatenate made them
         tau_f[:3] = np.asarray(force_n, dtype=float)
         tau_n[3:] = np.asarray(torque_nm, dtype=float)
-        d_force = self._duty(tau_f).tolist()
-        d_torque = self._duty(tau_n).tolist()
-        last = self._last_frac.tolist()
-        on = np.asarray(on_times_s, dtype=float).tolist()
-        # per thruster in plain floats, the element-wise numpy of before (the same operations and bits):
-        # frac = where(demand > 0, d_torque / demand, last); last = where(demand > 0 and on > 0, frac, last)
-        frac, kept = [], []
-        for ft, tq, lf, t_on in zip(d_force, d_torque, last, on):
-            demand = ft + tq
-            if demand > 0.0:
-                fr = tq / demand
-                frac.append(fr)
-                kept.append(fr if t_on > 0.0 else lf)
-            else:
-                frac.append(lf)
-                kept.append(lf)
-        self._last_frac = np.array(kept)
-        self._att_frac = np.array(frac)
-        force, mass = self._force_n, self._mass
-        dv = [t_on * force / mass for t_on in on]
-        # the two sums stay numpy's (pairwise) sums over the same 16 products
-        split = np.array([float(np.sum(np.array([x * (1.0 - fr) for x, fr in zip(dv, frac)]))),
-                          float(np.sum(np.array([x * fr for x, fr in zip(dv, frac)])))])
-        n_fired = sum(1 for t_on in on if t_on > 0.0)
+        d_force = self._duty(tau_f)
+        d_torque = self._duty(tau_n)
+        demand = d_force + d_torque
+        asked = demand > 0.0
+        frac = np.where(asked, d_torque / np.where(asked, demand, 1.0), self._last_frac)
+        on = np.asarray(on_times_s, dtype=float)
+        fired = on > 0.0
+        self._last_frac = np.where(asked & fired, frac, self._last_frac)
+        self._att_frac = frac
+        dv = on * self._force_n / self._mass
+        split = np.array([float(np.sum(dv * (1.0 - frac))), float(np.sum(dv * frac))])
+        n_fired = int(np.count_nonzero(fired))
         for b in (self.total, self._bucket):
             b.commanded += split
             b.firings += n_fired

@@ -3,7 +3,9 @@
 cantools interprets the DBC on every call (signal objects, conversions, bitstruct formats): with ~10
 frames sent and ~14 received per SIL cycle that was about a third of the cycle. This module reads the same ``cantools`` database once, at start-up,
 and derives from each message's signals (start bit, length, sign, scale, offset) one specialised
-Python function that packs a frame into a 64-bit integer and one that unpacks it. There is no second
+Python function that packs a frame into a 64-bit integer, one that unpacks it, one that saturates, packs
+and adds the CRC in one call (``MessageCodec.encode``, what ``Icd.encode`` uses) and one that checks the
+CRC of a frame given as an integer (``crc_ok``). There is no second
 description of the interface: every number below comes from the DBC through cantools' own objects, and
 ``tests/python/test_codec.py`` checks byte identity with ``Message.encode``/``decode`` on random values
 of every signal of every frame.
@@ -12,7 +14,8 @@ Only what the ICD uses is supported (8-byte little-endian integer signals, linea
 else in the DBC is refused at start-up with a one-line error rather than packed differently from cantools.
 
 The CRC is CRC-8/SAE-J1850 (poly 0x1D, init 0xFF, xor-out 0xFF) over [id_hi, id_lo, data[0..6]], by table;
-the register after the two ID bytes is precomputed per frame ID.
+the register after the two ID bytes is precomputed per frame ID, and the generated functions take the
+frame's bytes two at a time (``CRC_TABLE2``, derived from the one-byte table).
 """
 
 from __future__ import annotations

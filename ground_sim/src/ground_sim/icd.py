@@ -16,7 +16,7 @@ The flight receiver (``flight_sw/src/io``) implements the same rules; the
 receive checks run in the same order: unknown ID, DLC, CRC, counter. The bits are
 packed by ``ground_sim.codec`` (derived from the same cantools database at start-up,
 byte-identical to ``Message.encode``/``decode``; an encode with saturation and
-counter 7.7 µs against 25 µs with cantools, measured at load 7).
+counter 1.9 µs, a check and decode 1.5 µs, against 25 µs for a cantools encode; timeit, load ~2).
 """
 
 from __future__ import annotations

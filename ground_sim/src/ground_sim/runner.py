@@ -181,23 +181,20 @@ class Runner:
         self._absorbers: dict[int, Absorber | None] = {}   # frame ID -> absorber (built at first sight)
         # the in-process flight (no fault injector between): its frames are collected in one drain
         self._sil = link if isinstance(link, SilLink) else None
-        self._warm_up()
+        if not lockstep:
+            self._warm_up()
 
     def _warm_up(self) -> None:
-        """Run two cycles of the ground (coasting, then every thruster firing) on a copy of the world.
+        """Real time: run one cycle of the ground on a copy of the world before the clock starts.
 
-        The truth's numba kernels are compiled, or loaded from their on-disk cache, at their first call:
-        a fresh checkout needs 9.5 s (measured in the first period of a real-time run, which then sent 22
-        periods in one burst), a warm cache still ~0.3 s, which is start-up, not loop: paid here, before
-        the clock (real time) or the loop's timing (``wall_time_s``) starts. The copy, with its own codec
-        (no E2E counter moves), leaves the run untouched (the same telemetry bits with and without).
+        The truth's numba kernels compile at their first call when their cache is cold (a fresh
+        checkout: 9.5 s measured in the first period of a real-time run, which then sent 22 periods
+        in one burst); the copy (and its own codec, so no E2E counter moves) leaves the run untouched.
         """
         w = copy.deepcopy(self.world)
         w.uplink_frames(Icd(), 0)
         w.telemetry_row(0, {}, np.zeros(3), np.zeros(3), np.zeros(THRUSTERS), {})
-        period = self.sc.control_period_s
-        w.step(np.zeros(THRUSTERS), period)
-        w.step(np.full(THRUSTERS, 0.5 * period), period)
+        w.step(np.zeros(THRUSTERS), self.sc.control_period_s)
 
     # -- one cycle ---------------------------------------------------------------------------
     def _collect_lockstep(self, k: int) -> CycleOutput | None:

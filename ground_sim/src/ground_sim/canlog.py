@@ -27,11 +27,15 @@ class CanLog:
         self._lines: list[str] = []
         self._batch = batch
         self.frames = 0
+        self._ids: dict[int, str] = {}   # frame ID -> "ID#" as candump writes it
 
     def add(self, stamp: float, frames: Sequence[Frame]) -> None:
         head = f"({stamp:.6f}) {self._channel} "
+        ids = self._ids
         for fid, data in frames:
-            self._lines.append(f"{head}{fid:03X}#{data.hex().upper()}\n")
+            if fid not in ids:
+                ids[fid] = f"{fid:03X}#"
+            self._lines.append(f"{head}{ids[fid]}{data.hex().upper()}\n")
         self.frames += len(frames)
         if len(self._lines) >= self._batch:
             self.flush()
@@ -61,8 +65,15 @@ class LoggedSilLink(SilLink):
         super().__init__(library, start_mode, period_s, thrusters)
         self.canlog = CanLog(log_path, SIL_CHANNEL)
         self._stamp = time.time()
+        self._received: list[Frame] = []   # received since the last send, logged before the next one
+
+    def _log_received(self) -> None:
+        if self._received:
+            self.canlog.add(self._stamp, self._received)
+            self._received.clear()
 
     def send(self, frames: Sequence[Frame]) -> None:
+        self._log_received()   # the same lines in the same order as logging each frame on receipt
         self._stamp = time.time()
         self.canlog.add(self._stamp, frames)
         super().send(frames)
@@ -70,9 +81,20 @@ class LoggedSilLink(SilLink):
     def recv(self, timeout_s: float) -> Frame | None:
         frame = super().recv(timeout_s)
         if frame is not None:
-            self.canlog.add(self._stamp, (frame,))
+            self._received.append(frame)
         return frame
 
+    def drain(self) -> list[Frame]:
+        frames = super().drain()
+        self._received.extend(frames)
+        return frames
+
+    def unread(self, frames: Sequence[Frame]) -> None:
+        super().unread(frames)
+        if frames:
+            del self._received[-len(frames):]
+
     def close(self) -> None:
+        self._log_received()
         super().close()
         self.canlog.close()

@@ -78,62 +78,6 @@ static void test_config_checks(void)
     CHECK(!gnc_target_att_config_ok(NULL));
 }
 
-// 1 deg, 0.01 deg/s limit cycle (the scenario default) at 2 Hz for 20 min: after the first
-// 5 min the estimate is within 1 deg of the truth and its rate within 0.05 deg/s (the berthing
-// criteria) at every cycle, and the RMS errors are well inside them.
-static void test_tracks_limit_cycle_through_wac_noise(void)
-{
-    const gnc_target_att_config_t c = gnc_target_att_config_default(0.5);
-    gnc_target_att_state_t st;
-    gnc_target_att_reset(&st);
-    unsigned long long seed = 42ULL;
-    const double phase[3] = {0.0, 0.25, 0.5};
-    double worst_att = 0.0;
-    double worst_rate = 0.0;
-    double sum_att = 0.0;
-    double sum_rate = 0.0;
-    unsigned n = 0U;
-    for (unsigned k = 0U; k < 2400U; k++) {
-        const double t = 0.5 * (double)k;
-        double th[3];
-        double w[3];
-        for (unsigned i = 0U; i < 3U; i++) {
-            tri(t, 1.0 * DEG, 0.01 * DEG, phase[i], &th[i], &w[i]);
-        }
-        gnc_target_att_input_t in;
-        memset(&in, 0, sizeof in);
-        measure(th, &seed, in.q_t_l_meas);
-        in.fresh = true;
-        gnc_target_att_output_t out;
-        gnc_target_att_update(&c, &st, &in, &out);
-        CHECK(out.valid);
-        if (t < 300.0) {
-            continue;
-        }
-        double q_true[4];
-        double q_err[4];
-        double q_conj[4];
-        gnc_q_from_rotvec(th, q_true);
-        gnc_q_conj(q_true, q_conj);
-        gnc_q_mul(q_conj, out.q_t_l, q_err);
-        const double e_att = gnc_q_angle(q_err);
-        double dw[3];
-        gnc_v3_sub(out.w_t_l, w, dw);
-        const double e_rate = gnc_v3_norm(dw);
-        worst_att = fmax(worst_att, e_att);
-        worst_rate = fmax(worst_rate, e_rate);
-        sum_att += e_att * e_att;
-        sum_rate += e_rate * e_rate;
-        n++;
-    }
-    CHECK(worst_att < 1.0 * DEG);
-    CHECK(worst_rate < 0.05 * DEG);
-    CHECK(sqrt(sum_att / (double)n) < 0.6 * DEG);
-    CHECK(sqrt(sum_rate / (double)n) < 0.025 * DEG);
-    CHECK(st.counters.rejected_gate == 0U);  // the 5 deg bound is inside the 4 sigma gate
-    CHECK(st.counters.restarts == 1U);
-}
-
 // Gaussian N(0, 1) from the LCG (Box-Muller).
 static double normal(unsigned long long *s)
 {
@@ -142,38 +86,47 @@ static double normal(unsigned long long *s)
     return sqrt(-2.0 * log(u1)) * cos(2.0 * 3.14159265358979323846 * u2);
 }
 
-// The same limit cycle through the docking camera (0.1 deg per axis, Gaussian): the estimate is
-// tighter than the WAC's by the ratio the berthing margins need (docs/gnc.md §3.3): after 5 min
-// within 0.3 deg and 0.03 deg/s at every cycle, RMS below 0.1 deg and 0.01 deg/s, every update
-// counted as the camera's, and the reported sigma is the camera's steady state, not the WAC's.
-static void test_tracks_limit_cycle_through_docking_camera(void)
+// Errors of the estimate after the first 5 min of a 20 min run.
+typedef struct {
+    double worst_att;
+    double worst_rate;
+    double rms_att;
+    double rms_rate;
+    gnc_target_att_output_t last;
+} track_errors_t;
+
+// 1 deg, 0.01 deg/s limit cycle (the scenario default) at 2 Hz for 20 min, seen by the WAC (5 deg
+// uniform about a random axis) or by the docking camera (Gaussian, its sigma per axis).
+static track_errors_t track(const gnc_target_att_config_t *c, gnc_target_att_state_t *st, bool dcam,
+                            unsigned long long seed, const double phase[3])
 {
-    const gnc_target_att_config_t c = gnc_target_att_config_default(0.5);
-    gnc_target_att_state_t st;
-    gnc_target_att_reset(&st);
-    unsigned long long seed = 7ULL;
-    const double phase[3] = {0.1, 0.35, 0.6};
-    double worst_att = 0.0;
-    double worst_rate = 0.0;
+    track_errors_t e;
+    memset(&e, 0, sizeof e);
     double sum_att = 0.0;
     double sum_rate = 0.0;
     unsigned n = 0U;
-    gnc_target_att_output_t out;
     for (unsigned k = 0U; k < 2400U; k++) {
         const double t = 0.5 * (double)k;
         double th[3];
         double w[3];
-        double z[3];
         for (unsigned i = 0U; i < 3U; i++) {
             tri(t, 1.0 * DEG, 0.01 * DEG, phase[i], &th[i], &w[i]);
-            z[i] = th[i] + (c.dcam_sigma_rad * normal(&seed));
         }
         gnc_target_att_input_t in;
         memset(&in, 0, sizeof in);
-        gnc_q_from_rotvec(z, in.q_t_l_meas);
+        if (dcam) {
+            double z[3];
+            for (unsigned i = 0U; i < 3U; i++) {
+                z[i] = th[i] + (c->dcam_sigma_rad * normal(&seed));
+            }
+            gnc_q_from_rotvec(z, in.q_t_l_meas);
+        } else {
+            measure(th, &seed, in.q_t_l_meas);
+        }
         in.fresh = true;
-        in.dcam = true;
-        gnc_target_att_update(&c, &st, &in, &out);
+        in.dcam = dcam;
+        gnc_target_att_update(c, st, &in, &e.last);
+        CHECK(e.last.valid);
         if (t < 300.0) {
             continue;
         }
@@ -182,25 +135,58 @@ static void test_tracks_limit_cycle_through_docking_camera(void)
         double q_conj[4];
         gnc_q_from_rotvec(th, q_true);
         gnc_q_conj(q_true, q_conj);
-        gnc_q_mul(q_conj, out.q_t_l, q_err);
+        gnc_q_mul(q_conj, e.last.q_t_l, q_err);
         const double e_att = gnc_q_angle(q_err);
         double dw[3];
-        gnc_v3_sub(out.w_t_l, w, dw);
+        gnc_v3_sub(e.last.w_t_l, w, dw);
         const double e_rate = gnc_v3_norm(dw);
-        worst_att = fmax(worst_att, e_att);
-        worst_rate = fmax(worst_rate, e_rate);
+        e.worst_att = fmax(e.worst_att, e_att);
+        e.worst_rate = fmax(e.worst_rate, e_rate);
         sum_att += e_att * e_att;
         sum_rate += e_rate * e_rate;
         n++;
     }
-    CHECK(worst_att < 0.3 * DEG);
-    CHECK(worst_rate < 0.03 * DEG);
-    CHECK(sqrt(sum_att / (double)n) < 0.1 * DEG);
-    CHECK(sqrt(sum_rate / (double)n) < 0.01 * DEG);
+    e.rms_att = sqrt(sum_att / (double)n);
+    e.rms_rate = sqrt(sum_rate / (double)n);
+    return e;
+}
+
+// Through the WAC: after the first 5 min the estimate is within 1 deg of the truth and its rate
+// within 0.05 deg/s (the berthing criteria) at every cycle, and the RMS errors are well inside them.
+static void test_tracks_limit_cycle_through_wac_noise(void)
+{
+    const gnc_target_att_config_t c = gnc_target_att_config_default(0.5);
+    gnc_target_att_state_t st;
+    gnc_target_att_reset(&st);
+    const double phase[3] = {0.0, 0.25, 0.5};
+    const track_errors_t e = track(&c, &st, false, 42ULL, phase);
+    CHECK(e.worst_att < 1.0 * DEG);
+    CHECK(e.worst_rate < 0.05 * DEG);
+    CHECK(e.rms_att < 0.6 * DEG);
+    CHECK(e.rms_rate < 0.025 * DEG);
+    CHECK(st.counters.rejected_gate == 0U);  // the 5 deg bound is inside the 4 sigma gate
+    CHECK(st.counters.restarts == 1U && st.counters.dcam_updates == 0U);
+}
+
+// Through the docking camera (0.1 deg per axis): tighter than the WAC by the ratio the berthing
+// margins need (docs/gnc.md §3.3): within 0.3 deg and 0.03 deg/s at every cycle after 5 min, RMS below
+// 0.1 deg and 0.01 deg/s, every update counted as the camera's, and the reported sigma is the camera's
+// steady state, not the WAC's.
+static void test_tracks_limit_cycle_through_docking_camera(void)
+{
+    const gnc_target_att_config_t c = gnc_target_att_config_default(0.5);
+    gnc_target_att_state_t st;
+    gnc_target_att_reset(&st);
+    const double phase[3] = {0.1, 0.35, 0.6};
+    const track_errors_t e = track(&c, &st, true, 7ULL, phase);
+    CHECK(e.worst_att < 0.3 * DEG);
+    CHECK(e.worst_rate < 0.03 * DEG);
+    CHECK(e.rms_att < 0.1 * DEG);
+    CHECK(e.rms_rate < 0.01 * DEG);
     // a rate reversal may leave one innovation outside the 4 sigma gate; the filter never restarts
     CHECK(st.counters.dcam_updates == st.counters.updates && st.counters.rejected_gate <= 2U);
     CHECK(st.counters.updates + st.counters.rejected_gate == 2400U && st.counters.restarts == 1U);
-    CHECK(out.sigma_rad < 0.05 * DEG && out.sigma_radps < 0.01 * DEG);
+    CHECK(e.last.sigma_rad < 0.05 * DEG && e.last.sigma_radps < 0.01 * DEG);
 }
 
 static gnc_target_att_input_t fresh_meas(const double rotvec[3])

@@ -206,3 +206,20 @@ def test_bad_fault_entry_is_one_line_naming_the_field_exit_2(tmp_path: Path, ent
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and f"scenario.{message}" in lines[0], proc.stderr
     assert not out.exists()
+
+
+def test_docking_camera_outage_rewrites_its_own_flags_and_counts_cycles(tmp_path: Path) -> None:
+    # start inside the camera's 5 m so that it tracks; its two frames carry their own `valid`
+    doc = yaml.safe_load(scn.resolve("final_approach_short").read_text())
+    truth = {**doc["truth"], "chaser": {**doc["truth"]["chaser"], "rho_m": [-4.0, 0.0, 0.0]}}
+    inv, rows = run(tmp_path, write(tmp_path, "final_approach_short", [
+        {"type": "sensor_outage", "sensor": "dcam", **WINDOW}], "inv", truth=truth), "inv")
+    assert inv["faults"][0]["applied"] == {"cycles_invalid": WINDOW_CYCLES}   # once a cycle, not per frame
+    assert [r["fault_mask"] for r in rows] == ["0", "0", "1", "1", "1", "1", "0", "0", "0", "0"]
+    absent, _ = run(tmp_path, write(tmp_path, "final_approach_short", [
+        {"type": "sensor_outage", "sensor": "dcam", "mode": "absent", **WINDOW}], "abs", truth=truth), "abs")
+    assert absent["faults"][0]["applied"] == {"frames_withheld": 2 * WINDOW_CYCLES}
+    # no stale count either way (the receiver does not stale-check the camera, gnc/rx.h); withheld for 4
+    # cycles, each camera ID resumes with a counter jump of 5, beyond the E2E window of 3: one frame each
+    assert sum(inv["frames"]["flight_rejected"].values()) == 0
+    assert {k: v for k, v in absent["frames"]["flight_rejected"].items() if v} == {"counter": 2}

@@ -253,12 +253,16 @@ def check_windows(faults: Sequence[_Fault], duration_s: float) -> None:
 
 # -- applying them ------------------------------------------------------------------------------------
 _SUITE_OF = {"isl": icd.SUITES.get("ISL", 1), "nac": icd.SUITES.get("NAC", 2), "wac": icd.SUITES.get("WAC", 3)}
-_FLAG = {"isl": ("valid_pos", "valid_vel"), "nac": ("valid_pos", "valid_vel"),
-         "wac": ("valid_pos", "valid_vel", "valid_tgt_att"), "star_tracker": ("valid_att",), "gyro": ("valid_rate",)}
+# The validity flags that say a sensor is out (mode "invalid"), by the frame that carries them: SNS_POS_Z's
+# for the suites and the star tracker and gyro; the docking camera's own `valid` in each of its frames.
+_POS_Z = "SNS_POS_Z"
+_FLAG: dict[str, dict[str, tuple[str, ...]]] = {
+    "isl": {_POS_Z: ("valid_pos", "valid_vel")}, "nac": {_POS_Z: ("valid_pos", "valid_vel")},
+    "wac": {_POS_Z: ("valid_pos", "valid_vel", "valid_tgt_att")}, "star_tracker": {_POS_Z: ("valid_att",)},
+    "gyro": {_POS_Z: ("valid_rate",)}, "dcam": {"SNS_DCAM_POS": ("valid",), "SNS_DCAM_ATT": ("valid",)}}
 _CARRIERS = {"isl": ("SNS_POS_XY", "SNS_VEL"), "nac": ("SNS_POS_XY", "SNS_VEL"),
              "wac": ("SNS_POS_XY", "SNS_VEL", "SNS_TGT_ATT"), "star_tracker": ("SNS_ATT",), "gyro": ("SNS_RATE",),
              "dcam": ("SNS_DCAM_POS", "SNS_DCAM_ATT")}
-_OWN_FLAG = ("dcam",)  # sensors whose frames carry their own `valid` signal (not SNS_POS_Z's flags)
 
 
 class FaultInjector:
@@ -393,12 +397,10 @@ class FaultInjector:
                     if f.mode == "absent" and name in _CARRIERS[f.sensor]:
                         keep = False
                         self._count(i, "frames_withheld")
-                    elif f.mode == "invalid" and f.sensor in _OWN_FLAG and name in _CARRIERS[f.sensor]:
-                        frame = self._rewrite(frame, lambda v: v.update(valid=0))
-                        self._count(i, "cycles_invalid")
-                    elif f.mode == "invalid" and f.sensor not in _OWN_FLAG and name == "SNS_POS_Z":
-                        frame = self._rewrite(frame, lambda v, s=f.sensor: v.update({k: 0 for k in _FLAG[s]}))
-                        self._count(i, "cycles_invalid")
+                    elif f.mode == "invalid" and name in (flags := _FLAG[f.sensor]):
+                        frame = self._rewrite(frame, lambda v, ks=flags[name]: v.update({k: 0 for k in ks}))
+                        if name == next(iter(flags)):  # one count per cycle, whatever the frames
+                            self._count(i, "cycles_invalid")
                 elif (edit := self._bias(f, name)) is not None:
                     frame = self._rewrite(frame, edit)
                     self._count(i, "frames_biased")

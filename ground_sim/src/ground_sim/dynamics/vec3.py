@@ -53,12 +53,17 @@ def norm4(q: Arr) -> float:
     return math.sqrt(float(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]))
 
 
-def mv(m: Arr, v: Arr) -> Arr:
-    """m v of a 3x3 matrix and a 3-vector, each row as ``dot``."""
+def _elements(m: Arr) -> tuple[float, ...]:
+    """The nine elements of a 3x3 matrix, row by row, as plain floats (or as given for other element types)."""
     if isinstance(m, np.ndarray) and m.dtype == _F64:
         (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m.tolist()
-    else:
-        m00, m01, m02, m10, m11, m12, m20, m21, m22 = (m[i, j] for i in range(3) for j in range(3))
+        return m00, m01, m02, m10, m11, m12, m20, m21, m22
+    return tuple(m[i, j] for i in range(3) for j in range(3))
+
+
+def mv(m: Arr, v: Arr) -> Arr:
+    """m v of a 3x3 matrix and a 3-vector, each row as ``dot``."""
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _elements(m)
     v = _plain(v)
     return np.array([m00 * v[0] + m01 * v[1] + m02 * v[2],
                      m10 * v[0] + m11 * v[1] + m12 * v[2],
@@ -67,10 +72,7 @@ def mv(m: Arr, v: Arr) -> Arr:
 
 def mtv(m: Arr, v: Arr) -> Arr:
     """mᵀ v of a 3x3 matrix and a 3-vector, each column as ``dot``."""
-    if isinstance(m, np.ndarray) and m.dtype == _F64:
-        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = m.tolist()
-    else:
-        m00, m01, m02, m10, m11, m12, m20, m21, m22 = (m[i, j] for i in range(3) for j in range(3))
+    m00, m01, m02, m10, m11, m12, m20, m21, m22 = _elements(m)
     v = _plain(v)
     return np.array([m00 * v[0] + m10 * v[1] + m20 * v[2],
                      m01 * v[0] + m11 * v[1] + m21 * v[2],

@@ -42,6 +42,10 @@ from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
 _NO_AXIS = np.zeros(3)
+_DCAM_NO_RHO = np.zeros(3)
+_DCAM_NO_RHO.setflags(write=False)
+_DCAM_NO_Q = quat.IDENTITY.copy()
+_DCAM_NO_Q.setflags(write=False)
 
 
 class Suite(str, Enum):
@@ -77,7 +81,7 @@ def dcam_measure(snap: TruthSnapshot, rng: np.random.Generator, cfg: SensorConfi
     """(valid, ρ LVLH, q_c/t) of the docking camera; draws 6 normals only while it tracks."""
     r = float(snap.range_m)
     if not dcam_tracks(r, cfg):
-        return False, np.zeros(3), quat.IDENTITY.copy()
+        return False, _DCAM_NO_RHO, _DCAM_NO_Q  # shared, read-only: nothing is built per cycle far away
     sig = cfg.dcam_pos_floor_m + cfg.dcam_pos_frac * r
     rho = snap.rho_m + rng.normal(0.0, sig, size=3)
     dq = quat.from_rotvec(rng.normal(0.0, cfg.dcam_attitude_sigma_rad, size=3))

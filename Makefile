@@ -27,6 +27,7 @@ CROSS_TARGETS := aarch64-linux-gnu riscv64-linux-gnu cortex-m7
 setup:
 	@./scripts/setup.sh
 
+include ground_sim/native/native.mk
 include flight_sw/flight.mk
 include tests/check/check.mk
 

@@ -1,7 +1,8 @@
 """SIL smoke run on a given flight library (``make check`` passes the ASan+UBSan build).
 
 Runs one scenario in-process through ctypes, like ``ground-sim run --mode sil``, but with
-``--lib`` instead of build/host/lib/libgnc_sil.so. A sanitizer report aborts the process (the
+``--lib`` instead of build/host/lib/libgnc_sil.so (and ``--exchange-lib`` instead of its
+libgx_exchange.so). A sanitizer report aborts the process (the
 library is built with -fno-sanitize-recover), which fails the run. With ``--expect-same-as RUN_DIR``
 (a run of the normal build) the outcome, the cycles and the telemetry must be identical, bit for bit.
 A shortened scenario normally ends in ``timeout``; ``failed`` or ``aborted`` fail the smoke run.
@@ -22,6 +23,8 @@ from ground_sim.validate import ConfigError
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="sil_smoke", description=__doc__.splitlines()[0])
     p.add_argument("--lib", type=Path, required=True, help="the flight core as a shared library")
+    p.add_argument("--exchange-lib", type=Path, default=None,
+                   help="the compiled SIL exchange (ground_sim/native) as a shared library")
     p.add_argument("--scenario", default="final_approach_short", help="packaged scenario name or YAML path")
     p.add_argument("--duration", type=float, default=None, help="shorten the scenario to this many seconds")
     p.add_argument("--out", type=Path, required=True, help="run directory to write")
@@ -45,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"sil_smoke: --expect-same-as {a.expect_same_as}: no readable summary.json ({exc})", file=sys.stderr)
             return 2
     status, run_dir = execute(RunRequest(scenario=sc, mode="sil", out=a.out, progress=False, report=False,
-                                         sil_lib=a.lib))
+                                         sil_lib=a.lib, exchange_lib=a.exchange_lib))
     s = json.loads((run_dir / "summary.json").read_text())
     print(f"sil_smoke: {a.scenario} {s['sim_time_s']} s, {s['cycles']} cycles on {a.lib}: outcome {s['outcome']}, "
           f"telemetry {s['telemetry_sha256'][:16]}, flight rejects {s['frames'].get('flight_rejected')}")

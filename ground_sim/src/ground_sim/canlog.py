@@ -22,22 +22,37 @@ class CanLog:
     """Appends frames to a candump -L file; flush every ``batch`` lines."""
 
     def __init__(self, path: Path, channel: str, batch: int = 2048) -> None:
+        self.path = path
         self._file: TextIO = open(path, "w", encoding="ascii", newline="\n")
         self._channel = channel
-        self._lines: list[str] = []
+        self._lines: list[str] = []     # lines, or blocks of lines (add_text)
+        self._pending = 0               # frames in _lines
         self._batch = batch
         self.frames = 0
         self._ids: dict[int, str] = {}   # frame ID -> "ID#" as candump writes it
 
+    def head(self, stamp: float) -> str:
+        """What every line of frames stamped ``stamp`` starts with."""
+        return f"({stamp:.6f}) {self._channel} "
+
     def add(self, stamp: float, frames: Sequence[Frame]) -> None:
-        head = f"({stamp:.6f}) {self._channel} "
+        head = self.head(stamp)
         ids = self._ids
         for fid, data in frames:
             if fid not in ids:
                 ids[fid] = f"{fid:03X}#"
             self._lines.append(f"{head}{ids[fid]}{data.hex().upper()}\n")
         self.frames += len(frames)
-        if len(self._lines) >= self._batch:
+        self._pending += len(frames)
+        if self._pending >= self._batch:
+            self.flush()
+
+    def add_text(self, text: str, frames: int) -> None:
+        """Lines already formatted (``head`` + ``ID#DATA``, newline-terminated), ``frames`` of them."""
+        self._lines.append(text)
+        self._pending += frames
+        self.frames += frames
+        if self._pending >= self._batch:
             self.flush()
 
     def flush(self) -> None:
@@ -45,6 +60,7 @@ class CanLog:
             self._file.write("".join(self._lines))
             self._file.flush()
         self._lines.clear()
+        self._pending = 0
 
     def close(self) -> None:
         self.flush()

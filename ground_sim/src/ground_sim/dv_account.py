@@ -31,6 +31,10 @@ Arr = NDArray[np.float64]
 USES = ("translation", "attitude")
 
 
+def _floats(x: Arr) -> list[float]:
+    return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
+
+
 @lru_cache(maxsize=4)
 def _lut(vehicle_path: str) -> ThrusterLut:
     return build_lut(layout_from_vehicle(vehicle_path))
@@ -77,7 +81,8 @@ class DeltaVAccount:
         """The flight's commanded wrench and on-times of this cycle (before any injected fault)."""
         name = self._names.get(int(mode), str(mode)) if mode is not None else "none"
         self._bucket = self._bucket_of(name)
-        if not (any(force_n) or any(torque_nm) or any(on_times_s)):
+        # (tolist: plain floats; any() over a numpy array makes a scalar object per element)
+        if not (any(_floats(force_n)) or any(_floats(torque_nm)) or any(_floats(on_times_s))):
             # Nothing demanded, nothing fired (most cycles of a hold): the general case below gives
             # exactly this (zero duties keep every split, zero on-times add +0.0 to sums that are >= +0.0)
             self._att_frac = self._last_frac.copy()
@@ -112,7 +117,7 @@ class DeltaVAccount:
         """The truth's impulse per thruster over the step just flown [N s]."""
         if self._bucket is None:
             self._bucket = self._bucket_of("none")
-        if not any(impulses_ns):
+        if not any(_floats(impulses_ns)):
             # no impulse: the split adds +0.0 to sums that are >= +0.0 (the general case, exactly)
             self._bucket = None
             self._att_frac = np.zeros_like(self._att_frac)

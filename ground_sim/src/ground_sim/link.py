@@ -192,6 +192,13 @@ class SilLink:
         self._cycle = lib.gnc_node_cycle
         self._out_addr = ctypes.addressof(self._out)
 
+    def entry_points(self) -> tuple[int, int, int]:
+        """The node's address and those of gnc_node_receive and gnc_node_cycle (ground_sim.exchange calls
+        them from C)."""
+        fn = ctypes.c_void_p
+        return (ctypes.addressof(self._node), int(ctypes.cast(self._receive, fn).value or 0),
+                int(ctypes.cast(self._cycle, fn).value or 0))
+
     def fdir_margins(self) -> dict[str, float]:
         """The flight FDIR's margins to its thresholds and its residual energy against the noise model
         (``gnc_node_fdir_margins``; SIL only: not telemetry)."""

@@ -24,7 +24,7 @@ import math
 import statistics
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -33,13 +33,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ground_sim.counters import WrappedCounters
+from ground_sim.exchange import CompiledExchange
 from ground_sim.faults import FaultInjector, ValveLog
 from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
 from ground_sim.rundir import RunDir, TelemetryWriter
 from ground_sim.scenario import Scenario
-from ground_sim.world import World
+from ground_sim.world import COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSAGES, TICK_MESSAGES, UplinkGroup, World, encode_group
 
 THRUSTERS = THRUSTER_COUNT
 MAX_CONSECUTIVE_TIMEOUTS = 3
@@ -78,16 +79,25 @@ class CycleOutput:
 
 
 Absorber = Callable[[CycleOutput, dict[str, Any]], None]
+ValueAbsorber = Callable[[CycleOutput, list[float]], None]
+_VECTORS = {"GNC_TLM_TORQUE": ("torque", ("torque_x", "torque_y", "torque_z")),
+            "GNC_TLM_FORCE": ("force", ("force_x", "force_y", "force_z"))}
+_WHOLE = {"GNC_STATUS": "status", "GNC_TLM_TIMING": "timing", "GNC_TLM_RX": "flight_rejects", "GNC_VALVE": "valve"}
+
+
+def _thruster_keys(name: str) -> tuple[tuple[int, str], ...]:
+    base = 4 * "ABCD".index(name[-1])
+    return tuple((base + j, f"t_on_{base + j}") for j in range(4))
 
 
 def absorber(name: str) -> Absorber | None:
     """How a decoded flight frame of message ``name`` goes into the cycle's output (None: not used).
 
     Built once per frame ID (the runner's table), so the per-frame work is one call with its keys fixed.
+    ``value_absorber`` is the same table for the compiled exchange's decoded values.
     """
     if name.startswith("GNC_THR_"):
-        base = 4 * "ABCD".index(name[-1])
-        keys = tuple((base + j, f"t_on_{base + j}") for j in range(4))
+        keys = _thruster_keys(name)
 
         def thr(out: CycleOutput, sig: dict[str, Any]) -> None:
             on = out.on_times
@@ -101,21 +111,52 @@ def absorber(name: str) -> Absorber | None:
             for key in nav_keys:
                 out.nav[key] = float(sig[key])
         return nav
-    vectors = {"GNC_TLM_TORQUE": ("torque", ("torque_x", "torque_y", "torque_z")),
-               "GNC_TLM_FORCE": ("force", ("force_x", "force_y", "force_z"))}
-    if name in vectors:
-        attr, (kx, ky, kz) = vectors[name]
+    if name in _VECTORS:
+        attr, (kx, ky, kz) = _VECTORS[name]
 
         def vec(out: CycleOutput, sig: dict[str, Any]) -> None:
             setattr(out, attr, np.array([sig[kx], sig[ky], sig[kz]], dtype=float))
         return vec
-    whole = {"GNC_STATUS": "status", "GNC_TLM_TIMING": "timing", "GNC_TLM_RX": "flight_rejects",
-             "GNC_VALVE": "valve"}
-    if name in whole:
-        attr_whole = whole[name]
+    if name in _WHOLE:
+        attr_whole = _WHOLE[name]
 
         def keep(out: CycleOutput, sig: dict[str, Any]) -> None:
             setattr(out, attr_whole, sig)
+        return keep
+    return None
+
+
+def value_absorber(name: str, index: Mapping[str, int], whole: Callable[[list[float]], dict[str, Any]]
+                   ) -> ValueAbsorber | None:
+    """``absorber`` for a frame decoded by the compiled exchange: its signal ``key`` is
+    ``values[index[key]]`` (a float), ``whole(values)`` its signal dictionary as ``Icd.check`` gives it."""
+    if name.startswith("GNC_THR_"):
+        slots = tuple((j, index[key]) for j, key in _thruster_keys(name))
+
+        def thr(out: CycleOutput, v: list[float]) -> None:
+            on = out.on_times
+            for j, i in slots:
+                on[j] = v[i]
+        return thr
+    if name in NAV_FIELDS:
+        nav_slots = tuple((key, index[key]) for key in NAV_FIELDS[name])
+
+        def nav(out: CycleOutput, v: list[float]) -> None:
+            for key, i in nav_slots:
+                out.nav[key] = v[i]
+        return nav
+    if name in _VECTORS:
+        attr, keys = _VECTORS[name]
+        ix, iy, iz = (index[key] for key in keys)
+
+        def vec(out: CycleOutput, v: list[float]) -> None:
+            setattr(out, attr, np.array([v[ix], v[iy], v[iz]], dtype=float))
+        return vec
+    if name in _WHOLE:
+        attr_whole = _WHOLE[name]
+
+        def keep(out: CycleOutput, v: list[float]) -> None:
+            setattr(out, attr_whole, whole(v))
         return keep
     return None
 
@@ -156,7 +197,7 @@ class Runner:
 
     def __init__(self, scenario: Scenario, link: Link, run_dir: RunDir, *, lockstep: bool = True,
                  status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False,
-                 actuation: Actuation | None = None) -> None:
+                 actuation: Actuation | None = None, exchange: Path | None = None) -> None:
         if actuation is not None and not (lockstep and isinstance(link, SilLink)):
             raise ValueError("an actuation strategy runs in lockstep SIL only")
         self.sc = scenario
@@ -181,6 +222,15 @@ class Runner:
         self._absorbers: dict[int, Absorber | None] = {}   # frame ID -> absorber (built at first sight)
         # the in-process flight (no fault injector between): its frames are collected in one drain
         self._sil = link if isinstance(link, SilLink) else None
+        # lockstep SIL without a fault injector: the cycle's frames through the compiled exchange
+        # (``exchange``: its library), else frame by frame in Python
+        self._exchange: CompiledExchange | None = None
+        if exchange is not None and self._sil is not None and lockstep:
+            self._exchange = CompiledExchange(exchange, self.icd, self._sil,
+                                              (SENSOR_MESSAGES, EPHEMERIS_MESSAGES, COMMAND_MESSAGES, TICK_MESSAGES),
+                                              value_absorber)
+        #: "compiled" or "python": how this run's SIL frames were exchanged (summary)
+        self.exchange = "compiled" if self._exchange is not None else "python"
         if not lockstep:
             self._warm_up()
 
@@ -253,16 +303,29 @@ class Runner:
             out = self._partial = CycleOutput()  # another cycle's status: what follows is a new cycle
         return own
 
-    def _take(self, out: CycleOutput, frame: Frame) -> bool:
-        fid, data = frame
-        sig = self.icd.check(fid, data, block=FLIGHT_TO_GROUND)
-        if sig is None:
-            return False
+    def _exchange_cycle(self, k: int, ex: CompiledExchange, uplink: list[tuple[UplinkGroup, list[float]]]
+                        ) -> CycleOutput | None:
+        """Lockstep SIL through the compiled exchange: cycle k's frames (the tick last) out, the flight's
+        answer in (None: no status of cycle k)."""
+        ours, values, received = ex.cycle(k, uplink)
+        out = self._partial = CycleOutput()
+        for fn in received:
+            fn(out, values)
+        return out if ours else None
+
+    def _absorb(self, out: CycleOutput, fid: int, sig: dict[str, Any]) -> None:
         fn = self._absorbers.get(fid)
         if fn is None and fid not in self._absorbers:
             fn = self._absorbers[fid] = absorber(self.icd.name_of(fid))
         if fn is not None:
             fn(out, sig)
+
+    def _take(self, out: CycleOutput, frame: Frame) -> bool:
+        fid, data = frame
+        sig = self.icd.check(fid, data, block=FLIGHT_TO_GROUND)
+        if sig is None:
+            return False
+        self._absorb(out, fid, sig)
         return True
 
     def _record(self, k: int, out: CycleOutput) -> None:
@@ -295,14 +358,19 @@ class Runner:
             for k in range(self.sc.cycles):
                 if self.faults is not None:
                     self.faults.begin_cycle(k, self.world.t, self.world.truth.thrusters)
-                frames = self.world.uplink_frames(self.icd, k)
-                frames.append(self.icd.encode("GND_TICK", {"cycle": k % (1 << 24), "sim_time": self.world.t}))
-                if self.lockstep:
+                if self._exchange is not None:
+                    uplink = self.world.uplink(k)
+                    uplink.append((TICK_MESSAGES, [float(k % CYCLE_MOD), self.world.t]))
+                    t_call = time.perf_counter()
+                    out = self._exchange_cycle(k, self._exchange, uplink)
+                elif self.lockstep:
+                    frames = self._uplink_frames(k)
                     t_call = time.perf_counter()
                     self.link.send(frames)
                     # No tick reached the flight (an injected fault): no cycle, nothing to wait for.
                     withheld = self.faults is not None and self.faults.tick_withheld
                     out = CycleOutput() if withheld else self._collect_lockstep(k)
+                if self.lockstep:
                     if out is None and self.faults is not None and self.faults.status_lost:
                         out = self._partial  # the flight ran; only its status was lost (injected)
                     if self.measure_sil_time:
@@ -319,6 +387,7 @@ class Runner:
                         if self.actuation is not None and out.status is not None:
                             out.on_times = self.actuation.on_times(k, out)
                 else:
+                    frames = self._uplink_frames(k)
                     start, deadline = t0_wall + k * period, t0_wall + (k + 1) * period
                     if (ahead := start - time.monotonic()) > 0.002:
                         time.sleep(ahead - 0.002)
@@ -360,7 +429,15 @@ class Runner:
             r.outcome, r.reason = "failed", f"{type(exc).__name__}: {exc}"
         finally:
             self.progress.close(r.cycles)
+            if self._exchange is not None:
+                self._exchange.settle()   # the compiled side's frame counts into the link's and the ICD's
         return r
+
+    def _uplink_frames(self, k: int) -> list[Frame]:
+        """Cycle k's ground frames encoded one by one, the tick last (the path without the exchange)."""
+        frames = self.world.uplink_frames(self.icd, k)
+        frames.extend(encode_group(self.icd, TICK_MESSAGES, [float(k % CYCLE_MOD), self.world.t]))
+        return frames
 
     def close(self) -> tuple[str, str]:
         return self.telemetry.close(), self.timing.close()

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ground_sim.canlog import LoggedSilLink
+from ground_sim.exchange import LIBRARY_NAME
 from ground_sim.faults import FaultInjector
 from ground_sim.flight_process import CanDump, ExternalFlight, FlightProcess, FlightProcessError, VmFlight, flight_args
 from ground_sim.icd import Icd, repo_root
@@ -46,10 +47,23 @@ class RunRequest:
     actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
     force: bool = False       # replace `out` if it is a previous run directory of this tool
     flight: str = "local"     # HIL: "local" starts gnc_flight; "external": one is already on the bus
+    exchange: str = "compiled"  # SIL lockstep: "compiled" (ground_sim.exchange) or "python" (frame by frame)
+    exchange_lib: Path | None = None  # the compiled exchange's library (default: build/host/lib's)
 
 
 def build_dir() -> Path:
     return repo_root() / "build" / "host"
+
+
+def exchange_library(choice: str, lib: Path | None = None) -> Path | None:
+    """The compiled exchange's library for ``--exchange`` (``compiled``: required, ``python``: none)."""
+    if choice == "python":
+        return None
+    lib = lib or build_dir() / "lib" / LIBRARY_NAME
+    if not lib.is_file():
+        raise FileNotFoundError(f"{lib}: the compiled SIL exchange is not built (make flight), "
+                                "or run with --exchange python")
+    return lib
 
 
 def native_vcan(channel: str) -> tuple[bool, str]:
@@ -216,7 +230,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         if faults:  # on the ground's side of the link: the same in SIL and HIL
             link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
-                        progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation)
+                        progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation,
+                        exchange=exchange_library(req.exchange, req.exchange_lib) if req.mode == "sil" else None)
+        extra["exchange"] = runner.exchange
         if hil is not None:
             hil.open()  # real time: no alignment needed, the flight phase-locks its timer to the ticks
         loop0 = time.monotonic()

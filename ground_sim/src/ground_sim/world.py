@@ -56,6 +56,42 @@ def _vec_part(q: Arr) -> list[float]:
     return [x / n, y / n, z / n]
 
 
+#: A group of ground frames: each message with its signals in the order the World supplies their values.
+UplinkGroup = tuple[tuple[str, tuple[str, ...]], ...]
+SENSOR_MESSAGES: UplinkGroup = (
+    ("SNS_POS_XY", ("pos_x", "pos_y")),
+    ("SNS_POS_Z", ("pos_z", "suite", "valid_pos", "valid_vel", "valid_att", "valid_rate", "valid_tgt_att")),
+    ("SNS_VEL", ("vel_x", "vel_y", "vel_z")),
+    ("SNS_ATT", ("q_x", "q_y", "q_z")),
+    ("SNS_RATE", ("rate_x", "rate_y", "rate_z")),
+    ("SNS_TGT_ATT", ("q_x", "q_y", "q_z")),
+    ("SNS_DOCK", ("contact",)),
+    ("SNS_DCAM_POS", ("pos_x", "pos_y", "pos_z", "valid")),
+    ("SNS_DCAM_ATT", ("q_x", "q_y", "q_z", "valid")),
+)
+EPHEMERIS_MESSAGES: UplinkGroup = (
+    ("GND_EPH_W", ("w_x", "w_y", "w_z", "set")),
+    ("GND_EPH_WDOT", ("wdot_x", "wdot_y", "wdot_z", "set")),
+    ("GND_EPH_R", ("r_target", "set")),
+    ("GND_EPH_E", ("earth_x", "earth_y", "earth_z", "set")),
+)
+COMMAND_MESSAGES: UplinkGroup = (("GND_CMD", ("command", "seq")),)
+TICK_MESSAGES: UplinkGroup = (("GND_TICK", ("cycle", "sim_time")),)
+
+
+def encode_group(icd: Icd, group: UplinkGroup, values: list[float]) -> list[tuple[int, bytes]]:
+    """The frames of one group, encoded by ``icd`` (saturation, counter, CRC) from its values in order."""
+    frames = []
+    i = 0
+    for name, signals in group:
+        j = i + len(signals)
+        frames.append(icd.encode(name, dict(zip(signals, values[i:j]))))
+        i = j
+    if i != len(values):
+        raise ValueError(f"{group[0][0]}..: {len(values)} values for {i} signals")
+    return frames
+
+
 class World:
     def __init__(self, sc: Scenario) -> None:
         self.sc = sc
@@ -129,54 +165,52 @@ class World:
         self.hold_point_arrivals.append({"hp": k, "t_s": round(float(s.t_s), 3), "error_m": errors[k],
                                          "speed_mps": norm(s.rho_dot_mps)})
 
-    def uplink_frames(self, icd: Icd, k: int) -> list[tuple[int, bytes]]:
-        """Everything the ground sends before tick k: sensors, the ephemeris when due, due commands."""
-        frames = self.sensor_frames(icd)
+    def uplink(self, k: int) -> list[tuple[UplinkGroup, list[float]]]:
+        """What the ground sends before tick k, as (messages, their values in order): the sensors, the
+        ephemeris when due, due commands. The one source of both the Python encoding (``uplink_frames``)
+        and the compiled exchange (``ground_sim.exchange``)."""
+        out = [(SENSOR_MESSAGES, self.sensor_values())]
         if k % self._eph_every == 0:
-            frames += self.ephemeris_frames(icd)
+            out.append((EPHEMERIS_MESSAGES, self.ephemeris_values()))
         while self._pending_commands and self._pending_commands[0].t_s <= self.t + 1e-9:
             cmd = self._pending_commands.pop(0)
             self._cmd_seq = (self._cmd_seq + 1) & 0xFF
-            frames.append(icd.encode("GND_CMD", {"command": COMMANDS[cmd.command], "seq": self._cmd_seq}))
+            out.append((COMMAND_MESSAGES, [float(COMMANDS[cmd.command]), float(self._cmd_seq)]))
             self.commands_sent += 1
-        return frames
+        return out
 
-    def ephemeris_frames(self, icd: Icd) -> list[tuple[int, bytes]]:
-        """Target ephemeris uplink in the target LVLH (what the flight needs for its ELERM)."""
+    def uplink_frames(self, icd: Icd, k: int) -> list[tuple[int, bytes]]:
+        """Everything the ground sends before tick k, encoded frame by frame (``uplink``)."""
+        return [frame for group, values in self.uplink(k) for frame in encode_group(icd, group, values)]
+
+    def ephemeris_values(self) -> list[float]:
+        """Target ephemeris uplink in the target LVLH (what the flight needs for its ELERM), EPHEMERIS_MESSAGES."""
         s = self._snap
         self._eph_set = (self._eph_set + 1) & 0xF
-        earth = -s.r_em_l_m  # r_em is the Moon w.r.t. the Earth
-        return [
-            icd.encode("GND_EPH_W", {"w_x": s.omega_li_rps[0], "w_y": s.omega_li_rps[1], "w_z": s.omega_li_rps[2],
-                                     "set": self._eph_set}),
-            icd.encode("GND_EPH_WDOT", {"wdot_x": s.omega_li_dot_rps2[0], "wdot_y": s.omega_li_dot_rps2[1],
-                                        "wdot_z": s.omega_li_dot_rps2[2], "set": self._eph_set}),
-            icd.encode("GND_EPH_R", {"r_target": norm(s.r_l_m), "set": self._eph_set}),
-            icd.encode("GND_EPH_E", {"earth_x": earth[0], "earth_y": earth[1], "earth_z": earth[2],
-                                     "set": self._eph_set}),
-        ]
+        eph_set = float(self._eph_set)
+        earth = (-s.r_em_l_m).tolist()  # r_em is the Moon w.r.t. the Earth
+        return [*s.omega_li_rps.tolist(), eph_set, *s.omega_li_dot_rps2.tolist(), eph_set,
+                norm(s.r_l_m), eph_set, *earth, eph_set]
 
-    def sensor_frames(self, icd: Icd) -> list[tuple[int, bytes]]:
+    def sensor_values(self) -> list[float]:
+        """One cycle's measurement as the values of SENSOR_MESSAGES, in order."""
         m = self.measure()
-        suite = SUITE_CODES[m.suite.value]
-        frames = [
-            icd.encode("SNS_POS_XY", {"pos_x": m.rho_m[0], "pos_y": m.rho_m[1]}),
-            icd.encode("SNS_POS_Z", {"pos_z": m.rho_m[2], "suite": suite, "valid_pos": int(m.rho_valid),
-                                     "valid_vel": int(m.rho_valid), "valid_att": 1, "valid_rate": 1,
-                                     "valid_tgt_att": int(m.q_ct_valid)}),
-            icd.encode("SNS_VEL", dict(zip(("vel_x", "vel_y", "vel_z"), m.rho_dot_mps))),
-            icd.encode("SNS_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_cl)))),
-            icd.encode("SNS_RATE", dict(zip(("rate_x", "rate_y", "rate_z"), m.w_ci_body_rps))),
-            icd.encode("SNS_TGT_ATT", dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.q_ct)))),
+        x, y, z = m.rho_m.tolist()
+        valid = float(m.rho_valid)
+        dcam_valid = float(m.dcam_valid)
+        return [
+            x, y,
+            z, float(SUITE_CODES[m.suite.value]), valid, valid, 1.0, 1.0, float(m.q_ct_valid),
+            *m.rho_dot_mps.tolist(),
+            *_vec_part(m.q_cl),
+            *m.w_ci_body_rps.tolist(),
+            *_vec_part(m.q_ct),
             # The docking mechanism's soft-capture indication: the capture ring touched, from the truth
             # judge's contact geometry (hulls touching at any instant so far; the mechanism latches it).
-            icd.encode("SNS_DOCK", {"contact": int(self.truth_judge.contact is not None)}),
-            icd.encode("SNS_DCAM_POS", {"pos_x": m.dcam_rho_m[0], "pos_y": m.dcam_rho_m[1],
-                                        "pos_z": m.dcam_rho_m[2], "valid": int(m.dcam_valid)}),
-            icd.encode("SNS_DCAM_ATT", {**dict(zip(("q_x", "q_y", "q_z"), _vec_part(m.dcam_q_ct))),
-                                        "valid": int(m.dcam_valid)}),
+            float(self.truth_judge.contact is not None),
+            *m.dcam_rho_m.tolist(), dcam_valid,
+            *_vec_part(m.dcam_q_ct), dcam_valid,
         ]
-        return frames
 
     # -- truth -------------------------------------------------------------------------------
     def note_command(self, status: dict[str, Any] | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:

@@ -56,6 +56,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--no-report", action="store_true", help="skip rendering report/ (campaign runs)")
     p.add_argument("--integrator", choices=("compiled", "scipy"), default=None,
                    help="truth DOP853: compiled (default) or scipy's (the cross-check, same bits)")
+    p.add_argument("--exchange", choices=("compiled", "python"), default="compiled",
+                   help="SIL lockstep frames: one compiled call per cycle (default) or frame by frame in Python "
+                        "(the cross-check, same bytes); runs with faults always go frame by frame")
     p.set_defaults(func=main)
 
 
@@ -132,6 +135,7 @@ def _main(args: argparse.Namespace, inputs: Path) -> int:
     req = RunRequest(scenario=sc, mode=args.mode, out=out, realtime=args.realtime, channel=args.channel,
                      progress=progress, report=not args.no_report,
                      status_timeout_s=args.status_timeout, force=args.force, flight=args.flight,
+                     exchange=args.exchange,
                      flight_bin=args.flight_bin.resolve() if args.flight_bin is not None else None)
     try:
         status, final = execute(req)

@@ -110,3 +110,30 @@ def test_world_delivered_is_the_truth_and_commanded_ignores_eta(name: str, ideal
         assert ratio == pytest.approx(1.0, abs=1e-9)
     else:
         assert 0.5 < ratio < 0.75
+
+
+def test_compiled_split_equals_the_numpy_formula_on_random_wrenches() -> None:
+    """The firing path (compiled, element by element) against the module's rule spelled with numpy: the
+    duties through the LUT's superposition, the attitude fraction kept where nothing is demanded."""
+    acc, pos, neg = _account()
+    rng = np.random.default_rng(3)
+    last = np.zeros(pos.shape[1])
+    commanded = np.zeros(2)
+    for _ in range(2000):
+        force = rng.normal(size=3) * rng.choice((0.0, 1.0, 5.0))
+        torque = rng.normal(size=3) * rng.choice((0.0, 0.5))
+        on = np.where(rng.random(16) < 0.4, rng.uniform(0.0, PERIOD, 16), 0.0)
+        d_f = np.maximum(np.r_[force, 0, 0, 0], 0.0) @ pos + np.maximum(-np.r_[force, 0, 0, 0], 0.0) @ neg
+        d_n = np.maximum(np.r_[0, 0, 0, torque], 0.0) @ pos + np.maximum(-np.r_[0, 0, 0, torque], 0.0) @ neg
+        demand = d_f + d_n
+        frac = np.where(demand > 0.0, d_n / np.where(demand > 0.0, demand, 1.0), last)
+        last = np.where((demand > 0.0) & (on > 0.0), frac, last)
+        dv = on * acc._force_n / acc._mass
+        commanded += [np.sum(dv * (1.0 - frac)), np.sum(dv * frac)]
+        acc.command(MODES["FINAL"], force, torque, on)
+        np.testing.assert_allclose(acc._att_frac, frac, rtol=1e-14, atol=0.0)
+        np.testing.assert_array_equal(acc._last_frac, last)
+        acc.deliver(np.zeros(16))
+    s = acc.summary()
+    assert s["commanded_translation_mps"] == pytest.approx(commanded[0], rel=1e-13)
+    assert s["commanded_attitude_mps"] == pytest.approx(commanded[1], rel=1e-13)

@@ -39,7 +39,7 @@ PERIOD_S = 0.5
 @dataclass
 class Sample:
     cycles: int
-    loop_s: float         # summary wall_time_s: the closed loop, without start-up
+    loop_s: float         # summary wall_time_s: set-up of the world, the loop and the summary (no process start-up)
     cpu_s: float          # child user + system, start-up (and the report) included
     maxrss_kb: int        # peak of the whole process (the report at the end included)
     loop_rss_kb: int      # peak while the loop ran (sampled)
@@ -47,10 +47,15 @@ class Sample:
     sha: str
     report_s: float = float("nan")     # ``ground-sim report`` of the run directory, wall
     report_rss_kb: int = 0             # its peak RSS
+    closed_s: float = float("nan")     # summary loop_wall_s: the cycles alone (NaN: an older tree without it)
 
     @property
     def rate(self) -> float:
         return self.cycles / self.loop_s
+
+    @property
+    def closed_rate(self) -> float:
+        return self.cycles / self.closed_s
 
 
 def _rss_kb(pid: int) -> int:
@@ -132,7 +137,8 @@ def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: in
     report_s, report_rss = _report(tree, out) if mode == "sil" else (float("nan"), 0)
     shutil.rmtree(out, ignore_errors=True)
     return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
-                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss)
+                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss,
+                  float(s.get("loop_wall_s", float("nan"))))
 
 
 def main() -> int:
@@ -162,14 +168,14 @@ def main() -> int:
                     smp = run(tree, scenario, duration, Path(tmp) / f"{tname}-{wname}-{rep}", mode=mode)
                     results.setdefault((tname, wname), []).append(smp)
                     print(f"  {tname:8s} {wname:22s} {smp.cycles:6d} cycles  {smp.rate:8.1f} cycles/s  "
-                          f"cpu {smp.cpu_s:7.1f} s  rss loop {smp.loop_rss_kb / 1024:6.1f} MB, "
+                          f"(loop alone {smp.closed_rate:8.1f})  cpu {smp.cpu_s:7.1f} s  rss loop {smp.loop_rss_kb / 1024:6.1f} MB, "
                           f"peak {smp.maxrss_kb / 1024:6.1f} MB; report {smp.report_s:5.1f} s "
                           f"{smp.report_rss_kb / 1024:6.1f} MB", flush=True)
     load1 = os.getloadavg()
     print(f"\nload average before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, after {load1[0]:.2f} {load1[1]:.2f} "
           f"{load1[2]:.2f}; {os.cpu_count()} CPUs; {time.monotonic() - t0:.0f} s in all")
-    print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'cpu cycles/s':>12s} {'loop RSS MB':>11s} "
-          f"{'kB/cycle':>9s} {'report s':>8s}  telemetry sha256")
+    print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'loop alone':>10s} {'cpu cycles/s':>12s} "
+          f"{'loop RSS MB':>11s} {'kB/cycle':>9s} {'report s':>8s}  telemetry sha256")
     med: dict[tuple[str, str], float] = {}
     for (tname, wname), smps in results.items():
         rate = statistics.median(s.rate for s in smps)
@@ -178,10 +184,13 @@ def main() -> int:
         rss = statistics.median(s.loop_rss_kb for s in smps) / 1024
         slope = statistics.median(s.slope_kb for s in smps)
         rep_s = statistics.median(s.report_s for s in smps)
-        print(f"{tname:8s} {wname:22s} {rate:9.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f} {rep_s:8.1f}  "
-              f"{smps[0].sha[:16]}")
-    print("(cpu cycles/s includes start-up; kB/cycle: RSS slope during the loop after 2000 cycles; report: "
-          "`ground-sim report` of the run directory, apart)")
+        closed = statistics.median(s.closed_rate for s in smps)
+        print(f"{tname:8s} {wname:22s} {rate:9.1f} {closed:10.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f} "
+              f"{rep_s:8.1f}  {smps[0].sha[:16]}")
+    print("(cycles/s: the summary's wall_time_s, the run from set-up of the world to the summary, as every tree "
+          "writes it; loop alone: loop_wall_s, the cycles only (nan: a tree that does not write it); cpu "
+          "cycles/s includes the process's start-up; kB/cycle: RSS slope during the loop after 2000 cycles; "
+          "report: `ground-sim report` of the run directory, apart)")
     if "baseline" in trees:
         for wname in workloads:
             print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x")

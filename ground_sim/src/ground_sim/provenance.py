@@ -21,6 +21,7 @@ import yaml
 from ground_sim.icd import repo_root
 from ground_sim.rundir import RunDir
 from ground_sim.scenario import Scenario
+from ground_sim.validate import load_yaml
 
 PACKAGES = ("ground-sim", "numpy", "scipy", "cantools", "python-can", "PyYAML", "matplotlib", "pydantic", "tqdm")
 
@@ -68,7 +69,7 @@ def record_inputs(rd: RunDir, sc: Scenario, binary: Path) -> None:
     rd.write_json("provenance.json", collect(binary))
     text = sc.source.read_text(encoding="utf-8")
     rd.write_text("scenario.yaml", text)
-    if yaml.safe_load(text) != sc.raw:
+    if load_yaml(text) != sc.raw:
         rd.write_text("scenario.effective.yaml", "# the scenario as run, after command-line overrides\n"
                       + yaml.safe_dump(sc.raw, sort_keys=False))
     rd.write_text("vehicle.yaml", sc.vehicle_path().read_text(encoding="utf-8"))

@@ -11,7 +11,17 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+import yaml
 from numpy.typing import NDArray
+
+#: PyYAML's safe loader on libyaml's parser when PyYAML has it (the same Python constructors and resolvers,
+#: so the same data; ~10x faster on a vehicle file, which every run reads); the pure-Python one otherwise.
+SAFE_LOADER: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def load_yaml(text: str) -> Any:
+    """``yaml.safe_load`` of trusted-format text (vehicle files, a scenario's own text re-read)."""
+    return yaml.load(text, Loader=SAFE_LOADER)  # noqa: S506 (a safe loader)
 
 
 class ConfigError(ValueError):

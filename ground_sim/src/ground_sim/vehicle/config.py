@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
 from ground_sim import validate as v
@@ -193,7 +192,7 @@ def load_vehicle_doc(source: str | Path | None = None) -> Mapping[str, Any]:
         text = resources.files("ground_sim").joinpath("vehicles", DEFAULT_VEHICLE).read_text()
     else:
         text = Path(source).read_text()
-    doc = yaml.safe_load(text)
+    doc = v.load_yaml(text)
     return v.mapping(doc, "vehicle")
 
 

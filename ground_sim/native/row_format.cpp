@@ -1,15 +1,18 @@
 // Telemetry CSV line with CPython's bytes (row_format.h). The shortest round-trip digits come from
-// Google double-conversion; the layout around them follows CPython's format_float_short for repr.
+// libstdc++'s std::to_chars (default) or, built with -DGX_ROWFMT_DOUBLE_CONVERSION, from Google
+// double-conversion; the layout around them follows CPython's format_float_short for repr.
 #include "row_format.h"
 
 #include <cmath>
 #include <cstring>
 
+#ifdef GX_ROWFMT_DOUBLE_CONVERSION
 #include <double-conversion/double-to-string.h>
+#else
+#include <charconv>
+#endif
 
 namespace {
-
-using double_conversion::DoubleToStringConverter;
 
 // repr switches to exponent notation outside -4 < decpt <= 16 (CPython float_repr: 'r' mode).
 constexpr int kFixedDecptMin = -3;
@@ -38,6 +41,45 @@ size_t format_int(double v, char *out) {
     return len;
 }
 
+constexpr size_t kMaxDigits = 17;  // a double's shortest round trip never needs more
+
+#ifdef GX_ROWFMT_DOUBLE_CONVERSION
+// Google double-conversion (Grisu3, bignum fallback): nearest of the shortest, ties to the even digit.
+size_t shortest_digits(double a, char *digits, int *decpt) {
+    using double_conversion::DoubleToStringConverter;
+    static_assert(static_cast<size_t>(DoubleToStringConverter::kBase10MaximalLength) == kMaxDigits, "digit buffer");
+    bool negative = false;
+    int nd = 0;
+    DoubleToStringConverter::DoubleToAscii(a, DoubleToStringConverter::SHORTEST, 0, digits,
+                                           static_cast<int>(kMaxDigits + 1), &negative, &nd, decpt);
+    return static_cast<size_t>(nd);
+}
+#else
+// libstdc++'s std::to_chars (Ryu, GCC >= 11): C++17 [charconv.to.chars] specifies the shortest
+// representation that reads back exactly, the nearest of those, ties by round-to-nearest-even:
+// CPython's dtoa mode 0 rule. Scientific form "d[.ddd]e[+-]XX[X]" gives digits and exponent.
+size_t shortest_digits(double a, char *digits, int *decpt) {
+    char sci[32];
+    const std::to_chars_result r = std::to_chars(sci, sci + sizeof sci, a, std::chars_format::scientific);
+    const char *p = sci;
+    size_t nd = 0;
+    digits[nd++] = *p++;
+    if (*p == '.') {
+        for (++p; *p != 'e'; ++p) {
+            digits[nd++] = *p;
+        }
+    }
+    ++p;  // 'e'
+    const bool neg_exp = *p++ == '-';
+    int e = 0;
+    for (; p < r.ptr; ++p) {
+        e = e * 10 + (*p - '0');
+    }
+    *decpt = (neg_exp ? -e : e) + 1;
+    return nd;
+}
+#endif
+
 size_t format_float(double v, char *out) {
     if (std::isnan(v)) {
         std::memcpy(out, "nan", 3);  // CPython ignores a NaN's sign bit
@@ -51,13 +93,9 @@ size_t format_float(double v, char *out) {
         std::memcpy(out + len, "inf", 3);
         return len + 3;
     }
-    char digits[DoubleToStringConverter::kBase10MaximalLength + 1];
-    bool negative = false;
-    int nd = 0;
+    char digits[kMaxDigits + 1];
     int decpt = 0;  // value = 0.digits * 10**decpt (0.0 gives "0", decpt 1, as CPython's dtoa)
-    DoubleToStringConverter::DoubleToAscii(v, DoubleToStringConverter::SHORTEST, 0, digits,
-                                           static_cast<int>(sizeof digits), &negative, &nd, &decpt);
-    const size_t ndigits = static_cast<size_t>(nd);
+    const size_t ndigits = shortest_digits(std::fabs(v), digits, &decpt);
     if (decpt < kFixedDecptMin || decpt > kFixedDecptMax) {
         // d[.ddd]e[+-]XX[X]: no ".0" in exponent notation
         out[len++] = digits[0];

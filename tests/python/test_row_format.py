@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import os
 import random
 import sys
 from decimal import Decimal
@@ -20,7 +21,8 @@ import pytest
 from ground_sim.rundir import TelemetryWriter
 
 REPO = Path(__file__).resolve().parents[2]
-LIB = REPO / "build" / "host" / "lib" / "libgx_rowfmt.so"
+# GX_ROWFMT_LIB: another build of the same source (e.g. the double-conversion variant) to check
+LIB = Path(os.environ.get("GX_ROWFMT_LIB", REPO / "build" / "host" / "lib" / "libgx_rowfmt.so")).resolve()
 VALUE_MAX_CHARS = 24  # GX_ROW_VALUE_MAX_CHARS
 INT_LIMIT = 2**53
 
@@ -31,7 +33,7 @@ _dp = ctypes.POINTER(ctypes.c_double)
 @pytest.fixture(scope="module")
 def lib() -> ctypes.CDLL:
     if not LIB.exists():
-        pytest.skip(f"{LIB.relative_to(REPO)} is not built (the host build makes it)")
+        pytest.skip(f"{LIB} is not built (the host build makes build/host/lib/libgx_rowfmt.so)")
     assert sys.float_repr_style == "short", "the reference is CPython's short float repr"
     so = ctypes.CDLL(str(LIB))
     so.gx_format_value.argtypes = [ctypes.c_double, ctypes.c_int, ctypes.c_char_p]

@@ -6,14 +6,17 @@
 /// `telemetry_sha256` is over those bytes, so every double must come out bit for bit as CPython's.
 ///
 /// Use (from Python with ctypes, build/host/lib/libgx_rowfmt.so; or from C/C++):
+///   g++ -std=c++17 -O2 -fPIC -shared row_format.cpp -o libgx_rowfmt.so   (flags: docs/performance.md)
 ///   char line[GX_ROW_CHARS_MAX(58)];
 ///   size_t len = gx_format_row(values, is_int, 58, line, sizeof line);   // 0 = refused
 ///   write(line, len);                                     // not NUL-terminated
 ///
 /// Floats, as CPython's float_repr (Python/pystrtod.c format_float_short, mode 'r', Py_DTSF_ADD_DOT_0):
-///   * digits: the shortest decimal that reads back as the same double (nearest to it if several),
-///     from Google double-conversion (DoubleToAscii, SHORTEST); decpt = the decimal point's place
-///     (value = 0.d1d2...dn * 10**decpt);
+///   * digits: the shortest decimal that reads back as the same double, the nearest to it if several,
+///     an exact tie to the even digit (CPython's dtoa mode 0), from libstdc++'s std::to_chars (C++17,
+///     GCC >= 11; Ryu) or, built with -DGX_ROWFMT_DOUBLE_CONVERSION and linked with
+///     -ldouble-conversion, from Google double-conversion (DoubleToAscii, SHORTEST): the same bytes,
+///     tests/python/test_row_format.py; decpt = the decimal point's place (value = 0.d1...dn * 10**decpt);
 ///   * fixed notation when -4 < decpt <= 16, with ".0" added to an integral value (`2.0`,
 ///     `9999999999999998.0`, `0.0001`); otherwise exponent notation `d[.ddd]e<sign><at least two
 ///     digits>` without ".0" (`1e+16`, `1e-05`, `5e-324`, `1.7976931348623157e+308`);
@@ -53,8 +56,8 @@ size_t gx_format_row(const double *values, const uint8_t *is_int, size_t n, char
 
 /// Writes n_rows lines back to back (row r: values[r*n_cols .. r*n_cols+n_cols-1], its int marks
 /// is_int[r*n_cols ...], is_int may be NULL), i.e. the concatenation of gx_format_row's lines.
-/// Returns the total length, or 0 (all or nothing) if they do not fit in `cap` or a row is refused;
-/// cap = n_rows * GX_ROW_CHARS_MAX(n_cols) always fits.
+/// Returns the total length, or 0 (all or nothing) if they do not fit in `cap` or a row is refused
+/// (and 0 for n_rows = 0); cap = n_rows * GX_ROW_CHARS_MAX(n_cols) always fits.
 size_t gx_format_rows(const double *values, const uint8_t *is_int, size_t n_cols, size_t n_rows,
                       char *out, size_t cap);
 

@@ -1,11 +1,20 @@
-# The ground simulator's compiled part (host only), included by the top-level Makefile before
-# flight_sw/flight.mk (whose host `flight` target builds it): the SIL cycle's
-# codec, link and bus log in one call (gx_exchange.h), loaded by ground_sim.exchange with ctypes.
-# Built with the flight's warnings and -ffp-contract=off (its arithmetic must round like Python's).
+# The ground simulator's compiled parts (host only), included by the top-level Makefile before
+# flight_sw/flight.mk (whose host `flight` target builds them), loaded with ctypes:
+#   libgx_exchange.so  the SIL cycle's codec, link and bus log in one call (gx_exchange.h, C99;
+#                      ground_sim.exchange), the flight's warnings and -ffp-contract=off (its
+#                      arithmetic must round like Python's);
+#   libgx_rowfmt.so    the telemetry line as CPython formats it (row_format.h, C++17 for
+#                      std::to_chars' shortest round-trip digits; ground_sim.row_format).
 GND_NATIVE := ground_sim/native
 GX_LIB := build/host/lib/libgx_exchange.so
+GX_ROWFMT_LIB := build/host/lib/libgx_rowfmt.so
+GX_CXXFLAGS := -std=c++17 -O2 -g -Wall -Wextra -Werror -pedantic -Wconversion -Wshadow -ffp-contract=off -fPIC
 GX_CFLAGS = -std=c99 $(FLIGHT_WARN) -O2 -g -ffp-contract=off -fno-strict-aliasing -fPIC -Iflight_sw/include
 
 $(GX_LIB): $(GND_NATIVE)/gx_exchange.c $(GND_NATIVE)/gx_exchange.h flight_sw/include/gnc/frame.h
 	@mkdir -p $(dir $@)
 	gcc $(GX_CFLAGS) -shared -o $@ $(GND_NATIVE)/gx_exchange.c -lm
+
+$(GX_ROWFMT_LIB): $(GND_NATIVE)/row_format.cpp $(GND_NATIVE)/row_format.h
+	@mkdir -p $(dir $@)
+	g++ $(GX_CXXFLAGS) -I$(GND_NATIVE) -shared -o $@ $(GND_NATIVE)/row_format.cpp

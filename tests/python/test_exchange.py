@@ -1,4 +1,5 @@
-"""The compiled SIL exchange (ground_sim.exchange, ground_sim/native/gx_exchange.c) against the Python path.
+"""The compiled SIL exchange (ground_sim.exchange, ground_sim/native/gx_exchange.c) against the Python path
+(and, in the whole runs, the compiled telemetry lines, ground_sim.row_format).
 
 Byte identity of what it sends (against ``Icd.encode``: random values, values beyond the DBC bounds, exact
 half steps of the resolution, every uplink message), verdict and value identity of what it receives
@@ -174,4 +175,5 @@ def test_whole_run_equals_the_python_path(tmp_path: Path, scenario: str, extra: 
     assert _timing_free(sa) == _timing_free(sb)
     la, lb = ([line.split(" ", 1)[1] for line in (d / "can.log").read_text().splitlines()] for d in (a, b))
     assert la == lb and len(la) == sa["frames"]["tx"] + sa["frames"]["rx"]
-    assert (a / "timing.csv").read_bytes() == (b / "timing.csv").read_bytes()
+    for name in ("timing.csv", "telemetry.npy", "timing.npy"):   # (the compiled telemetry lines too)
+        assert (a / name).read_bytes() == (b / name).read_bytes(), name

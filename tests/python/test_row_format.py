@@ -223,3 +223,37 @@ def test_batch_is_the_concatenation_of_rows_and_all_or_nothing(lib: ctypes.CDLL)
     assert _rows(lib, vals, flags, cap=len(want) - 1) == b""
     flags[49, 0], vals[49, 0] = 1, 0.5  # one refused value refuses the batch
     assert _rows(lib, vals, flags) == b""
+
+
+def test_the_writer_with_the_formatter_writes_what_it_writes_without(lib: ctypes.CDLL, tmp_path: Path) -> None:
+    """TelemetryWriter(formatter=...) against the Python writer on one stream of rows: batches of one
+    column layout, a layout change, a row with text (the csv module's way), an int the library refuses
+    (beyond 2**53: formatted in Python), the 200-row batch boundary; the CSV, its sha256 and the .npy
+    all byte-equal."""
+    from ground_sim.row_format import RowFormatter
+
+    rng = random.Random(11)
+    cols = ("k", "a", "b", "c")
+    rows: list[list[object]] = []
+    for k in range(1000):
+        if k == 437:
+            rows.append([k, 2**60 + 1, 0.5, -0.0])      # an int the double cannot hold exactly
+        elif 600 <= k < 650:
+            rows.append([k, rng.random(), k * 3, float("nan")])   # another layout (int in column c)
+        else:
+            rows.append([k, rng.uniform(-1e6, 1e6), rng.choice((1e-5, 0.1, 2.0, 1e16)), rng.randint(-9, 9)])
+    shas = []
+    for name, fmt in (("python", None), ("compiled", RowFormatter(LIB))):
+        tw = TelemetryWriter(tmp_path / f"{name}.csv", cols, binary=tmp_path / f"{name}.npy", formatter=fmt)
+        for row in rows:
+            tw.write(row)
+        shas.append(tw.close())
+    assert shas[0] == shas[1]
+    assert (tmp_path / "python.csv").read_bytes() == (tmp_path / "compiled.csv").read_bytes()
+    assert (tmp_path / "python.npy").read_bytes() == (tmp_path / "compiled.npy").read_bytes()
+    for name, fmt in (("python", None), ("compiled", RowFormatter(LIB))):
+        tw = TelemetryWriter(tmp_path / f"text-{name}.csv", cols, formatter=fmt)
+        for row in rows[:300] + [["x", "y,z", 1.0, 2]] + rows[300:400]:
+            tw.write(row)
+        tw.close()
+    assert (tmp_path / "text-python.csv").read_bytes() == (tmp_path / "text-compiled.csv").read_bytes()

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any, TextIO
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
+    from ground_sim.row_format import RowBatch, RowFormatter
+
 SUMMARY_KEYS = (
     "scenario", "mode", "lockstep", "seed", "cycles", "sim_time_s", "wall_time_s", "outcome",
     "final", "delta_v_mps", "min_range_m", "cone_violations", "frames", "deadline_misses", "gnc",
@@ -89,6 +91,17 @@ class ColumnFile:
         self._write_header()
         self._file.flush()
 
+    def append_raw(self, data: bytes, rows: int) -> None:
+        """Append rows already packed as little-endian float64, ``len(columns)`` per row."""
+        if rows <= 0:
+            return
+        if len(data) != rows * 8 * len(self.columns):
+            raise ValueError(f"binary telemetry: {len(data)} bytes for {rows} rows of {len(self.columns)} columns")
+        self._file.write(data)
+        self.rows += rows
+        self._write_header()
+        self._file.flush()
+
     def close(self) -> None:
         if not self._file.closed:
             self._file.close()
@@ -149,8 +162,11 @@ class TelemetryWriter:
     BATCH_ROWS = 200
     BATCH_SECONDS = 1.0
 
-    def __init__(self, path: Path, columns: Sequence[str], binary: Path | None = None) -> None:
+    def __init__(self, path: Path, columns: Sequence[str], binary: Path | None = None,
+                 formatter: RowFormatter | None = None) -> None:
         self.columns = tuple(columns)
+        self._formatter = formatter         # rows of ints and floats formatted in batches, compiled
+        self._batch: RowBatch | None = None
         self._file: TextIO = open(path, "w", newline="", encoding="ascii")
         self._bin = ColumnFile(binary, self.columns) if binary is not None else None
         self._sha = hashlib.sha256()
@@ -177,6 +193,19 @@ class TelemetryWriter:
         return buf.getvalue()
 
     def _flush(self) -> None:
+        raw: tuple[bytes, int] | None = None
+        batch = self._batch
+        if batch is not None and batch.rows:
+            got = batch.take()
+            if got is None:   # the library refused a row (an int it cannot print exactly): Python's way
+                for row in batch.clear():
+                    self._pending.append(self._line(row))
+                    if self._bin is not None:
+                        self._pending_rows.append(row)
+            else:
+                text, data, rows = got
+                self._pending.append(text)
+                raw = (data, len(rows))
         if self._pending:
             text = "".join(self._pending)
             self._pending.clear()
@@ -186,11 +215,15 @@ class TelemetryWriter:
         if self._bin is not None and self._pending_rows:
             self._bin.append(self._pending_rows)
             self._pending_rows.clear()
+        if self._bin is not None and raw is not None:
+            self._bin.append_raw(*raw)
         self._last_flush = time.monotonic()
 
     def write(self, row: Sequence[Any]) -> None:
         if len(row) != len(self.columns):
             raise ValueError(f"telemetry row has {len(row)} fields, expected {len(self.columns)}")
+        if self._formatter is not None and self._batched(row):
+            return
         line = self._line(row)
         if self._bin is not None:
             if not self._numeric:
@@ -201,6 +234,23 @@ class TelemetryWriter:
         self.rows += 1
         if len(self._pending) >= self.BATCH_ROWS or time.monotonic() - self._last_flush >= self.BATCH_SECONDS:
             self._flush()
+
+    def _batched(self, row: Sequence[Any]) -> bool:
+        """Puts a row of plain ints and floats into the compiled batch (False: another kind of row)."""
+        kinds = tuple(map(type, row))
+        batch = self._batch
+        if batch is None or batch.kinds != kinds:
+            self._flush()   # what is pending goes first, in order
+            if not set(kinds) <= _PLAIN_NUMBERS:
+                self._batch = None
+                return False
+            assert self._formatter is not None
+            batch = self._batch = self._formatter.batch(kinds, self.BATCH_ROWS)
+        batch.add(row)
+        self.rows += 1
+        if len(batch.rows) >= self.BATCH_ROWS or time.monotonic() - self._last_flush >= self.BATCH_SECONDS:
+            self._flush()
+        return True
 
     def close(self) -> str:
         if not self._file.closed:

@@ -38,6 +38,7 @@ from ground_sim.faults import FaultInjector, ValveLog
 from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
+from ground_sim.row_format import RowFormatter
 from ground_sim.rundir import RunDir, TelemetryWriter
 from ground_sim.scenario import Scenario
 from ground_sim.world import COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSAGES, TICK_MESSAGES, UplinkGroup, World, encode_group
@@ -197,7 +198,8 @@ class Runner:
 
     def __init__(self, scenario: Scenario, link: Link, run_dir: RunDir, *, lockstep: bool = True,
                  status_timeout_s: float = 5.0, progress: bool = True, measure_sil_time: bool = False,
-                 actuation: Actuation | None = None, exchange: Path | None = None) -> None:
+                 actuation: Actuation | None = None, exchange: Path | None = None,
+                 row_format: Path | None = None) -> None:
         if actuation is not None and not (lockstep and isinstance(link, SilLink)):
             raise ValueError("an actuation strategy runs in lockstep SIL only")
         self.sc = scenario
@@ -210,11 +212,14 @@ class Runner:
         self.progress = Progress(scenario.cycles, scenario.control_period_s, enabled=progress)
         self.measure_sil_time = measure_sil_time
         self.faults = link if isinstance(link, FaultInjector) else None   # a scenario with faults: the wrapped link
+        # ``row_format``: the library that formats the lines (the same bytes as Python's)
+        formatter = RowFormatter(row_format) if row_format is not None else None
         self.telemetry = TelemetryWriter(run_dir.file("telemetry.csv"),
                                          TELEMETRY_COLUMNS + (FaultInjector.COLUMNS if self.faults else ()),
-                                         binary=run_dir.file("telemetry.npy"))  # the report reads the .npy
+                                         binary=run_dir.file("telemetry.npy"),  # the report reads the .npy
+                                         formatter=formatter)
         self.timing = TelemetryWriter(run_dir.file("timing.csv"), ("cycle", "cycle_time_us", "deadline_misses"),
-                                      binary=run_dir.file("timing.npy"))
+                                      binary=run_dir.file("timing.npy"), formatter=formatter)
         self.result = LoopResult()
         self.actuation = actuation
         self.flight_reject_totals = WrappedCounters()  # GNC_TLM_RX counts are 10 bits: unwrap them

@@ -21,12 +21,13 @@ from pathlib import Path
 from typing import Any
 
 from ground_sim.canlog import LoggedSilLink
-from ground_sim.exchange import LIBRARY_NAME
+from ground_sim.exchange import LIBRARY_NAME as EXCHANGE_LIBRARY
 from ground_sim.faults import FaultInjector
 from ground_sim.flight_process import CanDump, ExternalFlight, FlightProcess, FlightProcessError, VmFlight, flight_args
 from ground_sim.icd import Icd, repo_root
 from ground_sim.link import Link, SocketCanLink
 from ground_sim.provenance import record_inputs
+from ground_sim.row_format import LIBRARY_NAME as ROW_FORMAT_LIBRARY
 from ground_sim.rundir import RunDir
 from ground_sim.runner import Actuation, Runner, gnc_stats, write_summary
 from ground_sim.scenario import Scenario
@@ -47,7 +48,8 @@ class RunRequest:
     actuation: Actuation | None = None  # a study's strategy replacing the flight's on-times (lockstep SIL)
     force: bool = False       # replace `out` if it is a previous run directory of this tool
     flight: str = "local"     # HIL: "local" starts gnc_flight; "external": one is already on the bus
-    exchange: str = "compiled"  # SIL lockstep: "compiled" (ground_sim.exchange) or "python" (frame by frame)
+    exchange: str = "compiled"  # "compiled": SIL lockstep frames (ground_sim.exchange) and telemetry lines
+    #                             (ground_sim.row_format) in the compiled parts; "python": all in Python
     exchange_lib: Path | None = None  # the compiled exchange's library (default: build/host/lib's)
 
 
@@ -55,13 +57,14 @@ def build_dir() -> Path:
     return repo_root() / "build" / "host"
 
 
-def exchange_library(choice: str, lib: Path | None = None) -> Path | None:
-    """The compiled exchange's library for ``--exchange`` (``compiled``: required, ``python``: none)."""
+def native_library(choice: str, name: str, lib: Path | None = None) -> Path | None:
+    """A compiled part's library (build/host/lib/``name``, or ``lib``) for ``--exchange compiled``;
+    None for ``--exchange python``."""
     if choice == "python":
         return None
-    lib = lib or build_dir() / "lib" / LIBRARY_NAME
+    lib = lib or build_dir() / "lib" / name
     if not lib.is_file():
-        raise FileNotFoundError(f"{lib}: the compiled SIL exchange is not built (make flight), "
+        raise FileNotFoundError(f"{lib}: the simulator's compiled parts are not built (make flight), "
                                 "or run with --exchange python")
     return lib
 
@@ -231,7 +234,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
                         progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation,
-                        exchange=exchange_library(req.exchange, req.exchange_lib) if req.mode == "sil" else None)
+                        exchange=native_library(req.exchange, EXCHANGE_LIBRARY, req.exchange_lib)
+                        if req.mode == "sil" else None,
+                        row_format=native_library(req.exchange, ROW_FORMAT_LIBRARY))
         extra["exchange"] = runner.exchange
         if hil is not None:
             hil.open()  # real time: no alignment needed, the flight phase-locks its timer to the ticks

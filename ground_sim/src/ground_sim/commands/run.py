@@ -57,8 +57,9 @@ def register(sub: "argparse._SubParsersAction[argparse.ArgumentParser]") -> None
     p.add_argument("--integrator", choices=("compiled", "scipy"), default=None,
                    help="truth DOP853: compiled (default) or scipy's (the cross-check, same bits)")
     p.add_argument("--exchange", choices=("compiled", "python"), default="compiled",
-                   help="SIL lockstep frames: one compiled call per cycle (default) or frame by frame in Python "
-                        "(the cross-check, same bytes); runs with faults always go frame by frame")
+                   help="the ground's per-cycle I/O in its compiled parts (default: SIL lockstep frames in one "
+                        "call per cycle, telemetry lines) or all in Python (the cross-check, the same bytes); "
+                        "runs with faults always exchange frames one by one")
     p.set_defaults(func=main)
 
 

@@ -120,3 +120,33 @@ def test_default_keepout_sphere_is_entered_by_the_plan_only_in_the_corridor() ->
         assert math.dist(hp, (0.0, 0.0, 0.0)) > 10 * KEEPOUT_DEFAULT_M
     hp3 = state(0.0, list(HOLD_POINTS_M[3]), [0.0, 0.0, 0.0])
     assert not outside_corridor(hp3, math.radians(25.0))
+
+
+def test_the_compiled_screen_never_passes_over_a_touching_substep() -> None:
+    """Random pairs of instants about the hulls' touching distance: the screen's first substep is never
+    after the first substep the exact check (hull_gap_m of interpolate) finds touching, and it stops only
+    where the exact gap is within its margin."""
+    from ground_sim.judge import SCREEN_MARGIN_M, _first_possible_touch, interpolate
+
+    rng = np.random.default_rng(5)
+    touching = 0
+    for _ in range(3000):
+        qa, qb = rng.normal(size=4), rng.normal(size=4) * rng.choice((1.0, -1.0))
+        qa, qb = qa / np.linalg.norm(qa), qb / np.linalg.norm(qb)
+        d = rng.normal(size=3)
+        d /= np.linalg.norm(d)
+        ra = d * rng.uniform(2.6, 4.5)
+        rb = ra + rng.normal(size=3) * rng.choice((0.01, 0.1, 1.0))
+        a = State(0.0, ra, np.zeros(3), qa, ID.copy(), ra, np.zeros(3), np.zeros(3))
+        b = State(0.5, rb, np.zeros(3), qb, ID.copy(), rb, np.zeros(3), np.zeros(3))
+        n = int(rng.integers(1, 60))
+        gaps = [hull_gap_m(interpolate(a, b, i / n), HULLS) for i in range(1, n + 1)]
+        exact = next((i for i, g in enumerate(gaps, 1) if g <= 0.0), None)
+        first = _first_possible_touch(*ra, *qa, *rb, *qb, n, HULLS.chaser_half_length_m, HULLS.chaser_radius_m,
+                                      HULLS.target_radius_m, SCREEN_MARGIN_M)
+        if exact is not None:
+            touching += 1
+            assert 1 <= first <= exact
+        if first:
+            assert gaps[first - 1] <= SCREEN_MARGIN_M * 1.001
+    assert touching > 300

@@ -137,3 +137,27 @@ def test_compiled_split_equals_the_numpy_formula_on_random_wrenches() -> None:
     s = acc.summary()
     assert s["commanded_translation_mps"] == pytest.approx(commanded[0], rel=1e-13)
     assert s["commanded_attitude_mps"] == pytest.approx(commanded[1], rel=1e-13)
+
+
+def test_memoised_lut_is_the_built_lut_bit_for_bit(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The per-machine memo of the account's LUT gives exactly a fresh build's bits; a damaged one is rebuilt."""
+    from ground_sim.tables.thruster_lut import build_lut, layout_from_vehicle
+
+    sc = scn.load("attitude_slew")
+    path = str(sc.vehicle_path())
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    fresh = build_lut(layout_from_vehicle(path))
+    _lut.cache_clear()
+    try:
+        first = _lut(path)                                   # builds and stores
+        files = list((tmp_path / "ground-sim").glob("thruster-lut-*.json"))
+        assert len(files) == 1
+        _lut.cache_clear()
+        again = _lut(path)                                   # reads the memo
+        for lut in (first, again):
+            assert lut.pos.tobytes() == fresh.pos.tobytes() and lut.neg.tobytes() == fresh.neg.tobytes()
+        files[0].write_text("{broken", encoding="ascii")
+        _lut.cache_clear()
+        assert _lut(path).pos.tobytes() == fresh.pos.tobytes()
+    finally:
+        _lut.cache_clear()

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from numpy.typing import NDArray
 
 from numba import njit
 
+from ground_sim import memo
 from ground_sim.tables.thruster_lut import ThrusterLut, build_lut, layout_from_vehicle
 
 Arr = NDArray[np.float64]
@@ -81,7 +83,25 @@ def _split_kernel(force: Arr, torque: Arr, on: Arr, pos: Arr, neg: Arr, force_n:
 
 @lru_cache(maxsize=4)
 def _lut(vehicle_path: str) -> ThrusterLut:
-    return build_lut(layout_from_vehicle(vehicle_path))
+    """The vehicle's LUT (24 HiGHS LPs, ~50 ms: a tenth of a short run's set-up), memoised per machine
+    (``ground_sim.memo``: keyed by the vehicle file, the LUT's code and the numpy/scipy versions)."""
+    import scipy
+
+    from ground_sim.tables import thruster_lut
+
+    layout = layout_from_vehicle(vehicle_path)
+    path = memo.path_for("thruster-lut", [Path(vehicle_path), Path(thruster_lut.__file__),
+                                          f"{np.__version__} {scipy.__version__}"])
+    doc = memo.load(path)
+    try:
+        pos, neg = (np.array(memo.floats(doc[k])) for k in ("pos", "neg"))
+        if pos.shape == neg.shape == (6, layout.count):
+            return ThrusterLut(pos, neg, layout)
+    except (ValueError, KeyError, TypeError):
+        pass   # absent or unreadable: build it
+    lut = build_lut(layout)
+    memo.store(path, {"pos": memo.hex_floats(lut.pos.tolist()), "neg": memo.hex_floats(lut.neg.tolist())})
+    return lut
 
 
 @dataclass

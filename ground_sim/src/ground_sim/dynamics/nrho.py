@@ -15,10 +15,7 @@ a given Moon true anomaly is the scenario epoch ([B21] §7: HP0 at M ≈ 113°).
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -27,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
+from ground_sim import memo
 from ground_sim.dynamics.constants import MU, SYNODIC_MONTH_S, TU_S
 from ground_sim.dynamics.er3bp import ATOL, RTOL, _grad_g, accel_m
 from ground_sim.dynamics.primaries import CR3BP
@@ -100,45 +98,33 @@ def correct_nrho(guess: Arr | None = None, period: float = PERIOD_9_2_TU, tol: f
 
 
 def _cache_file() -> Path | None:
-    """Where the corrected orbit is memoised across processes, or None (``GROUND_SIM_CACHE=off``).
+    """Where the corrected orbit is memoised across processes (``ground_sim.memo``), or None.
 
     The key hashes the correction's own code and inputs and the numpy/scipy versions, so a change to any
     of them computes afresh; the stored floats are exact (``float.hex``).
     """
-    if os.environ.get("GROUND_SIM_CACHE", "").lower() == "off":
-        return None
     import scipy
 
     from ground_sim.dynamics import constants, er3bp, primaries
 
-    h = hashlib.sha256()
-    for mod in (__file__, er3bp.__file__, constants.__file__, primaries.__file__):
-        h.update(Path(mod).read_bytes())
-    h.update(f"{np.__version__} {scipy.__version__} {PERIOD_9_2_TU.hex()}".encode())
-    h.update(G4_STATE.tobytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ground-sim"
-    return base / f"nrho-9-2-{h.hexdigest()[:16]}.json"
+    return memo.path_for("nrho-9-2", [*(Path(m) for m in (__file__, er3bp.__file__, constants.__file__,
+                                                           primaries.__file__)),
+                                      f"{np.__version__} {scipy.__version__} {PERIOD_9_2_TU.hex()}",
+                                      G4_STATE.tobytes()])
 
 
-def _load(path: Path) -> Nrho | None:
+def _load(path: Path | None) -> Nrho | None:
+    d = memo.load(path)
     try:
-        d = json.loads(path.read_text(encoding="ascii"))
-        return Nrho(state0=np.array([float.fromhex(x) for x in d["state0"]]), period=float.fromhex(d["period"]),
+        return Nrho(state0=np.array(memo.floats(d["state0"])), period=float.fromhex(d["period"]),
                     residual=float.fromhex(d["residual"]), iterations=int(d["iterations"]))
-    except (OSError, ValueError, KeyError, TypeError):
+    except (ValueError, KeyError, TypeError):
         return None   # absent or unreadable: compute it again
 
 
-def _store(path: Path, o: Nrho) -> None:
-    doc = {"state0": [float(x).hex() for x in o.state0], "period": o.period.hex(),
-           "residual": o.residual.hex(), "iterations": o.iterations}
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(doc), encoding="ascii")
-        os.replace(tmp, path)   # atomic: concurrent campaign workers never read half a file
-    except OSError:
-        pass                    # a read-only home: no memo, same result
+def _store(path: Path | None, o: Nrho) -> None:
+    memo.store(path, {"state0": memo.hex_floats(o.state0.tolist()), "period": o.period.hex(),
+                      "residual": o.residual.hex(), "iterations": o.iterations})
 
 
 @lru_cache(maxsize=1)
@@ -146,11 +132,10 @@ def nrho_9_2() -> Nrho:
     """The corrected 9:2 NRHO: computed once per machine and code version (the correction takes ~2 CPU s,
     a quarter of a short SIL run), then read back bit for bit."""
     path = _cache_file()
-    if path is not None and (o := _load(path)) is not None:
+    if (o := _load(path)) is not None:
         return o
     o = correct_nrho()
-    if path is not None:
-        _store(path, o)
+    _store(path, o)
     return o
 
 

@@ -4,7 +4,9 @@
     scripts/bench.py [--tree DIR] [--baseline DIR] [--hold-cycles N] [--repeat R] [--no-hil]
 
 Runs ``ground-sim run --mode sil`` of each tree (its own ``.venv``) as a child process and reads, per run:
-cycles and loop wall time from ``summary.json``, CPU time from the child's rusage. Workloads:
+cycles and the run's wall time (``wall_time_s``: the world's set-up, the loop, the summary) from
+``summary.json``, the loop alone (``Runner.run`` timed from outside, the same way in every tree), CPU time
+from the child's rusage. Workloads:
 
 * hold: ``heracles_full`` cut to ``--hold-cycles`` cycles (the far-range holds are the bulk of the full run);
 * final approach: ``final_approach_short`` (whole scenario, berthing);
@@ -47,7 +49,7 @@ class Sample:
     sha: str
     report_s: float = float("nan")     # ``ground-sim report`` of the run directory, wall
     report_rss_kb: int = 0             # its peak RSS
-    closed_s: float = float("nan")     # summary loop_wall_s: the cycles alone (NaN: an older tree without it)
+    closed_s: float = float("nan")     # Runner.run's wall time, timed from outside: the cycles alone
 
     @property
     def rate(self) -> float:
@@ -105,10 +107,30 @@ def _has_no_report(tree: Path) -> bool:
     return "--no-report" in helptext
 
 
+#: ``ground-sim run`` with ``Runner.run`` timed from outside (every tree has it; older trees write no
+#: ``loop_wall_s``): the loop alone, measured the same way in every tree. argv: loop-time file, run args.
+_TIMED_RUN = """
+import sys, time
+import ground_sim.runner as runner
+from ground_sim.cli import main
+run = runner.Runner.run
+def timed(self):
+    t0 = time.monotonic()
+    try:
+        return run(self)
+    finally:
+        with open(sys.argv[1], "w") as f:
+            f.write(repr(time.monotonic() - t0))
+runner.Runner.run = timed
+sys.exit(main(sys.argv[2:]))
+"""
+
+
 def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: int = 2000,
         mode: str = "sil") -> Sample:
-    cmd = [str(tree / ".venv" / "bin" / "ground-sim"), "run", "--scenario", scenario, "--mode", mode,
-           "--out", str(out), "--no-progress"] + (["--no-report"] if _has_no_report(tree) else [])
+    loop_file = out.with_name(out.name + ".loop")
+    cmd = [str(tree / ".venv" / "bin" / "python"), "-c", _TIMED_RUN, str(loop_file), "run", "--scenario", scenario,
+           "--mode", mode, "--out", str(out), "--no-progress"] + (["--no-report"] if _has_no_report(tree) else [])
     if duration is not None:
         cmd += ["--duration", repr(duration)]
     err = out.with_name(out.name + ".stderr")
@@ -136,9 +158,12 @@ def run(tree: Path, scenario: str, duration: float | None, out: Path, warmup: in
     s = json.loads(summary_path.read_text())
     report_s, report_rss = _report(tree, out) if mode == "sil" else (float("nan"), 0)
     shutil.rmtree(out, ignore_errors=True)
+    try:
+        closed = float(loop_file.read_text())
+    except (OSError, ValueError):
+        closed = float("nan")
     return Sample(int(s["cycles"]), float(s["wall_time_s"]), ru.ru_utime + ru.ru_stime, int(ru.ru_maxrss),
-                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss,
-                  float(s.get("loop_wall_s", float("nan"))))
+                  loop_peak, _slope(points), str(s["telemetry_sha256"]), report_s, report_rss, closed)
 
 
 def main() -> int:
@@ -177,6 +202,7 @@ def main() -> int:
     print(f"{'tree':8s} {'workload':22s} {'cycles/s':>9s} {'loop alone':>10s} {'cpu cycles/s':>12s} "
           f"{'loop RSS MB':>11s} {'kB/cycle':>9s} {'report s':>8s}  telemetry sha256")
     med: dict[tuple[str, str], float] = {}
+    med_closed: dict[tuple[str, str], float] = {}
     for (tname, wname), smps in results.items():
         rate = statistics.median(s.rate for s in smps)
         cpu_rate = statistics.median(s.cycles / s.cpu_s for s in smps)
@@ -184,16 +210,17 @@ def main() -> int:
         rss = statistics.median(s.loop_rss_kb for s in smps) / 1024
         slope = statistics.median(s.slope_kb for s in smps)
         rep_s = statistics.median(s.report_s for s in smps)
-        closed = statistics.median(s.closed_rate for s in smps)
+        closed = med_closed[(tname, wname)] = statistics.median(s.closed_rate for s in smps)
         print(f"{tname:8s} {wname:22s} {rate:9.1f} {closed:10.1f} {cpu_rate:12.1f} {rss:11.1f} {slope:9.3f} "
               f"{rep_s:8.1f}  {smps[0].sha[:16]}")
     print("(cycles/s: the summary's wall_time_s, the run from set-up of the world to the summary, as every tree "
-          "writes it; loop alone: loop_wall_s, the cycles only (nan: a tree that does not write it); cpu "
+          "writes it; loop alone: Runner.run's wall time, timed the same way in every tree; cpu "
           "cycles/s includes the process's start-up; kB/cycle: RSS slope during the loop after 2000 cycles; "
           "report: `ground-sim report` of the run directory, apart)")
     if "baseline" in trees:
         for wname in workloads:
-            print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x")
+            print(f"ratio this/baseline {wname}: {med[('this', wname)] / med[('baseline', wname)]:.2f}x "
+                  f"(loop alone {med_closed[('this', wname)] / med_closed[('baseline', wname)]:.2f}x)")
         for wname in workloads:
             same = results[("this", wname)][0].sha == results[("baseline", wname)][0].sha
             print(f"telemetry hash {wname}: {'same' if same else 'DIFFERENT'}")

@@ -101,13 +101,17 @@ class CompiledExchange:
         node, receive, cycle = sil.entry_points()
         if lib.gx_init(gx, ctypes.addressof(crc), node, receive, cycle, icd.max_delta) != 0:
             raise RuntimeError(f"{library}: gx_init refused its arguments")
-        codec = icd._codec
+        codec = icd.codec
         self._next_signal = 0
         self._up_index: dict[str, int] = {}
+        order: dict[str, tuple[str, ...]] = {}
         for group in uplink:
             for name, signals in group:
                 if name not in self._up_index:
                     self._up_index[name] = self._add(codec.by_name[name], signals)
+                    order[name] = tuple(signals)
+                elif order[name] != tuple(signals):   # one message, one value order
+                    raise ValueError(f"compiled exchange: {name} given as {order[name]} and as {tuple(signals)}")
         # every flight->ground message, its signals in unpack's order, with what the caller does with it
         self._down: list[tuple[int, int, Any]] = []   # (message index, frame ID, absorber or None)
         self._decoders: dict[int, tuple[int, Callable[[list[float]], dict[str, Any]]]] = {}  # ID -> (index, dict)

@@ -166,6 +166,11 @@ class Icd:
         self.counter_repeated = 0
         self.counter_wrong_sequence = 0
 
+    @property
+    def codec(self) -> Codec:
+        """The packers/unpackers of this ICD (``ground_sim.codec``), shared by every Icd of the same DBC."""
+        return self._codec
+
     # -- transmit ---------------------------------------------------------------------------
     def frame_id(self, name: str) -> int:
         return int(self.db.get_message_by_name(name).frame_id)

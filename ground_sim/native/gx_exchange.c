@@ -39,7 +39,8 @@ int gx_init(gx_t *gx, const uint8_t *crc_table, void *node, gx_receive_fn receiv
 int gx_add_signal(gx_t *gx, uint32_t start, uint32_t length, uint32_t is_signed, uint32_t kind, double scale,
                   double offset, double lo, double hi)
 {
-    if (gx == NULL || gx->n_signals >= GX_MAX_SIGNALS || length < 1U || length > 64U || start + length > 64U ||
+    if (gx == NULL || gx->n_signals >= GX_MAX_SIGNALS || length < 1U || length > GX_SIGNAL_BITS_MAX ||
+        start + length > 64U ||
         kind > (uint32_t)GX_LINEAR || !isfinite(scale) || scale == 0.0 || !isfinite(offset) || isnan(lo) ||
         isnan(hi)) {
         return -1;
@@ -279,7 +280,12 @@ static int gx_run(gx_t *gx, uint32_t k, const uint16_t *send, size_t n, const do
             if (GX_MAX_OUT - left < 16U) {
                 return (int)GX_OUT_OVERFLOW;
             }
-            gx->out_n += gx->cycle(gx->node, gx->out + left, GX_MAX_OUT - left);
+            const size_t cap = GX_MAX_OUT - left;
+            const size_t got_n = gx->cycle(gx->node, gx->out + left, cap);
+            if (got_n > cap) {   // a node that claims more than it was given room for
+                return (int)GX_OUT_OVERFLOW;
+            }
+            gx->out_n += got_n;
         }
     }
     memset(got, 0, gx->n_messages);
@@ -321,3 +327,10 @@ uint32_t gx_lost(const gx_t *gx, uint32_t message)
 }
 
 const char *gx_log(const gx_t *gx) { return gx->log; }
+
+void gx_limits(uint32_t *signals, uint32_t *messages, uint32_t *send)
+{
+    *signals = GX_MAX_SIGNALS;
+    *messages = GX_MAX_MESSAGES;
+    *send = GX_MAX_SEND;
+}

@@ -11,10 +11,10 @@
 /// telemetry of whole runs against the Python path (`ground-sim run --exchange python`).
 ///
 /// Use (ctypes):
-///   gx_init(gx, crc_table, node, receive, cycle);        // the flight's entry points (gnc/node.h)
+///   gx_init(gx, crc_table, node, receive, cycle, max_delta);  // the flight's entry points (gnc/node.h)
 ///   gx_add_signal(...) per signal, gx_add_message(...) per message (uplink: in the caller's value
 ///   order; downlink: each signal's decoded value lands in values[its index]);
-///   gx_set_status(gx, msg, cycle_signal);                 // GNC_STATUS and its `cycle` signal
+///   gx_set_status(gx, msg, cycle_signal, cycle_bits);     // GNC_STATUS and its `cycle` signal
 ///   per cycle: rc = gx_exchange(gx, k, send, n, up, values, got, head, head_len, &log_len);
 ///              the bus log lines of the cycle are gx->log[0 .. log_len-1].
 ///
@@ -41,6 +41,7 @@
 #define GX_MAX_MESSAGES 64U
 #define GX_MAX_OUT 64U          ///< Frames the flight may write in one cycle (gnc_node_cycle's cap).
 #define GX_MAX_SEND 64U         ///< Frames the ground may send in one exchange.
+#define GX_SIGNAL_BITS_MAX 53U  ///< Longest signal: decoded values go through a double, exact to 2**53.
 #define GX_LINE_MAX 40U         ///< Longest bus-log line beyond the head: "XXXXXXXX#" + 16 hex + "\n".
 #define GX_HEAD_MAX 64U
 #define GX_LOG_CAP ((GX_MAX_SEND + 2U * GX_MAX_OUT) * (GX_HEAD_MAX + GX_LINE_MAX))
@@ -113,12 +114,15 @@ size_t gx_sizeof(void);
 int gx_init(gx_t *gx, const uint8_t *crc_table, void *node, gx_receive_fn receive, gx_cycle_fn cycle,
             uint32_t max_delta);
 
-/// Appends one signal; returns its index or -1 (table full, length 1..64 and start + length <= 64 violated).
+/// Appends one signal; returns its index or -1: table full, length outside 1..GX_SIGNAL_BITS_MAX or
+/// start + length > 64, a kind other than GX_IDENTITY/GX_LINEAR, a zero or non-finite scale, a non-finite
+/// offset, a NaN bound.
 int gx_add_signal(gx_t *gx, uint32_t start, uint32_t length, uint32_t is_signed, uint32_t kind, double scale,
                   double offset, double lo, double hi);
 
-/// Appends one message made of the `count` signals added last; returns its index or -1. Flight->ground
-/// IDs (0x200..0x2FF) enter the receiver's table.
+/// Appends one message made of the `count` signals added last; returns its index or -1 (table full, an
+/// ID above 0x7FF, a counter beyond bit 60, an uplink signal without finite bounds that scale into an
+/// int64). Flight->ground IDs (0x200..0x2FF) enter the receiver's table.
 int gx_add_message(gx_t *gx, uint32_t frame_id, uint32_t count, uint32_t crc_register, uint32_t counter_start);
 
 /// Names the status message and its cycle signal (compared with k modulo 2**bits). Returns 0 or -1.
@@ -145,5 +149,8 @@ uint32_t gx_lost(const gx_t *gx, uint32_t message);
 
 /// The bus log buffer (the latest gx_exchange's lines).
 const char *gx_log(const gx_t *gx);
+
+/// The table sizes above (the Python side checks them against its own at load).
+void gx_limits(uint32_t *signals, uint32_t *messages, uint32_t *send);
 
 #endif

@@ -13,8 +13,8 @@ GX_CFLAGS = -std=c99 $(FLIGHT_WARN) -O2 -g -ffp-contract=off -fno-strict-aliasin
 
 $(GX_LIB): $(GND_NATIVE)/gx_exchange.c $(GND_NATIVE)/gx_exchange.h flight_sw/include/gnc/frame.h
 	@mkdir -p $(dir $@)
-	gcc $(GX_CFLAGS) -shared -o $@ $(GND_NATIVE)/gx_exchange.c -lm
+	$(CC) $(GX_CFLAGS) -shared -o $@ $(GND_NATIVE)/gx_exchange.c -lm
 
 $(GX_ROWFMT_LIB): $(GND_NATIVE)/row_format.cpp $(GND_NATIVE)/row_format.h
 	@mkdir -p $(dir $@)
-	g++ $(GX_CXXFLAGS) -I$(GND_NATIVE) -shared -o $@ $(GND_NATIVE)/row_format.cpp
+	$(CXX) $(GX_CXXFLAGS) -I$(GND_NATIVE) -shared -o $@ $(GND_NATIVE)/row_format.cpp

@@ -146,6 +146,7 @@ def test_memoised_lut_is_the_built_lut_bit_for_bit(tmp_path, monkeypatch) -> Non
     sc = scn.load("attitude_slew")
     path = str(sc.vehicle_path())
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.delenv("GROUND_SIM_CACHE", raising=False)
     fresh = build_lut(layout_from_vehicle(path))
     _lut.cache_clear()
     try:

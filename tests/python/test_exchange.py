@@ -161,7 +161,9 @@ def _run(tmp_path: Path, scenario: str, exchange: str, *extra: str) -> Path:
 
 
 def _timing_free(summary: dict[str, object]) -> dict[str, object]:
-    s = {k: v for k, v in summary.items() if k not in ("wall_time_s", "loop_wall_s", "exchange", "gnc")}
+    # (what differs by design: the wall times, which path ran, and what the SIL cycle time spans)
+    s = {k: v for k, v in summary.items()
+         if k not in ("wall_time_s", "loop_wall_s", "exchange", "telemetry_format", "gnc", "gnc_cycle_time_source")}
     return json.loads(json.dumps(s))
 
 
@@ -171,6 +173,7 @@ def test_whole_run_equals_the_python_path(tmp_path: Path, scenario: str, extra: 
     a, b = _run(tmp_path, scenario, "compiled", *extra), _run(tmp_path, scenario, "python", *extra)
     sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
     assert (sa["exchange"], sb["exchange"]) == ("compiled", "python")
+    assert (sa["telemetry_format"], sb["telemetry_format"]) == ("compiled", "python")
     assert sa["telemetry_sha256"] == sb["telemetry_sha256"]
     assert _timing_free(sa) == _timing_free(sb)
     la, lb = ([line.split(" ", 1)[1] for line in (d / "can.log").read_text().splitlines()] for d in (a, b))

@@ -84,13 +84,15 @@ def _split_kernel(force: Arr, torque: Arr, on: Arr, pos: Arr, neg: Arr, force_n:
 @lru_cache(maxsize=4)
 def _lut(vehicle_path: str) -> ThrusterLut:
     """The vehicle's LUT (24 HiGHS LPs, ~50 ms: a tenth of a short run's set-up), memoised per machine
-    (``ground_sim.memo``: keyed by the vehicle file, the LUT's code and the numpy/scipy versions)."""
+    (``ground_sim.memo``: keyed by the layout the LUT is built from, the LUT's code and the numpy/scipy
+    versions)."""
     import scipy
 
     from ground_sim.tables import thruster_lut
 
     layout = layout_from_vehicle(vehicle_path)
-    path = memo.path_for("thruster-lut", [Path(vehicle_path), Path(thruster_lut.__file__),
+    path = memo.path_for("thruster-lut", [float(layout.force_n).hex(), layout.positions_m.astype("<f8").tobytes(),
+                                          layout.directions.astype("<f8").tobytes(), Path(thruster_lut.__file__),
                                           f"{np.__version__} {scipy.__version__}"])
     doc = memo.load(path)
     try:

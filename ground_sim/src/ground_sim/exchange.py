@@ -28,11 +28,10 @@ from ground_sim.codec import CRC_TABLE, PROTECTION, MessageCodec, SignalLayout
 from ground_sim.icd import FLIGHT_TO_GROUND, Icd
 from ground_sim.link import SilLink
 
-#: gx_result_t
+#: gx_result_t and the table sizes of gx_exchange.h (gx_limits checks these at load)
 GX_STATUS_OK, GX_NO_STATUS, GX_NONFINITE, GX_BAD_REQUEST, GX_OUT_OVERFLOW = range(5)
 GX_MAX_SIGNALS, GX_MAX_MESSAGES, GX_MAX_SEND = 512, 64, 64
 GX_IDENTITY, GX_LINEAR = 0, 1
-CYCLE_BITS = 24                  # GNC_STATUS.cycle
 LIBRARY_NAME = "libgx_exchange.so"
 
 UplinkGroup = tuple[tuple[str, tuple[str, ...]], ...]
@@ -70,6 +69,12 @@ def _load(library: Path) -> ctypes.CDLL:
     lib.gx_lost.argtypes = [vp, u32]
     lib.gx_log.restype = vp
     lib.gx_log.argtypes = [vp]
+    lib.gx_limits.restype = None
+    lib.gx_limits.argtypes = [ctypes.POINTER(ctypes.c_uint32)] * 3
+    got = [ctypes.c_uint32() for _ in range(3)]
+    lib.gx_limits(*(ctypes.byref(x) for x in got))
+    if [x.value for x in got] != [GX_MAX_SIGNALS, GX_MAX_MESSAGES, GX_MAX_SEND]:
+        raise RuntimeError(f"{library}: table sizes {[x.value for x in got]} are not this module's")
     return lib
 
 
@@ -127,9 +132,10 @@ class CompiledExchange:
             self._decoders[mc.frame_id] = (m, build)
             self._down.append((m, mc.frame_id, absorber(mc.name, index, build)))
             if mc.name == "GNC_STATUS":
-                status = (m, index["cycle"])
-        if status is None or lib.gx_set_status(gx, status[0], status[1], CYCLE_BITS) != 0:
-            raise RuntimeError("compiled exchange: the ICD has no GNC_STATUS.cycle of 24 bits")
+                bits = next(sig.length for sig in mc.signals if sig.name == "cycle")
+                status = (m, index["cycle"], bits)
+        if status is None or lib.gx_set_status(gx, *status) != 0:
+            raise RuntimeError("compiled exchange: the ICD's GNC_STATUS has no usable cycle signal")
         self._n_signals = self._next_signal
         self._up = (ctypes.c_double * (GX_MAX_SEND * 8))()
         self._up_addr = ctypes.addressof(self._up)
@@ -142,7 +148,8 @@ class CompiledExchange:
         self._log_len = ctypes.c_size_t(0)
         self._log_len_ref = ctypes.addressof(self._log_len)
         self._log_addr = int(lib.gx_log(gx))
-        self._send: dict[tuple[int, ...], tuple[Any, int]] = {}
+        self._send: dict[tuple[int, ...], tuple[int, int, int]] = {}
+        self._send_arrays: list[Any] = []    # keeps the index arrays of _send alive
         self._packers: dict[int, Callable[..., None]] = {}
         self._call = lib.gx_exchange
         self._canlog = getattr(sil, "canlog", None)
@@ -160,7 +167,8 @@ class CompiledExchange:
         """Registers one message with its signals in ``signals`` order; returns its index."""
         lib, gx = self._lib, self._addr
         by = {s.name: s for s in mc.signals}
-        if by["crc"].start != 56 or by["crc"].length != 8 or by["counter"].length != 4:
+        # where Icd.check and Codec put them (bits 52..55, byte 7)
+        if by["crc"].start != 56 or by["crc"].length != 8 or by["counter"].start != 52 or by["counter"].length != 4:
             raise ValueError(f"compiled exchange: {mc.name}'s counter/CRC are not where the ICD puts them")
         for s in self._payload_layout(mc, signals):
             assert s.name not in PROTECTION
@@ -175,14 +183,19 @@ class CompiledExchange:
             raise ValueError(f"compiled exchange: message {mc.name} refused (unbounded uplink signal?)")
         return m
 
-    def _send_list(self, uplink: list[tuple[UplinkGroup, list[float]]]) -> tuple[Any, int]:
+    def _send_list(self, uplink: list[tuple[UplinkGroup, list[float]]]) -> tuple[int, int, int]:
+        """(address of the message indices, their count, the values they take) of this uplink's groups."""
         key = tuple(id(group) for group, _ in uplink)
         hit = self._send.get(key)
         if hit is None:
             idx = [self._up_index[name] for group, _ in uplink for name, _ in group]
+            if len(idx) > GX_MAX_SEND:
+                raise ValueError(f"compiled exchange: {len(idx)} frames in one cycle, at most {GX_MAX_SEND}")
             arr = (ctypes.c_uint16 * len(idx))(*idx)
-            hit = self._send[key] = (arr, len(idx))
-        return ctypes.addressof(hit[0]), hit[1]
+            n_values = sum(len(signals) for group, _ in uplink for _, signals in group)
+            self._send_arrays.append(arr)
+            hit = self._send[key] = (ctypes.addressof(arr), len(idx), n_values)
+        return hit
 
     def cycle(self, k: int, uplink: list[tuple[UplinkGroup, list[float]]]) -> tuple[bool, list[float], list[Any]]:
         """Sends the uplink of cycle k (the tick last) and takes the flight's answer: (our status came,
@@ -191,11 +204,13 @@ class CompiledExchange:
         for _, v in uplink:
             values += v
         n = len(values)
+        send, count, expected = self._send_list(uplink)
+        if n != expected or n > len(self._up):   # (the Python path's encode_group refuses it likewise)
+            raise ValueError(f"compiled exchange: {n} values for {expected} signals")
         pack = self._packers.get(n)
         if pack is None:
             pack = self._packers[n] = struct.Struct(f"={n}d").pack_into
         pack(self._up_bytes, 0, *values)
-        send, count = self._send_list(uplink)
         canlog = self._canlog
         head = canlog.head(time.time()).encode("ascii") if canlog is not None else b""
         rc = self._call(self._addr, k, send, count, self._up_addr, self._values_addr, self._got_addr,

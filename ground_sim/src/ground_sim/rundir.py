@@ -204,7 +204,7 @@ class TelemetryWriter:
                         self._pending_rows.append(row)
             else:
                 text, data, rows = got
-                self._pending.append(text)
+                self._pending.append(text)   # after any Python lines pending (their .npy rows go first too)
                 raw = (data, len(rows))
         if self._pending:
             text = "".join(self._pending)

@@ -41,7 +41,8 @@ from ground_sim.progress import Progress
 from ground_sim.row_format import RowFormatter
 from ground_sim.rundir import RunDir, TelemetryWriter
 from ground_sim.scenario import Scenario
-from ground_sim.world import COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSAGES, TICK_MESSAGES, UplinkGroup, World, encode_group
+from ground_sim.world import (COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSAGES, TICK_MESSAGES, UplinkGroup, World,
+                              encode_group)
 
 THRUSTERS = THRUSTER_COUNT
 MAX_CONSECUTIVE_TIMEOUTS = 3
@@ -234,8 +235,9 @@ class Runner:
             self._exchange = CompiledExchange(exchange, self.icd, self._sil,
                                               (SENSOR_MESSAGES, EPHEMERIS_MESSAGES, COMMAND_MESSAGES, TICK_MESSAGES),
                                               value_absorber)
-        #: "compiled" or "python": how this run's SIL frames were exchanged (summary)
+        #: "compiled" or "python": how this run's SIL frames were exchanged and its telemetry lines formatted
         self.exchange = "compiled" if self._exchange is not None else "python"
+        self.telemetry_format = "compiled" if row_format is not None else "python"
         if not lockstep:
             self._warm_up()
 
@@ -259,7 +261,7 @@ class Runner:
             # in-process flight: its whole output is there already; what follows our status stays queued
             frames = sil.drain()
             for i, frame in enumerate(frames):
-                if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % (1 << 24):
+                if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % CYCLE_MOD:
                     sil.unread(frames[i + 1:])
                     return out
                 if out.status is not None:
@@ -270,7 +272,7 @@ class Runner:
             frame = self.link.recv(left)
             if frame is None:
                 break
-            if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % (1 << 24):
+            if self._take(out, frame) and out.status is not None and int(out.status["cycle"]) == k % CYCLE_MOD:
                 return out
             if out.status is not None:
                 out.status = None  # a status of an older cycle: keep waiting for ours

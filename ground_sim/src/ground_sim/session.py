@@ -238,6 +238,7 @@ def execute(req: RunRequest) -> tuple[int, Path]:
                         if req.mode == "sil" else None,
                         row_format=native_library(req.exchange, ROW_FORMAT_LIBRARY))
         extra["exchange"] = runner.exchange
+        extra["telemetry_format"] = runner.telemetry_format
         if hil is not None:
             hil.open()  # real time: no alignment needed, the flight phase-locks its timer to the ticks
         loop0 = time.monotonic()
@@ -283,8 +284,12 @@ def execute(req: RunRequest) -> tuple[int, Path]:
         gnc.update({f"cycle_us_{k}": v for k, v in flight_summary["cycle_us"].items()
                     if k in ("p50", "p99", "max")})
     else:
-        # SIL: wall time of the in-process call that feeds one cycle's frames and runs it, ctypes included.
-        extra["gnc_cycle_time_source"] = "SIL: wall time of the in-process frames + cycle call (ctypes included)"
+        # SIL: wall time of the in-process call that feeds one cycle's frames and runs it, ctypes included
+        # (the compiled exchange's call also encodes the ground's frames; the Python path encodes before it).
+        extra["gnc_cycle_time_source"] = (
+            "SIL: wall time of the compiled exchange (ground encode, in-process cycle, decode)"
+            if runner.exchange == "compiled" else
+            "SIL: wall time of the in-process frames + cycle call (ctypes included)")
         gnc = gnc_stats(cycle_us, result.sdre_iters)
     result.deadline_misses = int(flight_summary.get("deadline_misses", result.deadline_misses))
     extra["ground_commands_sent"] = runner.world.commands_sent

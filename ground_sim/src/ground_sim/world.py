@@ -19,7 +19,7 @@ from ground_sim import quaternion as quat
 from ground_sim.dv_account import DeltaVAccount
 from ground_sim.dynamics.vec3 import cross, dot, mv, norm, norm4
 from ground_sim.icd import COMMANDS, MODES, Icd
-from ground_sim.judge import judge_for
+from ground_sim.judge import judge_for, outside_corridor
 from ground_sim.scenario import Scenario
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
@@ -230,13 +230,12 @@ class World:
         return res.events[0] if res.events else contact
 
     def _outside_cone(self, snap: TruthSnapshot) -> bool:
-        """Outside the approach cone (axis p = -x_T) within the scenario's cone-check range."""
+        """Outside the approach cone (axis p = -x_T) within the scenario's cone-check range (the judge's
+        corridor test, ``judge.outside_corridor``)."""
         limit = self.sc.success.cone_range_m
         if limit <= 0.0 or snap.range_m > limit:
             return False
-        rho_t = mv(quat.dcm(snap.q_tl), snap.rho_m)
-        cos_angle = -float(rho_t[0]) / max(norm(rho_t), 1e-12)
-        return cos_angle < math.cos(self.cone_half_angle)
+        return outside_corridor(snap, self.cone_half_angle)
 
     # -- telemetry and judgement -------------------------------------------------------------
     def telemetry_row(self, k: int, status: dict[str, Any], torque: Arr, force: Arr, on_times: Arr,

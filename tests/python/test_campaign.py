@@ -218,17 +218,22 @@ def cluster(tmp_path: Path) -> Iterator[tuple[str, list[subprocess.Popen[bytes]]
 
 def test_external_cluster_survives_a_killed_worker(tmp_path: Path, cluster: tuple[str, list]) -> None:
     addr, procs = cluster
-    runs = 6
+    runs = 8
     out = tmp_path / "ext"
     run = subprocess.Popen([*GS, "campaign", str(_spec(tmp_path, runs)), "--out", str(out), "--scheduler", addr,
                             "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        # Kill worker w1 (and with it the run it executes) once runs are under way and not all complete.
+        # Kill worker w1 (and with it the run it executes) once runs are under way and not all complete:
+        # both workers busy, or one busy after a first run is done (a run is ~1.5 s, mostly its process's
+        # start-up; under load one worker may take every run, so waiting for both alone could outlast them).
         scratch = out / "runs" / ".scratch"
         deadline = time.monotonic() + 600
-        while time.monotonic() < deadline and not (scratch.exists() and len(list(scratch.iterdir())) >= 2):
-            time.sleep(0.2)
-        done_at_kill = len(list((out / "runs").glob("0*/summary.json")))
+        while time.monotonic() < deadline:
+            busy = len(list(scratch.iterdir())) if scratch.exists() else 0
+            done_at_kill = len(list((out / "runs").glob("0*/summary.json")))
+            if busy >= 2 or (busy >= 1 and done_at_kill >= 1) or done_at_kill >= runs:
+                break
+            time.sleep(0.05)
         assert done_at_kill < runs
         os.killpg(procs[1].pid, signal.SIGKILL)
         stdout, stderr = run.communicate(timeout=1500)

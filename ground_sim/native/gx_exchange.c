@@ -31,8 +31,6 @@ int gx_init(gx_t *gx, const uint8_t *crc_table, void *node, gx_receive_fn receiv
         gx->by_id[i] = -1;
     }
     gx->status_message = -1;
-    gx->error_message = -1;
-    gx->error_signal = -1;
     return 0;
 }
 
@@ -232,7 +230,6 @@ static int gx_run(gx_t *gx, uint32_t k, const uint16_t *send, size_t n, const do
                   uint8_t *got, const char *head, size_t head_len)
 {
     gx->log_len = 0;
-    gx->error_message = gx->error_signal = -1;
     if (n > GX_MAX_SEND || head_len > GX_HEAD_MAX || gx->status_message < 0) {
         return (int)GX_BAD_REQUEST;
     }
@@ -245,8 +242,6 @@ static int gx_run(gx_t *gx, uint32_t k, const uint16_t *send, size_t n, const do
         const gx_message_t *m = &gx->message[send[i]];
         for (uint16_t j = 0; j < m->count; j++, v++) {
             if (!isfinite(up[v])) {
-                gx->error_message = (int16_t)send[i];
-                gx->error_signal = (int16_t)(m->first + j);
                 return (int)GX_NONFINITE;
             }
         }

@@ -19,8 +19,8 @@
 ///              the bus log lines of the cycle are gx->log[0 .. log_len-1].
 ///
 /// Encoding (ground -> flight), per value: refused unless finite (nothing of the cycle is sent, the
-/// caller names the field: gx->error_message, error_signal); saturated to [lo, hi] as Python's
-/// min(max(v, lo), hi); raw = round-half-even((v - offset) / scale), or round-half-even(v) for an
+/// caller names the field: ground_sim.exchange re-encodes the cycle in Python, whose error it raises);
+/// saturated to [lo, hi] as Python's min(max(v, lo), hi); raw = round-half-even((v - offset) / scale), or round-half-even(v) for an
 /// identity signal (cantools' numeric_scaled_to_raw; nearbyint in the default rounding mode); two's
 /// complement into `length` bits at `start`. Then the message's 4-bit counter (+1 mod 16 per frame of
 /// the message, the first frame 0) and the CRC-8/SAE-J1850 in byte 7. Checking (flight -> ground),
@@ -50,7 +50,7 @@
 typedef enum {
     GX_STATUS_OK = 0,       ///< The flight's GNC_STATUS echoing cycle k was received.
     GX_NO_STATUS = 1,       ///< The frames went, but no status of cycle k came back (a timeout).
-    GX_NONFINITE = 2,       ///< A value to encode is not finite: nothing sent (error_message/_signal).
+    GX_NONFINITE = 2,       ///< A value to encode is not finite: nothing sent.
     GX_BAD_REQUEST = 3,     ///< A message index, count or head length out of range: nothing sent.
     GX_OUT_OVERFLOW = 4,    ///< The flight wrote more frames than GX_MAX_OUT can hold.
 } gx_result_t;
@@ -101,7 +101,6 @@ typedef struct {
     gnc_frame_t out[GX_MAX_OUT];    ///< The flight's frames of the cycle ...
     size_t out_next, out_n;         ///< ... [out_next, out_n) not yet taken (after our status: the next call's).
     gx_counts_t counts;
-    int16_t error_message, error_signal;
     size_t log_len;
     char log[GX_LOG_CAP];
 } gx_t;

@@ -147,6 +147,8 @@ size_t format_float(double v, char *out) {
 
 }  // namespace
 
+extern "C" size_t gx_row_value_max_chars(void) { return GX_ROW_VALUE_MAX_CHARS; }
+
 extern "C" size_t gx_format_value(double v, int is_int, char *out) {
     if (is_int != 0) {
         if (!(std::fabs(v) < kIntLimit) || std::trunc(v) != v) {

@@ -42,6 +42,9 @@ extern "C" {
 /// Enough room for a line of `n` values (each with its ',' or final '\n'): n * 25, at least 1.
 #define GX_ROW_CHARS_MAX(n) ((n) > 0 ? (size_t)(n) * (GX_ROW_VALUE_MAX_CHARS + 1) : (size_t)1)
 
+/// GX_ROW_VALUE_MAX_CHARS, for callers without this header (ctypes).
+size_t gx_row_value_max_chars(void);
+
 /// Writes one value's text (no separator) to out[0..len-1], out having at least
 /// GX_ROW_VALUE_MAX_CHARS bytes; returns len (>= 1), or 0 if `is_int` is set and `v` is not an
 /// integer with |v| < 2**53 (nothing meaningful is written then).

@@ -28,8 +28,13 @@ from ground_sim.world import COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSAG
 ROOT = repo_root()
 LIB = ROOT / "build" / "host" / "lib"
 GROUPS = (SENSOR_MESSAGES, EPHEMERIS_MESSAGES, COMMAND_MESSAGES, TICK_MESSAGES)
-pytestmark = pytest.mark.skipif(not (LIB / LIBRARY_NAME).is_file() or not (LIB / "libgnc_sil.so").is_file(),
-                                reason="host build missing (make flight)")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _built() -> None:
+    """Every SIL run uses these libraries: missing ones are a build failure (make flight), not a skip."""
+    for name in (LIBRARY_NAME, "libgnc_sil.so"):
+        assert (LIB / name).is_file(), f"{LIB / name} is not built (make flight)"
 
 
 @pytest.fixture(scope="module")

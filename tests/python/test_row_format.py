@@ -23,7 +23,9 @@ from ground_sim.rundir import TelemetryWriter
 REPO = Path(__file__).resolve().parents[2]
 # GX_ROWFMT_LIB: another build of the same source (e.g. the double-conversion variant) to check
 LIB = Path(os.environ.get("GX_ROWFMT_LIB", REPO / "build" / "host" / "lib" / "libgx_rowfmt.so")).resolve()
-VALUE_MAX_CHARS = 24  # GX_ROW_VALUE_MAX_CHARS
+#: the longest repr of a double (sign, 17 digits, '.', 'e', sign, 3 digits): the library's
+#: GX_ROW_VALUE_MAX_CHARS must be it (test_capacity_is_exact_and_the_bound_fits_the_longest_values)
+VALUE_MAX_CHARS = len(repr(-2.2250738585072014e-308))
 INT_LIMIT = 2**53
 
 _u8p = ctypes.POINTER(ctypes.c_uint8)
@@ -32,8 +34,8 @@ _dp = ctypes.POINTER(ctypes.c_double)
 
 @pytest.fixture(scope="module")
 def lib() -> ctypes.CDLL:
-    if not LIB.exists():
-        pytest.skip(f"{LIB} is not built (the host build makes build/host/lib/libgx_rowfmt.so)")
+    # every run formats its telemetry with it: a missing library is a build failure, not a reason to skip
+    assert LIB.exists(), f"{LIB} is not built (make flight builds build/host/lib/libgx_rowfmt.so)"
     assert sys.float_repr_style == "short", "the reference is CPython's short float repr"
     so = ctypes.CDLL(str(LIB))
     so.gx_format_value.argtypes = [ctypes.c_double, ctypes.c_int, ctypes.c_char_p]
@@ -43,6 +45,7 @@ def lib() -> ctypes.CDLL:
     so.gx_format_rows.argtypes = [_dp, _u8p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_char_p,
                                   ctypes.c_size_t]
     so.gx_format_rows.restype = ctypes.c_size_t
+    so.gx_row_value_max_chars.restype = ctypes.c_size_t
     return so
 
 
@@ -199,7 +202,7 @@ def test_capacity_is_exact_and_the_bound_fits_the_longest_values(lib: ctypes.CDL
     longest = [-2.2250738585072014e-308, -1.2345678901234567e-100, -0.00012345678901234567]
     for v in longest:
         assert len(repr(v)) <= VALUE_MAX_CHARS
-    assert len(repr(-2.2250738585072014e-308)) == VALUE_MAX_CHARS
+    assert lib.gx_row_value_max_chars() == VALUE_MAX_CHARS   # the header's bound is the longest repr
     row = np.array([longest * 20], dtype=np.float64)[:, :58]
     want = _python_lines([row[0].tolist()])
     assert _rows(lib, row, None, cap=58 * (VALUE_MAX_CHARS + 1)) == want

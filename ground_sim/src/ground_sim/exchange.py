@@ -35,7 +35,7 @@ GX_IDENTITY, GX_LINEAR = 0, 1
 LIBRARY_NAME = "libgx_exchange.so"
 
 UplinkGroup = tuple[tuple[str, tuple[str, ...]], ...]
-#: runner.value_absorber: (message name, signal -> index in the decoded values, values -> signal dict)
+#: runner.absorber: (message name, signal -> index in the decoded values, values -> signal dict)
 AbsorberFactory = Callable[[str, dict[str, int], Callable[[list[float]], dict[str, Any]]], Any]
 
 

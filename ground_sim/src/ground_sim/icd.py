@@ -98,6 +98,11 @@ def choices(message: str, signal: str, dbc: str | None = None) -> dict[str, int]
     return {str(name): int(value) for value, name in sig.choices.items()}
 
 
+def signal_bits(message: str, signal: str, dbc: str | None = None) -> int:
+    """The width in bits of one signal, as the DBC defines it."""
+    return int(load_database(dbc).get_message_by_name(message).get_signal_by_name(signal).length)
+
+
 def thruster_count(dbc: str | None = None) -> int:
     """How many thrusters the ICD commands: the ``t_on_<j>`` signals of the GNC_THR_* frames."""
     db = load_database(dbc)

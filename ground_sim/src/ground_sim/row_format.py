@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 LIBRARY_NAME = "libgx_rowfmt.so"
-VALUE_MAX_CHARS = 24           # GX_ROW_VALUE_MAX_CHARS
 
 
 class RowFormatter:
@@ -33,6 +32,10 @@ class RowFormatter:
         lib.gx_format_rows.restype = ctypes.c_size_t
         lib.gx_format_rows.argtypes = [vp, vp, ctypes.c_size_t, ctypes.c_size_t, vp, ctypes.c_size_t]
         self._format = lib.gx_format_rows
+        lib.gx_row_value_max_chars.restype = ctypes.c_size_t
+        lib.gx_row_value_max_chars.argtypes = []
+        #: the longest text of one value (GX_ROW_VALUE_MAX_CHARS): a batch's text buffer is sized by it
+        self.value_max_chars = int(lib.gx_row_value_max_chars())
         self.library = library
 
     def batch(self, kinds: Sequence[type], rows: int) -> RowBatch:
@@ -55,7 +58,7 @@ class RowBatch:
         self._bytes = memoryview(self._values).cast("B")
         flags = bytes(int(k is int) for k in kinds)
         self._is_int = (ctypes.c_uint8 * (n * capacity)).from_buffer_copy(flags * capacity)
-        self._text_cap = capacity * n * (VALUE_MAX_CHARS + 1)
+        self._text_cap = capacity * n * (fmt.value_max_chars + 1)
         self._text = ctypes.create_string_buffer(self._text_cap)
         self._pack = struct.Struct(f"<{n}d").pack_into
         self._call = fmt._format

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 from ground_sim.counters import WrappedCounters
 from ground_sim.exchange import CompiledExchange
 from ground_sim.faults import FaultInjector, ValveLog
-from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of
+from ground_sim.icd import FLIGHT_TO_GROUND, MODES, REASONS, THRUSTER_COUNT, Icd, name_of, signal_bits
 from ground_sim.link import Frame, Link, SilLink
 from ground_sim.progress import Progress
 from ground_sim.row_format import RowFormatter
@@ -46,7 +46,7 @@ from ground_sim.world import (COMMAND_MESSAGES, EPHEMERIS_MESSAGES, SENSOR_MESSA
 
 THRUSTERS = THRUSTER_COUNT
 MAX_CONSECUTIVE_TIMEOUTS = 3
-CYCLE_MOD = 1 << 24            # GND_TICK / GNC_STATUS cycle field
+CYCLE_MOD = 1 << signal_bits("GNC_STATUS", "cycle")   # the cycle field (GND_TICK's is as wide: ICD)
 UNTIMED_MAX = 255              # GNC_VALVE.untimed saturates here
 
 TELEMETRY_COLUMNS: tuple[str, ...] = (
@@ -80,85 +80,51 @@ class CycleOutput:
     valve: dict[str, Any] | None = None   # GNC_VALVE: the FDIR's latch-valve command and counters
 
 
-Absorber = Callable[[CycleOutput, dict[str, Any]], None]
-ValueAbsorber = Callable[[CycleOutput, list[float]], None]
+#: (cycle output, the frame's signals): a dict (``Icd.check``) or the compiled exchange's decoded values
+Absorber = Callable[[CycleOutput, Any], None]
 _VECTORS = {"GNC_TLM_TORQUE": ("torque", ("torque_x", "torque_y", "torque_z")),
             "GNC_TLM_FORCE": ("force", ("force_x", "force_y", "force_z"))}
 _WHOLE = {"GNC_STATUS": "status", "GNC_TLM_TIMING": "timing", "GNC_TLM_RX": "flight_rejects", "GNC_VALVE": "valve"}
 
 
-def _thruster_keys(name: str) -> tuple[tuple[int, str], ...]:
-    base = 4 * "ABCD".index(name[-1])
-    return tuple((base + j, f"t_on_{base + j}") for j in range(4))
-
-
-def absorber(name: str) -> Absorber | None:
+def absorber(name: str, index: Mapping[str, int] | None = None,
+             whole: Callable[[Any], dict[str, Any]] | None = None) -> Absorber | None:
     """How a decoded flight frame of message ``name`` goes into the cycle's output (None: not used).
 
-    Built once per frame ID (the runner's table), so the per-frame work is one call with its keys fixed.
-    ``value_absorber`` is the same table for the compiled exchange's decoded values.
+    The frame's signals come as ``Icd.check``'s dictionary (``index`` None), or as the compiled exchange's
+    decoded values: signal ``key`` at ``index[key]``, ``whole(values)`` the dictionary. Built once per frame
+    ID (the runner's and the exchange's tables), so the per-frame work is one call with its keys fixed.
     """
+    at: Callable[[str], Any] = (lambda key: key) if index is None else index.__getitem__
+    as_dict: Callable[[Any], dict[str, Any]] = whole if whole is not None else (lambda sig: sig)
     if name.startswith("GNC_THR_"):
-        keys = _thruster_keys(name)
+        base = 4 * "ABCD".index(name[-1])
+        slots = tuple((base + j, at(f"t_on_{base + j}")) for j in range(4))
 
-        def thr(out: CycleOutput, sig: dict[str, Any]) -> None:
+        def thr(out: CycleOutput, sig: Any) -> None:
             on = out.on_times
-            for j, key in keys:
+            for j, key in slots:
                 on[j] = float(sig[key])
         return thr
     if name in NAV_FIELDS:
-        nav_keys = NAV_FIELDS[name]
+        nav_slots = tuple((key, at(key)) for key in NAV_FIELDS[name])
 
-        def nav(out: CycleOutput, sig: dict[str, Any]) -> None:
-            for key in nav_keys:
-                out.nav[key] = float(sig[key])
+        def nav(out: CycleOutput, sig: Any) -> None:
+            for key, i in nav_slots:
+                out.nav[key] = float(sig[i])
         return nav
     if name in _VECTORS:
-        attr, (kx, ky, kz) = _VECTORS[name]
+        attr, keys = _VECTORS[name]
+        kx, ky, kz = (at(key) for key in keys)
 
-        def vec(out: CycleOutput, sig: dict[str, Any]) -> None:
+        def vec(out: CycleOutput, sig: Any) -> None:
             setattr(out, attr, np.array([sig[kx], sig[ky], sig[kz]], dtype=float))
         return vec
     if name in _WHOLE:
         attr_whole = _WHOLE[name]
 
-        def keep(out: CycleOutput, sig: dict[str, Any]) -> None:
-            setattr(out, attr_whole, sig)
-        return keep
-    return None
-
-
-def value_absorber(name: str, index: Mapping[str, int], whole: Callable[[list[float]], dict[str, Any]]
-                   ) -> ValueAbsorber | None:
-    """``absorber`` for a frame decoded by the compiled exchange: its signal ``key`` is
-    ``values[index[key]]`` (a float), ``whole(values)`` its signal dictionary as ``Icd.check`` gives it."""
-    if name.startswith("GNC_THR_"):
-        slots = tuple((j, index[key]) for j, key in _thruster_keys(name))
-
-        def thr(out: CycleOutput, v: list[float]) -> None:
-            on = out.on_times
-            for j, i in slots:
-                on[j] = v[i]
-        return thr
-    if name in NAV_FIELDS:
-        nav_slots = tuple((key, index[key]) for key in NAV_FIELDS[name])
-
-        def nav(out: CycleOutput, v: list[float]) -> None:
-            for key, i in nav_slots:
-                out.nav[key] = v[i]
-        return nav
-    if name in _VECTORS:
-        attr, keys = _VECTORS[name]
-        ix, iy, iz = (index[key] for key in keys)
-
-        def vec(out: CycleOutput, v: list[float]) -> None:
-            setattr(out, attr, np.array([v[ix], v[iy], v[iz]], dtype=float))
-        return vec
-    if name in _WHOLE:
-        attr_whole = _WHOLE[name]
-
-        def keep(out: CycleOutput, v: list[float]) -> None:
-            setattr(out, attr_whole, whole(v))
+        def keep(out: CycleOutput, sig: Any) -> None:
+            setattr(out, attr_whole, as_dict(sig))
         return keep
     return None
 
@@ -234,7 +200,7 @@ class Runner:
         if exchange is not None and self._sil is not None and lockstep:
             self._exchange = CompiledExchange(exchange, self.icd, self._sil,
                                               (SENSOR_MESSAGES, EPHEMERIS_MESSAGES, COMMAND_MESSAGES, TICK_MESSAGES),
-                                              value_absorber)
+                                              absorber)
         #: "compiled" or "python": how this run's SIL frames were exchanged and its telemetry lines formatted
         self.exchange = "compiled" if self._exchange is not None else "python"
         self.telemetry_format = "compiled" if row_format is not None else "python"
@@ -367,7 +333,7 @@ class Runner:
                     self.faults.begin_cycle(k, self.world.t, self.world.truth.thrusters)
                 if self._exchange is not None:
                     uplink = self.world.uplink(k)
-                    uplink.append((TICK_MESSAGES, [float(k % CYCLE_MOD), self.world.t]))
+                    uplink.append(self._tick(k))
                     t_call = time.perf_counter()
                     out = self._exchange_cycle(k, self._exchange, uplink)
                 elif self.lockstep:
@@ -443,8 +409,12 @@ class Runner:
     def _uplink_frames(self, k: int) -> list[Frame]:
         """Cycle k's ground frames encoded one by one, the tick last (the path without the exchange)."""
         frames = self.world.uplink_frames(self.icd, k)
-        frames.extend(encode_group(self.icd, TICK_MESSAGES, [float(k % CYCLE_MOD), self.world.t]))
+        frames.extend(encode_group(self.icd, *self._tick(k)))
         return frames
+
+    def _tick(self, k: int) -> tuple[UplinkGroup, list[float]]:
+        """GND_TICK of cycle k: its cycle counter and the simulated time, sent last."""
+        return TICK_MESSAGES, [float(k % CYCLE_MOD), self.world.t]
 
     def close(self) -> tuple[str, str]:
         return self.telemetry.close(), self.timing.close()

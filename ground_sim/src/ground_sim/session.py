@@ -234,8 +234,9 @@ def execute(req: RunRequest) -> tuple[int, Path]:
             link = FaultInjector(faults, link, sc.seed, restart_flight=restart)
         runner = Runner(sc, link, rd, lockstep=not req.realtime, status_timeout_s=req.status_timeout_s,
                         progress=req.progress, measure_sil_time=(req.mode == "sil"), actuation=req.actuation,
+                        # lockstep SIL without faults is the only run the exchange serves: only it needs the library
                         exchange=native_library(req.exchange, EXCHANGE_LIBRARY, req.exchange_lib)
-                        if req.mode == "sil" else None,
+                        if req.mode == "sil" and not req.realtime and not faults else None,
                         row_format=native_library(req.exchange, ROW_FORMAT_LIBRARY))
         extra["exchange"] = runner.exchange
         extra["telemetry_format"] = runner.telemetry_format

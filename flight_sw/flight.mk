@@ -50,7 +50,7 @@ SIL_LIB := $(BUILD)/lib/libgnc_sil.so
 
 .PHONY: flight
 ifeq ($(HAS_LINUX),1)
-flight: $(CORE_LIB) $(APP_BIN) $(TOOL_BIN) $(BUILD)/bin/unit_tests $(if $(filter host,$(TARGET)),$(SIL_LIB) $(GX_LIB) $(GX_ROWFMT_LIB))
+flight: $(CORE_LIB) $(APP_BIN) $(TOOL_BIN) $(BUILD)/bin/unit_tests $(if $(filter host,$(TARGET)),$(SIL_LIB) $(GX_LIB) $(GX_ROWFMT_LIB) $(GX_KERNELS_LIB))
 else
 flight: $(CORE_LIB) $(BUILD)/bin/unit_tests
 endif

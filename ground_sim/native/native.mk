@@ -18,3 +18,14 @@ $(GX_LIB): $(GND_NATIVE)/gx_exchange.c $(GND_NATIVE)/gx_exchange.h flight_sw/inc
 $(GX_ROWFMT_LIB): $(GND_NATIVE)/row_format.cpp $(GND_NATIVE)/row_format.h
 	@mkdir -p $(dir $@)
 	$(CXX) $(GX_CXXFLAGS) -I$(GND_NATIVE) -shared -o $@ $(GND_NATIVE)/row_format.cpp
+
+# libgx_kernels.so: the truth, sensor, telemetry, contact and Δv kernels (gx_kernels.h, C99;
+# ground_sim.kernels). -fno-builtin-{pow,sin,cos}: libm's own calls, as Python makes them (gcc would
+# otherwise turn pow(x, 2.0) into x * x and sin/cos pairs into sincos).
+GX_KERNELS_LIB := build/host/lib/libgx_kernels.so
+GX_KERNELS_SRC := $(GND_NATIVE)/gx_truth.c $(GND_NATIVE)/gx_derived.c
+GX_KERNELS_CFLAGS = $(GX_CFLAGS) -fno-builtin-pow -fno-builtin-sin -fno-builtin-cos
+
+$(GX_KERNELS_LIB): $(GX_KERNELS_SRC) $(GND_NATIVE)/gx_kernels.h $(GND_NATIVE)/gx_vec.h
+	@mkdir -p $(dir $@)
+	$(CC) $(GX_KERNELS_CFLAGS) -shared -o $@ $(GX_KERNELS_SRC) -lm

@@ -3,9 +3,9 @@
 #   check-cppcheck  cppcheck on flight_sw/src and ground_sim/native: zero findings (deviations: cppcheck-suppressions.txt);
 #   check-unit      the host unit tests built with ASan+UBSan;
 #   check-fuzz      the E2E fuzz smoke (fuzz_e2e.c against the reference model e2e_model.c), ASan+UBSan;
-#   check-sil       a short SIL run on the ASan+UBSan libgnc_sil.so and libgx_exchange.so (the ground's
-#                   compiled exchange, ground_sim/native), whose telemetry must equal the normal build's
-#                   bit for bit.
+#   check-sil       a short SIL run on the ASan+UBSan libgnc_sil.so, libgx_exchange.so and libgx_kernels.so
+#                   (the ground's compiled exchange and kernels, ground_sim/native), whose telemetry must
+#                   equal the normal build's bit for bit.
 # Informative, not part of `check` (30 s of CPU on a cold cache): `make misra`, the cppcheck MISRA
 # C:2012 addon report (never fails).
 #
@@ -36,7 +36,9 @@ CHECK_TEST_OBJ := $(patsubst %.c,$(CHECK_BUILD)/obj/%.o,$(TEST_SRC))
 CHECK_FUZZ_OBJ := $(CHECK_BUILD)/obj/tests/check/fuzz_e2e.o $(CHECK_BUILD)/obj/tests/check/e2e_model.o
 CHECK_LIB := $(CHECK_BUILD)/lib/libgnc_core.a
 CHECK_GX_LIB := $(CHECK_BUILD)/lib/libgx_exchange.so
-CHECK_BINS := $(CHECK_BUILD)/bin/unit_tests $(CHECK_BUILD)/bin/fuzz_e2e $(CHECK_BUILD)/lib/libgnc_sil.so $(CHECK_GX_LIB)
+CHECK_KERNELS_LIB := $(CHECK_BUILD)/lib/libgx_kernels.so
+CHECK_BINS := $(CHECK_BUILD)/bin/unit_tests $(CHECK_BUILD)/bin/fuzz_e2e $(CHECK_BUILD)/lib/libgnc_sil.so $(CHECK_GX_LIB) \
+              $(CHECK_KERNELS_LIB)
 
 .PHONY: check check-steps check-cppcheck check-build check-unit check-fuzz check-sil misra
 # Two jobs (the machine's cores); each step's output is kept together.
@@ -58,12 +60,12 @@ check-unit: $(CHECK_BUILD)/bin/unit_tests
 check-fuzz: $(CHECK_BUILD)/bin/fuzz_e2e
 	$(SAN_ENV) $< --seed $(FUZZ_SEED) --frames $(FUZZ_FRAMES) --node-frames $(FUZZ_NODE_FRAMES)
 
-check-sil: $(SIL_LIB) $(GX_LIB) $(CHECK_BUILD)/lib/libgnc_sil.so $(CHECK_GX_LIB)
+check-sil: $(SIL_LIB) $(GX_LIB) $(GX_KERNELS_LIB) $(CHECK_BUILD)/lib/libgnc_sil.so $(CHECK_GX_LIB) $(CHECK_KERNELS_LIB)
 	@rm -rf $(CHECK_BUILD)/sil_ref $(CHECK_BUILD)/sil_ref.partial $(CHECK_BUILD)/sil_smoke $(CHECK_BUILD)/sil_smoke.partial
 	$(VENV)/bin/ground-sim run --scenario $(SIL_SMOKE_SCENARIO) --mode sil --duration $(SIL_SMOKE_S) \
 	  --out $(CHECK_BUILD)/sil_ref --no-progress > $(CHECK_BUILD)/sil_ref.log 2>&1 || test -f $(CHECK_BUILD)/sil_ref/summary.json
 	LD_PRELOAD="$(SAN_PRELOAD)" $(SIL_SAN_ENV) $(PY) tests/check/sil_smoke.py --lib $(CHECK_BUILD)/lib/libgnc_sil.so \
-	  --exchange-lib $(CHECK_GX_LIB) \
+	  --exchange-lib $(CHECK_GX_LIB) --kernels-lib $(CHECK_KERNELS_LIB) \
 	  --scenario $(SIL_SMOKE_SCENARIO) --duration $(SIL_SMOKE_S) --out $(CHECK_BUILD)/sil_smoke \
 	  --expect-same-as $(CHECK_BUILD)/sil_ref
 
@@ -101,6 +103,10 @@ $(CHECK_BUILD)/lib/libgnc_sil.so: $(CHECK_CORE_OBJ)
 $(CHECK_GX_LIB): $(GND_NATIVE)/gx_exchange.c $(GND_NATIVE)/gx_exchange.h flight_sw/include/gnc/frame.h
 	@mkdir -p $(dir $@)
 	$(CC) $(GX_CFLAGS) -O1 $(SAN_CFLAGS) -shared -o $@ $(GND_NATIVE)/gx_exchange.c -lm
+
+$(CHECK_KERNELS_LIB): $(GX_KERNELS_SRC) $(GND_NATIVE)/gx_kernels.h $(GND_NATIVE)/gx_vec.h
+	@mkdir -p $(dir $@)
+	$(CC) $(GX_KERNELS_CFLAGS) -O1 $(SAN_CFLAGS) -shared -o $@ $(GX_KERNELS_SRC) -lm
 
 # The harness without sanitizers, for long runs (docs/analysis.md): make build/host/bin/fuzz_e2e
 HOST_FUZZ_OBJ := $(BUILD)/obj/tests/check/fuzz_e2e.o $(BUILD)/obj/tests/check/e2e_model.o

@@ -90,8 +90,8 @@ def test_bus_log_holds_every_frame_the_ground_received_under_random_traffic(tmp_
 def test_flight_external_runs_the_ground_against_a_flight_already_on_the_bus(tmp_path: Path) -> None:
     """gnc_flight started first, on its own, then the ground side alone with ``--flight external``; the ground
     starts and stops nothing on the flight side. Needs a native vcan0: ``--flight external`` has no micro-VM
-    fallback, and the ground inside the VM runs under emulation (its numba kernels compile there for more
-    than 20 minutes), so a host without CAN checks only the refusal below."""
+    fallback (the ground would have to run inside the VM, under emulation), so a host without CAN checks
+    only the refusal below."""
     if subprocess.run([str(REPO / "hil/vm/have-native-vcan.sh")], capture_output=True).returncode != 0:
         pytest.skip("no native vcan0 on this host")
     run = tmp_path / "external"

@@ -132,7 +132,7 @@ def test_compiled_split_equals_the_numpy_formula_on_random_wrenches() -> None:
         commanded += [np.sum(dv * (1.0 - frac)), np.sum(dv * frac)]
         acc.command(MODES["FINAL"], force, torque, on)
         np.testing.assert_allclose(acc._att_frac, frac, rtol=1e-14, atol=0.0)
-        np.testing.assert_array_equal(acc._last_frac, last)
+        np.testing.assert_array_equal(acc._kernel.last_frac, last)
         acc.deliver(np.zeros(16))
     s = acc.summary()
     assert s["commanded_translation_mps"] == pytest.approx(commanded[0], rel=1e-13)

@@ -126,7 +126,8 @@ def test_the_compiled_screen_never_passes_over_a_touching_substep() -> None:
     """Random pairs of instants about the hulls' touching distance: the screen's first substep is never
     after the first substep the exact check (hull_gap_m of interpolate) finds touching, and it stops only
     where the exact gap is within its margin."""
-    from ground_sim.judge import SCREEN_MARGIN_M, _first_possible_touch, interpolate
+    from ground_sim.judge import SCREEN_MARGIN_M, interpolate
+    from ground_sim.kernels import first_possible_touch
 
     rng = np.random.default_rng(5)
     touching = 0
@@ -142,8 +143,8 @@ def test_the_compiled_screen_never_passes_over_a_touching_substep() -> None:
         n = int(rng.integers(1, 60))
         gaps = [hull_gap_m(interpolate(a, b, i / n), HULLS) for i in range(1, n + 1)]
         exact = next((i for i, g in enumerate(gaps, 1) if g <= 0.0), None)
-        first = _first_possible_touch(*ra, *qa, *rb, *qb, n, HULLS.chaser_half_length_m, HULLS.chaser_radius_m,
-                                      HULLS.target_radius_m, SCREEN_MARGIN_M)
+        first = first_possible_touch(*ra, *qa, *rb, *qb, n, HULLS.chaser_half_length_m, HULLS.chaser_radius_m,
+                                     HULLS.target_radius_m, SCREEN_MARGIN_M)
         if exact is not None:
             touching += 1
             assert 1 <= first <= exact

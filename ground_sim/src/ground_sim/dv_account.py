@@ -26,9 +26,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from numba import njit
-
 from ground_sim import memo
+from ground_sim.kernels import DvSplit
 from ground_sim.tables.thruster_lut import ThrusterLut, build_lut, layout_from_vehicle
 
 Arr = NDArray[np.float64]
@@ -37,48 +36,6 @@ USES = ("translation", "attitude")
 
 def _floats(x: Arr) -> list[float]:
     return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
-
-
-@njit(cache=True, nogil=True)
-def _split_kernel(force: Arr, torque: Arr, on: Arr, pos: Arr, neg: Arr, force_n: float, mass: float,
-                  last_frac: Arr, att_frac: Arr, split: Arr) -> int:  # pragma: no cover (compiled)
-    """One firing cycle of ``DeltaVAccount.command``, element by element: the force and the torque
-    duties (``delta_j = sum_i max(+-tau_i, 0) L+-_ij``, i in order, each product rounded, no fma), the
-    attitude fraction (kept from the last demanded firing where nothing is demanded), the commanded
-    split [translation, attitude] into ``split``; updates ``last_frac`` and ``att_frac`` in place.
-    Returns the thrusters commanded on."""
-    n = on.shape[0]
-    trans = 0.0
-    att = 0.0
-    fired_n = 0
-    for j in range(n):
-        df = 0.0
-        for i in range(3):
-            df += max(force[i], 0.0) * pos[i, j]
-        dfn = 0.0
-        for i in range(3):
-            dfn += max(-force[i], 0.0) * neg[i, j]
-        dn = 0.0
-        for i in range(3):
-            dn += max(torque[i], 0.0) * pos[3 + i, j]
-        dnn = 0.0
-        for i in range(3):
-            dnn += max(-torque[i], 0.0) * neg[3 + i, j]
-        d_force = df + dfn
-        d_torque = dn + dnn
-        demand = d_force + d_torque
-        frac = d_torque / demand if demand > 0.0 else last_frac[j]
-        fired = on[j] > 0.0
-        if demand > 0.0 and fired:
-            last_frac[j] = frac
-        att_frac[j] = frac
-        dv = on[j] * force_n / mass
-        trans += dv * (1.0 - frac)
-        att += dv * frac
-        fired_n += int(fired)
-    split[0] = trans
-    split[1] = att
-    return fired_n
 
 
 @lru_cache(maxsize=4)
@@ -126,18 +83,18 @@ class DeltaVAccount:
 
     def __init__(self, vehicle_path: str, mass_kg: float, mode_names: dict[int, str]) -> None:
         lut = _lut(vehicle_path)
-        self._pos, self._neg = np.ascontiguousarray(lut.pos, dtype=float), np.ascontiguousarray(lut.neg, dtype=float)
-        self._force_n = float(lut.layout.force_n)
-        self._mass = float(mass_kg)
+        # the split, compiled (gx_kernels.h, gxk_dv_split): the force and the torque duties
+        # (delta_j = sum_i max(+-tau_i, 0) L+-_ij, i in order, each product rounded, no fma), the attitude
+        # fraction (kept from the last demanded firing where nothing is demanded), [translation, attitude]
+        self._force_n, self._mass = float(lut.layout.force_n), float(mass_kg)
+        self._kernel = DvSplit(lut.pos, lut.neg, self._force_n, self._mass)
         self._names = dict(mode_names)
-        n = self._pos.shape[1]
-        self._att_frac = np.zeros(n)       # attitude share of each thruster's current firing
-        self._last_frac = np.zeros(n)      # ... of its last demanded firing
+        self._att_frac = np.zeros(self._kernel.n)   # attitude share of each thruster's current firing
+        #                                             (that of its last demanded firing: the kernel's last_frac)
         self._bucket: _Bucket | None = None
         self.total = _Bucket()
         self.by_mode: dict[str, _Bucket] = {}
         self.firing_cycles = 0             # periods with any thruster commanded on
-        self._split = np.zeros(2)          # work vector of command()
 
     def command(self, mode: int | None, force_n: Arr, torque_nm: Arr, on_times_s: Arr) -> None:
         """The flight's commanded wrench and on-times of this cycle (before any injected fault)."""
@@ -147,14 +104,10 @@ class DeltaVAccount:
         if not (any(_floats(force_n)) or any(_floats(torque_nm)) or any(_floats(on_times_s))):
             # Nothing demanded, nothing fired (most cycles of a hold): the general case below gives
             # exactly this (zero duties keep every split, zero on-times add +0.0 to sums that are >= +0.0)
-            self._att_frac = self._last_frac.copy()
+            self._att_frac = self._kernel.last_frac.copy()
             return
-        att_frac = np.empty_like(self._last_frac)
-        split = self._split
-        n_fired = _split_kernel(np.asarray(force_n, dtype=float), np.asarray(torque_nm, dtype=float),
-                                np.asarray(on_times_s, dtype=float), self._pos, self._neg, self._force_n,
-                                self._mass, self._last_frac, att_frac, split)
-        self._att_frac = att_frac
+        n_fired, self._att_frac = self._kernel(force_n, torque_nm, on_times_s)
+        split = self._kernel.split
         for b in (self.total, self._bucket):
             b.commanded += split
             b.firings += n_fired

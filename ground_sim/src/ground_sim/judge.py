@@ -31,20 +31,21 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.dynamics.vec3 import dot, mv, norm, norm4
+from ground_sim.kernels import first_possible_touch
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
 CONTACT_STEP_M = 0.02        # largest relative motion between two interpolated contact checks
 MAX_SUBSTEPS = 10_000
-#: The compiled screen of the substeps (``_first_possible_touch``) passes over a substep only when its hull
-#: gap exceeds this: far more than the last-bit differences of its own arithmetic (libm's hypot, not
-#: CPython's) from the exact check, which then judges every substep from the first one it does not pass.
+#: The compiled screen of the substeps (``kernels.first_possible_touch``, interpolating as ``interpolate``)
+#: passes over a substep only when its hull gap exceeds this: far more than the last-bit differences of
+#: its own arithmetic (libm's hypot, not CPython's) from the exact check, which then judges every substep
+#: from the first one it does not pass.
 SCREEN_MARGIN_M = 1e-6
 KEEPOUT_DEFAULT_M = norm(HOLD_POINTS_M[3])   # HP3, the corridor's gate (see above)
 
@@ -110,34 +111,6 @@ def interpolate(a: State, b: State, u: float) -> State:
     return State(a.t_s + u * (b.t_s - a.t_s), lin(a.rho_m, b.rho_m), lin(a.rho_dot_mps, b.rho_dot_mps),
                  _nlerp(a.q_cl, b.q_cl, u), _nlerp(a.q_tl, b.q_tl, u), lin(a.rho_pp_m, b.rho_pp_m),
                  lin(a.rho_pp_dot_mps, b.rho_pp_dot_mps), lin(a.w_ct_body_rps, b.w_ct_body_rps))
-
-
-@njit(cache=True, nogil=True)
-def _first_possible_touch(ax: float, ay: float, az: float, aw: float, a1: float, a2: float, a3: float,
-                          bx: float, by: float, bz: float, bw: float, b1: float, b2: float, b3: float,
-                          n: int, half_length: float, radius: float, target_radius: float,
-                          margin: float) -> int:  # pragma: no cover (compiled)
-    """The first of the substeps i = 1..n of ``interpolate(a, b, i / n)`` whose hull gap (``hull_gap_m``)
-    may be <= 0, i.e. is at most ``margin``; 0 if none. Positions linear, attitude normalised-linear, as
-    ``interpolate``."""
-    if aw * bw + a1 * b1 + a2 * b2 + a3 * b3 < 0.0:
-        bw, b1, b2, b3 = -bw, -b1, -b2, -b3
-    for i in range(1, n + 1):
-        u = i / n
-        w = 1.0 - u
-        x, y, z = w * ax + u * bx, w * ay + u * by, w * az + u * bz
-        q1, q2, q3, q4 = w * aw + u * bw, w * a1 + u * b1, w * a2 + u * b2, w * a3 + u * b3
-        qn = math.sqrt(q1 * q1 + q2 * q2 + q3 * q3 + q4 * q4)
-        q1, q2, q3, q4 = q1 / qn, q2 / qn, q3 / qn, q4 / qn
-        # target centre in chaser body axes: dcm(q) (-rho), rows as quaternion.dcm
-        p0 = -((1 - 2 * (q3 * q3 + q4 * q4)) * x + 2 * (q2 * q3 + q1 * q4) * y + 2 * (q2 * q4 - q1 * q3) * z)
-        p1 = -(2 * (q2 * q3 - q1 * q4) * x + (1 - 2 * (q2 * q2 + q4 * q4)) * y + 2 * (q3 * q4 + q1 * q2) * z)
-        p2 = -(2 * (q2 * q4 + q1 * q3) * x + 2 * (q3 * q4 - q1 * q2) * y + (1 - 2 * (q2 * q2 + q3 * q3)) * z)
-        d_axial = max(0.0, abs(p0) - half_length)
-        d_radial = max(0.0, math.hypot(p1, p2) - radius)
-        if math.hypot(d_axial, d_radial) - target_radius <= margin:
-            return i
-    return 0
 
 
 def hull_gap_m(s: State, hulls: Hulls) -> float:
@@ -230,10 +203,10 @@ class Judge:
                 n = min(MAX_SUBSTEPS, max(1, math.ceil(moved / CONTACT_STEP_M)))
                 h = self.hulls
                 # the substeps before `first` do not touch (compiled screen); the exact check judges from there
-                first = _first_possible_touch(*prev_given.rho_m.tolist(), *prev_given.q_cl.tolist(),
-                                              *snap.rho_m.tolist(), *snap.q_cl.tolist(), n,
-                                              h.chaser_half_length_m, h.chaser_radius_m, h.target_radius_m,
-                                              SCREEN_MARGIN_M)
+                first = first_possible_touch(*prev_given.rho_m.tolist(), *prev_given.q_cl.tolist(),
+                                             *snap.rho_m.tolist(), *snap.q_cl.tolist(), n,
+                                             h.chaser_half_length_m, h.chaser_radius_m, h.target_radius_m,
+                                             SCREEN_MARGIN_M)
                 if first:
                     prev, cur = State.of(prev_given), State.of(snap)
                     self._prev = cur

@@ -210,9 +210,10 @@ class Runner:
     def _warm_up(self) -> None:
         """Real time: run one cycle of the ground on a copy of the world before the clock starts.
 
-        The truth's numba kernels compile at their first call when their cache is cold (a fresh
-        checkout: 9.5 s measured in the first period of a real-time run, which then sent 22 periods
-        in one burst); the copy (and its own codec, so no E2E counter moves) leaves the run untouched.
+        A run's first cycle costs more than the others (the compiled kernels' library loads, lazily
+        imported modules come in; when the kernels were numba's, a cold cache cost 9.5 s in the first
+        period, which then sent 22 periods in one burst): pay it before the flight's clock runs. The
+        copy (and its own codec, so no E2E counter moves) leaves the run untouched.
         """
         w = copy.deepcopy(self.world)
         w.uplink_frames(Icd(), 0)

@@ -20,10 +20,10 @@ from ground_sim.dv_account import DeltaVAccount
 from ground_sim.dynamics.vec3 import cross, dot, mv, norm, norm4
 from ground_sim.icd import COMMANDS, MODES, Icd
 from ground_sim.judge import judge_for, outside_corridor
+from ground_sim.kernels import RowGeometry
 from ground_sim.scenario import Scenario
 from ground_sim.timeline import HOLD_POINTS_M
 from ground_sim.vehicle.config import load_vehicle_doc
-from ground_sim.vehicle import truth_jit
 from ground_sim.vehicle.sensors import Measurement, SensorSuite, Suite, dcam_tracks
 from ground_sim.vehicle.truth import Truth, TruthSnapshot, truth_config_from_mapping
 
@@ -121,7 +121,7 @@ class World:
         self.cone_violations = 0
         self.hold_point_arrivals: list[dict[str, float]] = []
         self.cone_half_angle = self.vehicle.cone_half_angle_rad
-        self._row_geometry = np.zeros(10)
+        self._row_geometry = RowGeometry()
         snap = self.truth.snapshot()
         self.min_range_m = float(snap.range_m)
         self._snap = snap
@@ -244,8 +244,7 @@ class World:
         nan = float("nan")
         # canonical q_c/l, pointing and relative-attitude angles compiled (the same bits as
         # pointing_error_deg / relative_attitude_deg); everything in the row is a plain float or int
-        g = self._row_geometry
-        truth_jit.row_geometry(s.q_cl, s.rho_m, s.q_ct, g)
+        g = self._row_geometry(s.q_cl, s.rho_m, s.q_ct)
         q = g[0:4].tolist()
         return [
             k, self.t, int(status.get("mode", -1)), int(status.get("solver", -1)),

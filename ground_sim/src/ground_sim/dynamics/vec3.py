@@ -3,8 +3,8 @@
 Why not numpy's ``@`` / ``np.linalg.norm``: on 3-vectors numpy hands them to BLAS, and OpenBLAS picks its
 kernel by CPU model at run time (with fused multiply-adds in one order on one x86-64, without them or in
 another order on the next), so the last bit of a dot product depended on the machine. These helpers fix the
-order (left to right, one rounding per operation) and ``vehicle/truth_jit.py`` spells the same order, so the
-compiled truth and this reference agree bit for bit on every machine. They are also faster than numpy on
+order (left to right, one rounding per operation) and the compiled kernels spell the same order
+(``native/gx_vec.h``, ``ground_sim.kernels``), so they and this reference agree bit for bit on every machine. They are also faster than numpy on
 three elements (np.cross costs ~30 µs on two 3-vectors).
 """
 

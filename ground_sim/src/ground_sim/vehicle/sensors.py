@@ -35,9 +35,9 @@ from numpy.typing import NDArray
 
 from ground_sim import quaternion as quat
 from ground_sim.dynamics.vec3 import norm
+from ground_sim.kernels import MeasurementGeometry
 from ground_sim.vehicle.config import SensorConfig
 from ground_sim.vehicle.thrusters import tilt
-from ground_sim.vehicle import truth_jit
 from ground_sim.vehicle.truth import TruthSnapshot
 
 Arr = NDArray[np.float64]
@@ -109,6 +109,7 @@ class SensorSuite:
         self.cfg = cfg
         self.active = Suite.NONE
         self.switches = 0
+        self._geometry = MeasurementGeometry()
 
     def _range_and_lateral(self, r: float, rng: np.random.Generator) -> tuple[float, float, float]:
         c = self.cfg
@@ -137,7 +138,7 @@ class SensorSuite:
 
     def measure(self, snap: TruthSnapshot, rng: np.random.Generator, hold_point_switch: bool) -> Measurement:
         """One measurement: the random draws here (their order is the reproducibility contract), the
-        geometry compiled (``truth_jit.measurement``: the same formulas and bits as ``measure_numpy``)."""
+        geometry compiled (``kernels.MeasurementGeometry``: the same formulas and bits as ``measure_numpy``)."""
         c = self.cfg
         r = snap.range_m
         self.select(r, hold_point_switch)
@@ -152,9 +153,8 @@ class SensorSuite:
             u = float(rng.uniform(0.0, c.wac_attitude_max_rad))
         else:
             axis, u = _NO_AXIS, 0.0
-        o = np.empty(18)
-        truth_jit.measurement(snap.rho_m, float(r), valid, r_meas, a1, a2, math.hypot(a1, a2), snap.rho_dot_mps,
-                              n_vel, snap.q_cl, n_att, snap.w_ci_body_rps, n_rate, wac, snap.q_ct, axis, u, o)
+        o = self._geometry(snap.rho_m, snap.rho_dot_mps, snap.q_cl, snap.w_ci_body_rps, snap.q_ct, n_vel, n_att,
+                           n_rate, axis, float(r), valid, r_meas, a1, a2, math.hypot(a1, a2), wac, u)
         dcam = dcam_measure(snap, rng, c)
         return Measurement(snap.t_s, self.active, valid, o[0:3], o[3:6], float(o[17]), o[6:10], o[10:13],
                            wac, o[13:17], *dcam)

@@ -30,10 +30,11 @@ Thruster forces act on translation (rotated body -> LVLH -> M).
 How it is integrated (``vehicle/truth_rhs.py``, docs/physics.md "Throughput"): the right-hand
 side in float arithmetic; on each segment, variables that absorb the rise/fall transient exactly
 (so a segment is usually one step); Hairer's DOP853 with the per-block ATOL. Two implementations of
-the same integrator (``TruthConfig.integrator``): ``"compiled"`` (default, ``vehicle/truth_jit.py``:
-right-hand side and step loop in numba, work arrays reused, no allocation per segment) and
-``"scipy"`` (``scipy.integrate.ode("dop853")`` calling the Python right-hand side, one integrator
-object per truth), kept as the cross-check; both give the same bits (``tests/python/test_truth_jit.py``).
+the same integrator (``TruthConfig.integrator``): ``"compiled"`` (default, ``ground_sim.kernels``:
+right-hand side, step loop and snapshot in C, built ahead of time, work arrays reused, no allocation
+per segment) and ``"scipy"`` (``scipy.integrate.ode("dop853")`` calling the Python right-hand side, one
+integrator object per truth), kept as the cross-check; both give the same bits
+(``tests/python/test_truth_kernels.py``).
 """
 
 from __future__ import annotations
@@ -48,6 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import DOP853, ode
 from scipy.optimize import brentq
 
+from ground_sim import kernels as gk
 from ground_sim import quaternion as quat
 from ground_sim import validate as v
 from ground_sim.dynamics.constants import DU_M, MOON_ECC_DEFAULT, MOON_RADIUS_M, TU_S, VU_MPS
@@ -59,7 +61,6 @@ from ground_sim.dynamics.vec3 import cross, mtv, mv, norm, norm4
 from ground_sim.vehicle.config import VehicleConfig, vehicle_from_mapping
 from ground_sim.vehicle.target_attitude import TargetLimitCycle
 from ground_sim.vehicle.thrusters import N_THRUSTERS, Segment, ThrusterSet
-from ground_sim.vehicle import truth_jit as jit
 from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
 
 Arr = NDArray[np.float64]
@@ -74,7 +75,6 @@ _MAX_STEPS = 1_000_000        # dop853 step limit per segment (a failure, report
 _TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
 _IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
 INTEGRATORS = ("compiled", "scipy")
-_POWERS = np.array([2.0, 3.0])   # exponents of the compiled snapshot (libm pow, as in the numpy snapshot)
 
 
 def _impact_functions(y: Arr) -> tuple[float, float]:
@@ -171,27 +171,16 @@ class Truth:
         if cfg.integrator not in INTEGRATORS:
             raise ValueError(f"integrator: expected one of {', '.join(INTEGRATORS)}, got {cfg.integrator!r}")
         self.integrator = cfg.integrator
-        # compiled path: parameter vector (body and Moon entries fixed here) and work arrays, reused
-        self._p = self._body_parameters()
-        self._work = np.zeros((14, jit.N_STATE))
-        self._last_z = np.zeros(jit.N_STATE)
-        self._snap_scratch = np.zeros((14, 3))
+        # compiled path: the kernels' parameter vector (body, Moon and unit entries fixed here) and buffers
+        ta = self.target_attitude
+        self._kernels = gk.TruthKernels(
+            gk.body_parameters(self._body.mu, self._body.i_rows, self._body.j_rows, self._moon), ATOL,
+            (ta._amp, ta._period, ta._phase), (veh.chaser_port_m, veh.target_port_m)) \
+            if self.integrator == "compiled" else None
         # scipy path: one integrator object for the whole run, its callbacks dispatching to the segment
         # being integrated (an ode object per segment kept its callbacks alive: memory grew per cycle)
         self._ode: Any = None
         self._ode_state: list[Any] = [None, None]   # current rhs; last accepted step [t, z, g, crossed]
-
-    def _body_parameters(self) -> Arr:
-        p = np.zeros(jit.SEG_SIZE)
-        body, moon = self._body, self._moon
-        p[jit.SEG_I:jit.SEG_I + 9] = [x for row in body.i_rows for x in row]
-        p[jit.SEG_J:jit.SEG_J + 9] = [x for row in body.j_rows for x in row]
-        p[jit.SEG_MU] = body.mu
-        p[jit.SEG_ECC] = moon.ecc
-        p[jit.SEG_NU0] = moon.nu0
-        p[jit.SEG_M0] = moon._m0 if moon.ecc != 0.0 else 0.0
-        p[jit.SEG_P], p[jit.SEG_P15], p[jit.SEG_P3], p[jit.SEG_SQRTP], p[jit.SEG_BETA] = moon._consts
-        return p
 
     # -- set-up -------------------------------------------------------------------------------
     def _initial_state(self, cfg: TruthConfig) -> Arr:
@@ -224,23 +213,19 @@ class Truth:
         h0 = min(b - a, _TAIL_FIRST_STEP_T * seg.time_constant_s) if dyn.transient else b - a
         if self.integrator == "scipy":
             return self._segment_scipy(a, b, y, dyn, h0)
-        p = self._p
-        jit.segment_parameters(p, t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
-                               force_a=seg.force_a.tolist(), torque_a=seg.torque_a.tolist(),
-                               inv_mass=self._body.inv_mass)
-        z = y.copy()
-        code, t_last = jit.integrate(a, b, z, min(h0, self._max_step),
-                                     0.0 if math.isinf(self._max_step) else self._max_step, self._rtol,
-                                     _MAX_STEPS, p, ATOL, _INV_ATOL, self._work, self._last_z)
-        if code == jit.CROSSED:
-            return self._impact(dyn, float(t_last), self._last_z.copy(), b)
-        if code != jit.DONE:
+        k = self._kernels
+        assert k is not None
+        code, t_last = k.integrate(a, b, y, min(h0, self._max_step),
+                                   0.0 if math.isinf(self._max_step) else self._max_step, self._rtol, _MAX_STEPS,
+                                   t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
+                                   force_a=seg.force_a, torque_a=seg.torque_a, inv_mass=self._body.inv_mass)
+        if code == gk.CROSSED:
+            return self._impact(dyn, t_last, k.last_z.copy(), b)
+        if code != gk.DONE:
             raise RuntimeError(f"truth integration failed in [{a:.3f}, {b:.3f}] s: dop853 code {code}")
         if not dyn.transient:
-            return b, z, None                                   # y = z (z is already a copy)
-        y_b = np.empty(jit.N_STATE)
-        jit.to_state(b, z, p, y_b)
-        return b, y_b, None
+            return b, k.z.copy(), None                          # y = z
+        return b, k.state_at(b), None
 
     def _segment_scipy(self, a: float, b: float, y: Arr, dyn: SegmentDynamics,
                        h0: float) -> tuple[float, Arr, str | None]:
@@ -353,14 +338,9 @@ class Truth:
         if self.integrator == "scipy":
             return self._snapshot_numpy()
         t = self._t
-        ta = self.target_attitude
-        tl = np.empty(7)
-        jit.target_state(t, ta._amp, ta._period, ta._phase, tl)
-        q_tl, w_tl = tl[0:4], tl[4:7]
-        o = np.empty(jit.SN_SIZE)
-        veh = self.cfg.vehicle
-        jit.snapshot(t, self._y, self._p, q_tl, w_tl, veh.chaser_port_m, veh.target_port_m, _POWERS, o,
-                     self._snap_scratch)
+        assert self._kernels is not None
+        o = self._kernels.snapshot(t, self._y)     # the record (gk.SN_* layout), then q_t/l and ω_t/l
+        q_tl, w_tl = o[gk.SN_SIZE:gk.SN_SIZE + 4], o[gk.SN_SIZE + 4:gk.SN_SIZE + 7]
         return TruthSnapshot(
             t_s=t, rho_m=o[1:4], rho_dot_mps=o[4:7], range_m=float(o[0]), q_cl=o[7:11], w_ci_body_rps=o[11:14],
             w_cl_body_rps=o[14:17], q_tl=q_tl, w_tl_body_rps=w_tl, q_ct=o[17:21], rho_pp_m=o[21:24],

@@ -1,4 +1,4 @@
-"""The compiled truth integrator (numba) and scipy's dop853 give the same bits, segment by segment.
+"""The compiled truth kernels (C, ``ground_sim.kernels``) and scipy's dop853 give the same bits, segment by segment.
 
 The compiled path is the default; ``integrator: {method: scipy}`` is the cross-check. Both run Hairer's
 DOP853 with the same step control on the same right-hand side, so the stated bound is zero: every state
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from ground_sim import quaternion as quat
-from ground_sim.vehicle import truth_jit
+from ground_sim import kernels as gk
 from ground_sim.vehicle.config import load_vehicle_doc
 from ground_sim.vehicle.truth import Truth, truth_config_from_mapping
 from ground_sim.vehicle.truth_rhs import ChaserBody, SegmentDynamics
@@ -58,21 +58,53 @@ def test_compiled_right_hand_side_equals_the_python_closure() -> None:
     truth = Truth(_cfg(False), 3)
     truth.thrusters.command(0.0, np.full(16, 0.2), 0.5)
     body = ChaserBody(truth.cfg.moon, truth.cfg.vehicle.mass_kg, truth.cfg.vehicle.inertia_kgm2)
-    p = truth._body_parameters()
+    assert truth._kernels is not None
+    p = truth._kernels.p.copy()
     rng = np.random.default_rng(9)
     for a, b in ((0.0, 0.2), (0.2, 0.5)):                       # firing, then the tails after switch-off
         seg = truth.thrusters.segment(a, b)
         dyn = SegmentDynamics(body, seg)
         assert dyn.transient
-        truth_jit.segment_parameters(p, t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
-                                     force_a=seg.force_a.tolist(), torque_a=seg.torque_a.tolist(),
-                                     inv_mass=body.inv_mass)
-        out = np.empty(19)
+        gk.set_segment(p, t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
+                       force_a=seg.force_a.tolist(), torque_a=seg.torque_a.tolist(), inv_mass=body.inv_mass)
         for _ in range(50):
             t = rng.uniform(a, b)
             z = truth._y * (1.0 + 1e-6 * rng.normal(size=19))
-            truth_jit.rhs(t, z, out, p)
-            assert np.array_equal(out, dyn.rhs(t, z))
+            assert np.array_equal(gk.rhs(t, z, p), dyn.rhs(t, z))
+            y = dyn.to_state(t, z)
+            k = truth._kernels
+            k.z[:] = z
+            k.p[:] = p
+            assert np.array_equal(k.state_at(t), y)
+
+
+def test_a_deep_copy_of_a_truth_steps_alone() -> None:
+    """A copy (the real-time runner's warm-up world) has buffers of its own: stepping it leaves the original
+    untouched, and both then step to the same bits."""
+    import copy
+    a = Truth(_cfg(False), 5)
+    a.step(np.full(16, 0.1), 0.5)
+    y0 = a._y.copy()
+    b = copy.deepcopy(a)
+    assert a._kernels is not None and b._kernels is not None
+    assert b._kernels.z_at != a._kernels.z_at
+    b.step(np.full(16, 0.3), 0.5)
+    assert np.array_equal(a._y, y0) and a.t == 0.5
+    c = copy.deepcopy(a)
+    on = np.where(np.arange(16) % 3 == 0, 0.25, 0.0)
+    a.step(on, 0.5), c.step(on, 0.5)
+    assert np.array_equal(a._y, c._y)
+    sa, sc = a.snapshot(), c.snapshot()
+    assert all(np.array_equal(np.asarray(getattr(sa, f.name)), np.asarray(getattr(sc, f.name)))
+               for f in dataclasses.fields(sa))
+
+
+def test_the_library_layout_is_checked_at_load() -> None:
+    import ctypes
+    lib = gk.library()
+    got = (ctypes.c_int32 * 128)()
+    n = lib.gxk_layout(ctypes.addressof(got), 128)
+    assert tuple(got[:n]) == gk._LAYOUT and n > 50
 
 
 def test_unknown_integrator_is_a_config_error() -> None:

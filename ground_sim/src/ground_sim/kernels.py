@@ -228,9 +228,7 @@ class MeasurementGeometry(_Kernel):
                  n_rate: Arr, axis: Arr, r: float, valid: bool, r_meas: float, a1: float, a2: float, th: float,
                  wac: bool, u: float) -> Arr:
         """[ρ̃ (3), ρ̃̇ (3), q̃_c/l (4), ω̃ (3), q̃_c/t (4), |ρ̃|], a fresh array."""
-        b = self._in
-        b[0:3], b[3:6], b[6:10], b[10:13], b[13:17] = rho, rho_dot, q_cl, w_ci, q_ct
-        b[17:20], b[20:23], b[23:26], b[26:29] = n_vel, n_att, n_rate, axis
+        np.concatenate((rho, rho_dot, q_cl, w_ci, q_ct, n_vel, n_att, n_rate, axis), out=self._in)
         self._lib.gxk_measurement(self._in_at, r, int(valid), r_meas, a1, a2, th, int(wac), u, self._out_at)
         return self._out.copy()
 

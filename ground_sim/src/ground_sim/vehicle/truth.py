@@ -40,7 +40,7 @@ integrator object per truth), kept as the cross-check; both give the same bits
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -75,6 +75,7 @@ _MAX_STEPS = 1_000_000        # dop853 step limit per segment (a failure, report
 _TAIL_FIRST_STEP_T = 8.0      # first step on a segment with a rise/fall transient, in time constants
 _IMPACT_EVENTS = ("chaser_moon_impact", "target_moon_impact")
 INTEGRATORS = ("compiled", "scipy")
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 def _impact_functions(y: Arr) -> tuple[float, float]:
@@ -168,6 +169,7 @@ class Truth:
         self.events: list[str] = []
         self._rtol = cfg.rtol
         self._max_step = cfg.max_step_s
+        self._hmax = 0.0 if math.isinf(cfg.max_step_s) else cfg.max_step_s   # dop853's: 0 = no limit
         if cfg.integrator not in INTEGRATORS:
             raise ValueError(f"integrator: expected one of {', '.join(INTEGRATORS)}, got {cfg.integrator!r}")
         self.integrator = cfg.integrator
@@ -215,15 +217,33 @@ class Truth:
             return self._segment_scipy(a, b, y, dyn, h0)
         k = self._kernels
         assert k is not None
-        code, t_last = k.integrate(a, b, y, min(h0, self._max_step),
-                                   0.0 if math.isinf(self._max_step) else self._max_step, self._rtol, _MAX_STEPS,
+        code, t_last = k.integrate(a, b, y, min(h0, self._max_step), self._hmax, self._rtol, _MAX_STEPS,
                                    t_a=dyn.a, tc=dyn.tc, transient=dyn.transient, k=dyn.k, f=dyn.f,
                                    force_a=seg.force_a, torque_a=seg.torque_a, inv_mass=self._body.inv_mass)
+        return self._reached(code, t_last, a, b, lambda: dyn, dyn.transient)
+
+    def _coast(self, a: float, b: float, y: Arr) -> tuple[float, Arr, str | None]:
+        """``_segment`` of a period without any pulse (most of a hold), compiled path: the same kernel call
+        with the same parameters (no force, no torque, no transient; k and f then enter nothing), without
+        building the all-zero ``Segment`` and its ``SegmentDynamics`` (only for an impact, if one comes)."""
+        k = self._kernels
+        assert k is not None
+        code, t_last = k.integrate(a, b, y, min(b - a, self._max_step), self._hmax, self._rtol, _MAX_STEPS,
+                                   t_a=a, tc=self.thrusters.time_constant_s, transient=False, k=_ZERO3, f=_ZERO3,
+                                   force_a=_ZERO3, torque_a=_ZERO3, inv_mass=self._body.inv_mass)
+        return self._reached(code, t_last, a, b, lambda: SegmentDynamics(self._body, self.thrusters.segment(a, b)),
+                             False)
+
+    def _reached(self, code: int, t_last: float, a: float, b: float, dyn: Callable[[], SegmentDynamics],
+                 transient: bool) -> tuple[float, Arr, str | None]:
+        """The compiled integration's outcome: (t reached, state, impact event or None)."""
+        k = self._kernels
+        assert k is not None
         if code == gk.CROSSED:
-            return self._impact(dyn, t_last, k.last_z.copy(), b)
+            return self._impact(dyn(), t_last, k.last_z.copy(), b)
         if code != gk.DONE:
             raise RuntimeError(f"truth integration failed in [{a:.3f}, {b:.3f}] s: dop853 code {code}")
-        if not dyn.transient:
+        if not transient:
             return b, k.z.copy(), None                          # y = z
         return b, k.state_at(b), None
 
@@ -307,6 +327,13 @@ class Truth:
         segments = 0
         # no pulse at all (a coasting period): every segment's impulses are zeros, imp stays as it is
         thrust = bool(self.thrusters.pulses)
+        if not thrust and self._kernels is not None:   # one segment, [t, t_end] (no switching instant)
+            t_reached, y, event = self._coast(self._t, t_end, y)
+            segments = 1
+            if event is not None:
+                self.events.append(event)
+                t_end = t_reached
+            bps = []
         for a, b in zip(bps[:-1], bps[1:]):
             seg = self.thrusters.segment(a, b)
             t_reached, y, event = self._segment(a, b, y, seg)

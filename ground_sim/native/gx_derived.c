@@ -22,6 +22,41 @@ static void from_rotvec(double p0, double p1, double p2, double out[4]) {
     out[3] = s * p2;
 }
 
+/// thrusters.tilt: the unit vector d rotated by the small angles a1, a2 about its two normal axes
+/// (normal_basis: e1 = d × helper normalised, e2 = d × e1), th = hypot(a1, a2) (Python's), into l.
+static void tilt(double d0, double d1, double d2, double a1, double a2, double th, double l[3]) {
+    double e1[3], e2[3];
+    if (fabs(d0) < 0.9) {
+        gxv_cross(d0, d1, d2, 1.0, 0.0, 0.0, e1);
+    } else {
+        gxv_cross(d0, d1, d2, 0.0, 1.0, 0.0, e1);
+    }
+    const double n1 = sqrt(gxv_dot(e1[0], e1[1], e1[2], e1[0], e1[1], e1[2]));
+    const double e10 = e1[0] / n1, e11 = e1[1] / n1, e12 = e1[2] / n1;
+    gxv_cross(d0, d1, d2, e10, e11, e12, e2);
+    if (th == 0.0) {
+        l[0] = d0;
+        l[1] = d1;
+        l[2] = d2;
+        return;
+    }
+    // Rodrigues about k = (a1 e1 + a2 e2) / th; k ⟂ d, so the k (k · d) term vanishes
+    const double k0 = (a1 * e10 + a2 * e2[0]) / th;
+    const double k1 = (a1 * e11 + a2 * e2[1]) / th;
+    const double k2 = (a1 * e12 + a2 * e2[2]) / th;
+    double c[3];
+    gxv_cross(k0, k1, k2, d0, d1, d2, c);
+    const double ct = cos(th), st = sin(th);
+    l[0] = d0 * ct + c[0] * st;
+    l[1] = d1 * ct + c[1] * st;
+    l[2] = d2 * ct + c[2] * st;
+}
+
+void gxk_pulse_axis(const double d[3], double a1, double a2, double th, const double pos[3], double out[6]) {
+    tilt(d[0], d[1], d[2], a1, a2, th, out);
+    gxv_cross(pos[0], pos[1], pos[2], out[0], out[1], out[2], out + 3);
+}
+
 /// quaternion.angle of a canonical quaternion q: 2 atan2(|q_v|, q_0).
 static double angle_of(const double q[4]) {
     return 2.0 * atan2(sqrt(gxv_dot(q[1], q[2], q[3], q[1], q[2], q[3])), q[0]);
@@ -32,32 +67,8 @@ void gxk_measurement(const double *in, double r, int valid, double r_meas, doubl
     const double *rho = in, *rho_dot = in + 3, *q_cl = in + 6, *w_ci = in + 10, *q_ct = in + 13;
     const double *n_vel = in + 17, *n_att = in + 20, *n_rate = in + 23, *axis = in + 26;
     if (valid) {
-        const double d0 = rho[0] / r, d1 = rho[1] / r, d2 = rho[2] / r;
-        // thrusters.tilt(d, a1, a2): a normal basis, then Rodrigues about k ⟂ d
-        double e1[3], e2[3], l[3];
-        if (fabs(d0) < 0.9) {
-            gxv_cross(d0, d1, d2, 1.0, 0.0, 0.0, e1);
-        } else {
-            gxv_cross(d0, d1, d2, 0.0, 1.0, 0.0, e1);
-        }
-        const double n1 = sqrt(gxv_dot(e1[0], e1[1], e1[2], e1[0], e1[1], e1[2]));
-        const double e10 = e1[0] / n1, e11 = e1[1] / n1, e12 = e1[2] / n1;
-        gxv_cross(d0, d1, d2, e10, e11, e12, e2);
-        if (th == 0.0) {
-            l[0] = d0;
-            l[1] = d1;
-            l[2] = d2;
-        } else {
-            const double k0 = (a1 * e10 + a2 * e2[0]) / th;
-            const double k1 = (a1 * e11 + a2 * e2[1]) / th;
-            const double k2 = (a1 * e12 + a2 * e2[2]) / th;
-            double c[3];
-            gxv_cross(k0, k1, k2, d0, d1, d2, c);
-            const double ct = cos(th), st = sin(th);
-            l[0] = d0 * ct + c[0] * st;
-            l[1] = d1 * ct + c[1] * st;
-            l[2] = d2 * ct + c[2] * st;
-        }
+        double l[3];
+        tilt(rho[0] / r, rho[1] / r, rho[2] / r, a1, a2, th, l);
         const double m = gxv_max(r_meas, 0.0);
         out[0] = m * l[0];
         out[1] = m * l[1];

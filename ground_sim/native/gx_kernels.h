@@ -8,11 +8,13 @@
 /// (one rounding per operation, no fused multiply-add: built with -ffp-contract=off; libm's pow, sin
 /// and cos called as Python calls them: -fno-builtin-{pow,sin,cos}), so a run gives the same bits
 /// as the Python path; tests/python/test_truth_kernels.py checks each kernel against its reference:
+///   gxk_segment_coefficients   ground_sim.vehicle.thrusters.ThrusterSet.segment_reference
 ///   gxk_rhs, gxk_to_state      ground_sim.vehicle.truth_rhs.SegmentDynamics (rhs, to_state)
 ///   gxk_integrate              scipy.integrate.ode("dop853"), Hairer's code as scipy compiles it
 ///   gxk_snapshot               ground_sim.vehicle.truth.Truth._snapshot_numpy
 ///   gxk_target_state           ground_sim.vehicle.target_attitude.TargetLimitCycle.state
 ///   gxk_measurement            ground_sim.vehicle.sensors.SensorSuite.measure_numpy (after its draws)
+///   gxk_pulse_axis             ground_sim.vehicle.thrusters.tilt and the lever of ThrusterSet.command
 ///   gxk_row_geometry           ground_sim.world: canonical q_c/l, pointing and relative-attitude angles
 ///   gxk_first_possible_touch   ground_sim.judge.hull_gap_m over interpolated substeps (a screen)
 ///   gxk_dv_split               ground_sim.dv_account.DeltaVAccount.command's element-by-element split
@@ -103,6 +105,15 @@ size_t gxk_layout(int32_t *out, size_t n);
 void gxk_set_segment(double *p, double t_a, double tc, int transient, const double k[3], const double f[3],
                      const double force_a[3], const double torque_a[3], double inv_mass);
 
+/// The pulses' force and torque on one breakpoint-free segment [a, b] (ThrusterSet.segment_reference):
+/// X(t) = X_A + X_B exp(-(t - a)/tc), each pulse's first-order rise and fall (tc = 0: rectangular).
+/// pulses: n rows of GXK_PULSE_COLS = [thruster, t_start, t_end, magnitude (N), axis (3), lever (3)], in
+/// the order they fire. out: F_A (3), F_B (3), N_A (3), N_B (3), then the per-thruster thrust
+/// coefficients A (n_thrusters) and B (n_thrusters). Returns 0, or -1 for a thruster index out of range.
+#define GXK_PULSE_COLS 10
+int gxk_segment_coefficients(const double *pulses, int32_t n, int32_t n_thrusters, double a, double b, double tc,
+                             double *out);
+
 /// ż = f(t, z) of one segment into out (SegmentDynamics.rhs).
 void gxk_rhs(double t, const double *z, double *out, const double *p);
 
@@ -137,6 +148,11 @@ void gxk_snapshot(double t, const double *y, const double *p, const double q_tl[
 #define GXK_MEAS_IN 29
 void gxk_measurement(const double *in, double r, int valid, double r_meas, double a1, double a2, double th,
                      int wac, double u, double *out);
+
+/// A firing's thrust axis and lever (ThrusterSet.command): out[0:3] = tilt(d, a1, a2) (the mounted
+/// direction d misaligned by the drawn internal angles, th = hypot(a1, a2) as Python computes it),
+/// out[3:6] = pos × out[0:3] (the thruster's position, body axes, m).
+void gxk_pulse_axis(const double d[3], double a1, double a2, double th, const double pos[3], double out[6]);
 
 /// The telemetry row's attitude terms. in: q_c/l (4), ρ (3), q_c/t (4). out[0:4] = canonical(q_c/l),
 /// out[4] = angle between body x and the line of sight to the target, out[5] = rotation angle of

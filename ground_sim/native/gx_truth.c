@@ -18,7 +18,7 @@ static const int32_t LAYOUT[] = {
     GXK_SN_RANGE, GXK_SN_RHO, GXK_SN_RHO_DOT, GXK_SN_Q_CL, GXK_SN_W_CI, GXK_SN_W_CL, GXK_SN_Q_CT, GXK_SN_RHO_PP,
     GXK_SN_RHO_PP_DOT, GXK_SN_TR, GXK_SN_TV, GXK_SN_CR, GXK_SN_CV, GXK_SN_NU, GXK_SN_C_LM, GXK_SN_W_LI,
     GXK_SN_W_LI_DOT, GXK_SN_R_L, GXK_SN_R_EM_L,
-    GXK_MEAS_IN, GXK_ROW_IN,
+    GXK_MEAS_IN, GXK_ROW_IN, GXK_PULSE_COLS,
 };
 
 size_t gxk_layout(int32_t *out, size_t n) {
@@ -43,6 +43,51 @@ void gxk_set_segment(double *p, double t_a, double tc, int transient, const doub
         p[GXK_SEG_FA + i] = force_a[i] * inv_mass;
         p[GXK_SEG_NA + i] = torque_a[i];
     }
+}
+
+int gxk_segment_coefficients(const double *pulses, int32_t n, int32_t n_thrusters, double a, double b, double tc,
+                             double *out) {
+    double *f_a = out, *f_b = out + 3, *n_a = out + 6, *n_b = out + 9;
+    double *ma = out + 12, *mb = out + 12 + n_thrusters;
+    for (int32_t i = 0; i < 12 + 2 * n_thrusters; i++) {
+        out[i] = 0.0;
+    }
+    const double m = 0.5 * (a + b);
+    for (int32_t k = 0; k < n; k++) {
+        const double *p = pulses + (size_t)k * GXK_PULSE_COLS;
+        const double t_start = p[1], t_end = p[2], mag = p[3];
+        const double *d = p + 4, *lev = p + 7;
+        double ca, cb;
+        if (m < t_start) {
+            continue;
+        }
+        if (tc == 0.0) {
+            if (!(m < t_end)) {
+                continue;
+            }
+            ca = mag;
+            cb = 0.0;
+        } else if (m < t_end) {
+            ca = mag;
+            cb = -mag * exp(-(a - t_start) / tc);
+        } else {
+            ca = 0.0;
+            cb = mag * (exp(-(a - t_end) / tc) - exp(-(a - t_start) / tc));
+        }
+        for (int i = 0; i < 3; i++) {
+            f_a[i] += ca * d[i];
+            f_b[i] += cb * d[i];
+            n_a[i] += ca * lev[i];
+            n_b[i] += cb * lev[i];
+        }
+        const double j = p[0];
+        if (!(j >= 0.0 && j < (double)n_thrusters)) {
+            return -1;
+        }
+        ma[(int32_t)j] += ca;
+        mb[(int32_t)j] += cb;
+    }
+    return 0;
 }
 
 /// MoonOrbit.scalars at t (TU): ν, ν̇, ν̈, ν⃛, r_em, ṙ_em.

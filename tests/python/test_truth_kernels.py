@@ -133,3 +133,49 @@ def test_compiled_measurement_equals_the_numpy_spelling_in_every_suite() -> None
             assert np.array_equal(np.asarray(getattr(ma, fl.name)), np.asarray(getattr(mb, fl.name))), fl.name
         assert ga.random() == gb.random()        # the same draws, in the same order
     assert seen == {Suite.WAC, Suite.NAC, Suite.ISL}
+
+
+def test_compiled_pulse_axes_equal_tilt_and_cross() -> None:
+    """Each firing's axis and lever (``ThrusterSet.command``) against ``thrusters.tilt`` and ``vec3.cross``,
+    bit for bit, on random mounted directions (both normal-basis helpers), positions and angles (and zero)."""
+    import math
+
+    from ground_sim.dynamics.vec3 import cross
+    from ground_sim.vehicle.thrusters import tilt
+    rng = np.random.default_rng(8)
+    d = rng.normal(size=(16, 3))
+    d[:4] = [[1.0, 0.0, 0.0], [-0.95, 0.1, 0.0], [0.0, 0.0, 1.0], [0.89, 0.3, 0.2]]
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    pos = rng.normal(size=(16, 3))
+    axes = gk.PulseAxes(d, pos)
+    for k in range(2000):
+        j = k % 16
+        a1, a2 = (rng.normal(0.0, 1e-3, size=2) if k % 50 else np.zeros(2)).tolist()
+        got = axes(j, a1, a2, math.hypot(a1, a2))
+        want = tilt(d[j], a1, a2)
+        assert np.array_equal(got[0:3], want) and np.array_equal(got[3:6], cross(pos[j], want)), (j, a1, a2)
+    with pytest.raises(IndexError):
+        axes(16, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("ideal", [False, True])
+def test_compiled_segment_coefficients_equal_the_python_reference(ideal: bool) -> None:
+    """``ThrusterSet.segment`` (compiled) against ``segment_reference`` on every segment of random pulse
+    trains, rises, falls and tails included, bit for bit."""
+    from ground_sim.vehicle.config import vehicle_from_mapping
+    from ground_sim.vehicle.thrusters import ThrusterSet
+    ts = ThrusterSet(vehicle_from_mapping(VEH).thrusters, np.random.default_rng(4), ideal=ideal)
+    rng = np.random.default_rng(6)
+    segments = 0
+    for k in range(200):
+        t0 = 0.5 * k
+        on = np.where(rng.random(16) < 0.3, rng.uniform(0.0, 0.5, 16), 0.0) if k % 5 else np.zeros(16)
+        ts.command(t0, on, 0.5)
+        bps = ts.breakpoints(t0, t0 + 0.5)
+        for a, b in zip(bps[:-1], bps[1:]):
+            got, want = ts.segment(a, b), ts.segment_reference(a, b)
+            for f in dataclasses.fields(got):
+                assert np.array_equal(np.asarray(getattr(got, f.name)), np.asarray(getattr(want, f.name))), f.name
+            segments += 1
+        ts.prune(t0 + 0.5)
+    assert segments > 400

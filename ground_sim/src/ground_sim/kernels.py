@@ -1,8 +1,8 @@
 """The simulator's numeric kernels, compiled ahead of time (``native/gx_kernels.h``), bound with ctypes.
 
 The truth's segment right-hand side and DOP853 step loop, its snapshot, the target's attitude, the
-sensors' measurement geometry, the telemetry row's attitude terms, the contact screen and the Δv
-account's split: each the Python reference spelled again in C99, operation for operation, so a run
+sensors' measurement geometry, the thrusters' firing axes and segment coefficients, the telemetry row's
+attitude terms, the contact screen and the Δv account's split: each the Python reference spelled again in C99, operation for operation, so a run
 gives the same bits (``tests/python/test_truth_kernels.py``). Built by ``make flight`` into
 ``build/host/lib/libgx_kernels.so``; loaded once, at the first use, with no compilation at run time.
 
@@ -45,13 +45,14 @@ SN_RHO_PP, SN_RHO_PP_DOT, SN_TR, SN_TV, SN_CR, SN_CV, SN_NU = 21, 24, 27, 30, 33
 SN_C_LM, SN_W_LI, SN_W_LI_DOT, SN_R_L, SN_R_EM_L = 40, 49, 52, 55, 58
 SN_SIZE = 61
 MEAS_IN, ROW_IN = 29, 11
+PULSE_COLS = 10   # [thruster, t_start, t_end, magnitude, axis (3), lever (3)]
 _LAYOUT = (SEG_SIZE, N_STATE, WORK_ROWS, SN_SIZE,
            SEG_TA, SEG_TC, SEG_TRANSIENT, SEG_KN, SEG_INV_KN, SEG_K, SEG_F, SEG_FA, SEG_NA, SEG_I, SEG_J, SEG_MU,
            SEG_ECC, SEG_NU0, SEG_M0, SEG_P, SEG_P15, SEG_P3, SEG_SQRTP, SEG_BETA, SEG_DU, SEG_VU, SEG_TU, SEG_AU,
            SEG_INV_DU, SEG_INV_VU, SEG_INV_TU, SEG_TU2, SEG_R_MOON,
            SN_RANGE, SN_RHO, SN_RHO_DOT, SN_Q_CL, SN_W_CI, SN_W_CL, SN_Q_CT, SN_RHO_PP, SN_RHO_PP_DOT, SN_TR,
            SN_TV, SN_CR, SN_CV, SN_NU, SN_C_LM, SN_W_LI, SN_W_LI_DOT, SN_R_L, SN_R_EM_L,
-           MEAS_IN, ROW_IN)
+           MEAS_IN, ROW_IN, PULSE_COLS)
 
 #: gxk_integrate's return codes (scipy's idid where one exists).
 DONE, CROSSED, TOO_MANY_STEPS, STEP_TOO_SMALL, STIFF = 1, 2, -2, -3, -4
@@ -78,12 +79,14 @@ def library() -> ctypes.PyDLL:
         "gxk_layout": (ctypes.c_size_t, [vp, ctypes.c_size_t]),
         "gxk_set_segment": (None, [vp, dbl, dbl, ctypes.c_int, vp, vp, vp, vp, dbl]),
         "gxk_rhs": (None, [dbl, vp, vp, vp]),
+        "gxk_segment_coefficients": (ctypes.c_int, [vp, i32, i32, dbl, dbl, dbl, vp]),
         "gxk_integrate": (ctypes.c_int, [dbl, dbl, vp, dbl, dbl, dbl, ctypes.c_int64, vp, vp, vp, vp, vp, vp]),
         "gxk_to_state": (None, [dbl, vp, vp, vp]),
         "gxk_target_state": (None, [dbl, vp, vp, vp, vp]),
         "gxk_snapshot": (None, [dbl, vp, vp, vp, vp, vp, vp, vp]),
         "gxk_measurement": (None, [vp, dbl, ctypes.c_int, dbl, dbl, dbl, dbl, ctypes.c_int, dbl, vp]),
         "gxk_row_geometry": (None, [vp, vp]),
+        "gxk_pulse_axis": (None, [vp, dbl, dbl, dbl, vp, vp]),
         "gxk_first_possible_touch": (i32, [dbl] * 14 + [i32, dbl, dbl, dbl, dbl]),
         "gxk_dv_split": (i32, [vp, i32, vp, vp, dbl, dbl, vp, vp, vp]),
     }
@@ -230,6 +233,58 @@ class MeasurementGeometry(_Kernel):
         """[ρ̃ (3), ρ̃̇ (3), q̃_c/l (4), ω̃ (3), q̃_c/t (4), |ρ̃|], a fresh array."""
         np.concatenate((rho, rho_dot, q_cl, w_ci, q_ct, n_vel, n_att, n_rate, axis), out=self._in)
         self._lib.gxk_measurement(self._in_at, r, int(valid), r_meas, a1, a2, th, int(wac), u, self._out_at)
+        return self._out.copy()
+
+
+class SegmentCoefficients(_Kernel):
+    """The pulses' force and torque on a segment (``gxk_segment_coefficients``). ``load`` takes the active
+    pulses (rows of ``PULSE_COLS``, in firing order) once per change; each call then gives one segment's
+    [F_A, F_B, N_A, N_B (3 each), A, B (one per thruster)], a fresh array."""
+
+    def __init__(self, n_thrusters: int, capacity: int = 64) -> None:
+        self.n_thrusters = int(n_thrusters)
+        self._table = np.zeros((capacity, PULSE_COLS))
+        self._out = np.zeros(12 + 2 * self.n_thrusters)
+        self._n = 0
+        self._bind()
+
+    def load(self, rows: list[tuple[float, ...]]) -> None:
+        n = len(rows)
+        if n > self._table.shape[0]:                       # more pulses in flight than ever before
+            self._table = np.zeros((2 * n, PULSE_COLS))
+            self._bind()
+        if n:
+            self._table[:n] = rows
+        self._n = n
+
+    def __call__(self, a: float, b: float, tc: float) -> Arr:
+        rc = self._lib.gxk_segment_coefficients(self._table_at, self._n, self.n_thrusters, a, b, tc, self._out_at)
+        if rc != 0:
+            raise ValueError(f"segment coefficients: a pulse's thruster index is not in 0..{self.n_thrusters - 1}")
+        return self._out.copy()
+
+
+class PulseAxes(_Kernel):
+    """Each firing's thrust axis and lever (``gxk_pulse_axis``: ``thrusters.tilt`` of the mounted direction
+    by the drawn internal angles, then position × axis). ``mounted``, ``positions``: (n, 3), body axes,
+    fixed for the run (the external misalignment is drawn once), copied here."""
+
+    def __init__(self, mounted: Arr, positions: Arr) -> None:
+        self._mounted = np.array(mounted, dtype=float)
+        self._positions = np.array(positions, dtype=float)
+        self.n = int(self._mounted.shape[0])
+        if self._mounted.shape != (self.n, 3) or self._positions.shape != (self.n, 3):
+            raise ValueError(f"pulse axes: (n, 3) directions and positions expected, got {self._mounted.shape} "
+                             f"and {self._positions.shape}")
+        self._out = np.zeros(6)
+        self._bind()
+
+    def __call__(self, j: int, a1: float, a2: float, th: float) -> Arr:
+        """[axis (3), lever (3)] of thruster j tilted by (a1, a2), th = math.hypot(a1, a2): a fresh array."""
+        if not 0 <= j < self.n:
+            raise IndexError(f"pulse axes: thruster {j} of {self.n}")
+        row = 3 * _F8 * j
+        self._lib.gxk_pulse_axis(self._mounted_at + row, a1, a2, th, self._positions_at + row, self._out_at)
         return self._out.copy()
 
 

@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from ground_sim.dynamics.vec3 import cross, norm
 
 from ground_sim.icd import THRUSTER_COUNT
+from ground_sim.kernels import PulseAxes, SegmentCoefficients
 from ground_sim.vehicle.config import ThrusterConfig
 
 Arr = NDArray[np.float64]
@@ -147,9 +148,14 @@ class ThrusterSet:
         else:
             self.external_angles = rng.uniform(-cfg.external_max_rad, cfg.external_max_rad, size=(N_THRUSTERS, 2))
             self.mounted = np.array([tilt(cfg.directions[j], *self.external_angles[j]) for j in range(N_THRUSTERS)])
+        # each firing's misaligned axis and lever, compiled (the same bits as tilt and cross)
+        self._axes = None if ideal else PulseAxes(self.mounted, self.positions)
         self.time_constant_s = 0.0 if ideal else cfg.time_constant_s
         self.delay_s = 0.0 if ideal else cfg.delay_s
         self.pulses: list[Pulse] = []
+        # segment(): the coefficients compiled, from a table of the active pulses (reloaded after a change)
+        self._coefficients = SegmentCoefficients(N_THRUSTERS)
+        self._loaded: list[Pulse] | None = None
         self.dropped_min_on = 0       # commands below the minimum on-time (counted, not fired)
         self.thrust_factor = np.ones(N_THRUSTERS)  # < 1: a degraded thruster (fault injection)
         self.isolated = 0             # latch valves closed, bit j = thruster j (GNC_VALVE.iso_mask)
@@ -198,17 +204,20 @@ class ThrusterSet:
             t_on = self.effective_on_time(min(vals[j], period_s), period_s)
             if t_on <= 0.0:
                 continue
-            if self.ideal:
+            if self._axes is None:
                 mag, d = self.cfg.force_n * float(self.thrust_factor[j]), self.cfg.directions[j]
+                lever = cross(self.positions[j], d)
             else:
                 eta = efficiency(t_on, period_s - t_on, self.cfg.c1, self.cfg.c2)
                 deta = float(self._rng.normal(0.0, efficiency_sigma(t_on, self.cfg)))
                 mag = self.cfg.force_n * eta * max(1.0 + deta, 0.0) * float(self.thrust_factor[j])
-                a = self._rng.normal(0.0, self.cfg.internal_sigma_rad, size=2)
-                d = tilt(self.mounted[j], float(a[0]), float(a[1]))
+                a1, a2 = self._rng.normal(0.0, self.cfg.internal_sigma_rad, size=2).tolist()
+                axis = self._axes(j, a1, a2, math.hypot(a1, a2))    # tilt(mounted[j], a1, a2), its lever
+                d, lever = axis[0:3], axis[3:6]
             ts = t0_s + self.delay_s
-            new.append(Pulse(j, ts, ts + t_on, mag, d, cross(self.positions[j], d)))
-        self.pulses.extend(new)
+            new.append(Pulse(j, ts, ts + t_on, mag, d, lever))
+        if new:
+            self.pulses = [*self.pulses, *new]   # a new list: segment() reloads its table on a change
         return new
 
     def breakpoints(self, a: float, b: float) -> list[float]:
@@ -228,7 +237,18 @@ class ThrusterSet:
         return pts
 
     def segment(self, a: float, b: float) -> Segment:
-        """Force/torque coefficients on [a, b], which must not contain a switching instant inside."""
+        """Force/torque coefficients on [a, b], which must not contain a switching instant inside
+        (``segment_reference`` compiled: ``gxk_segment_coefficients``, the same operations)."""
+        if self._loaded is not self.pulses:    # command() and prune() make a new list
+            self._coefficients.load([(float(p.thruster), p.t_start, p.t_end, p.magnitude_n, *p.direction.tolist(),
+                                      *p.lever.tolist()) for p in self.pulses])
+            self._loaded = self.pulses
+        o = self._coefficients(a, b, self.time_constant_s)
+        n = N_THRUSTERS
+        return Segment(a, b, self.time_constant_s, o[0:3], o[3:6], o[6:9], o[9:12], o[12:12 + n], o[12 + n:12 + 2 * n])
+
+    def segment_reference(self, a: float, b: float) -> Segment:
+        """``segment`` in Python: the reference the compiled coefficients are tested against."""
         m = 0.5 * (a + b)
         tc = self.time_constant_s
         # float accumulators: numpy's per-call cost on 3-vectors dominated this per-segment loop
@@ -260,4 +280,6 @@ class ThrusterSet:
     def prune(self, t: float) -> None:
         """Forget pulses whose thrust (including the tail) is over by time t."""
         horizon = _TAIL_TIME_CONSTANTS * self.time_constant_s
-        self.pulses = [p for p in self.pulses if p.t_end + horizon > t]
+        kept = [p for p in self.pulses if p.t_end + horizon > t]
+        if len(kept) != len(self.pulses):
+            self.pulses = kept

@@ -608,6 +608,19 @@ int gxk_integrate(double a, double b, double *y, double h, double hmax, double r
     }
 }
 
+/// lvlh.dcm_lm: C_LM (row-major) from the position r and h = r × v, rows i = j × k, j = -h/|h|, k = -r/|r|.
+static void dcm_lm(double r0, double r1, double r2, const double h[3], double c[9]) {
+    const double nr = sqrt(gxv_dot(r0, r1, r2, r0, r1, r2));
+    const double nh = sqrt(gxv_dot(h[0], h[1], h[2], h[0], h[1], h[2]));
+    c[6] = -r0 / nr;
+    c[7] = -r1 / nr;
+    c[8] = -r2 / nr;
+    c[3] = -h[0] / nh;
+    c[4] = -h[1] / nh;
+    c[5] = -h[2] / nh;
+    gxv_cross(c[3], c[4], c[5], c[6], c[7], c[8], c);
+}
+
 void gxk_to_state(double t, const double *z, const double *p, double *y) {
     for (int i = 0; i < GXK_N_STATE; i++) {
         y[i] = z[i];
@@ -627,19 +640,10 @@ void gxk_to_state(double t, const double *z, const double *p, double *y) {
     y[16] = z[16] + k0 * phi;
     y[17] = z[17] + k1 * phi;
     y[18] = z[18] + k2 * phi;
-    // C_LM from the (SI) target position and velocity: lvlh.dcm_lm
-    const double r0 = z[0], r1 = z[1], r2 = z[2];
+    // C_LM from the (SI) target position and velocity
     double hv[3], c[9], m[9], tmp[3], tmp2[3];
-    gxv_cross(r0, r1, r2, z[3], z[4], z[5], hv);
-    const double nr = sqrt(gxv_dot(r0, r1, r2, r0, r1, r2));
-    const double nh = sqrt(gxv_dot(hv[0], hv[1], hv[2], hv[0], hv[1], hv[2]));
-    c[6] = -r0 / nr;
-    c[7] = -r1 / nr;
-    c[8] = -r2 / nr;
-    c[3] = -hv[0] / nh;
-    c[4] = -hv[1] / nh;
-    c[5] = -hv[2] / nh;
-    gxv_cross(c[3], c[4], c[5], c[6], c[7], c[8], c);
+    gxv_cross(z[0], z[1], z[2], z[3], z[4], z[5], hv);
+    dcm_lm(z[0], z[1], z[2], hv, c);
     gxv_dcm(y + 12, m);
     gxv_mtv(m, p[GXK_SEG_F], p[GXK_SEG_F + 1], p[GXK_SEG_F + 2], tmp);  // dcm(q).T @ f
     gxv_mtv(c, tmp[0], tmp[1], tmp[2], tmp2);                           // C_LM.T @ (...)
@@ -769,17 +773,8 @@ void gxk_snapshot(double t, const double *y, const double *p, const double q_tl[
     const double wdlm0 = 0.0;
     const double wdlm1 = -hdot / pow(rn, 2.0) + 2.0 * hn * rdot / pow(rn, 3.0);
     const double wdlm2 = -rn / hn * ((rdot / rn - 2.0 * hdot / hn) * za + zj);
-    // dcm_lm(r, v): rows i = j × k, j = -h/|h|, k = -r/|r|
-    const double nr = sqrt(gxv_dot(r0, r1, r2, r0, r1, r2));
-    const double nh = sqrt(gxv_dot(hv[0], hv[1], hv[2], hv[0], hv[1], hv[2]));
     double c[9];
-    c[6] = -r0 / nr;
-    c[7] = -r1 / nr;
-    c[8] = -r2 / nr;
-    c[3] = -hv[0] / nh;
-    c[4] = -hv[1] / nh;
-    c[5] = -hv[2] / nh;
-    gxv_cross(c[3], c[4], c[5], c[6], c[7], c[8], c);
+    dcm_lm(r0, r1, r2, hv, c);
     double wmi[3], tmp[3], tmp2[3], cx[3];
     gxv_mv(c, 0.0, 0.0, nd, wmi);
     const double wli0 = wlm0 + wmi[0], wli1 = wlm1 + wmi[1], wli2 = wlm2 + wmi[2];

@@ -48,6 +48,12 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[3]
 
 
+def build_dir() -> Path:
+    """The host build of this checkout (``make flight``): the flight library and program, the simulator's
+    compiled parts."""
+    return repo_root() / "build" / "host"
+
+
 def default_dbc_path() -> Path:
     return Path(os.environ.get("GNC_ICD_DBC", repo_root() / "icd" / "gnc_icd.dbc"))
 

@@ -61,9 +61,9 @@ _F8 = 8   # bytes per double: offsets into a buffer's address
 
 
 def library_path() -> Path:
-    from ground_sim.icd import repo_root   # (icd imports cantools: only when a library is needed)
+    from ground_sim.icd import build_dir   # (icd imports cantools: only when a library is needed)
     env = os.environ.get(LIBRARY_ENV)
-    return Path(env) if env else repo_root() / "build" / "host" / "lib" / LIBRARY_NAME
+    return Path(env) if env else build_dir() / "lib" / LIBRARY_NAME
 
 
 @functools.cache

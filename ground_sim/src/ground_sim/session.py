@@ -24,7 +24,7 @@ from ground_sim.canlog import LoggedSilLink
 from ground_sim.exchange import LIBRARY_NAME as EXCHANGE_LIBRARY
 from ground_sim.faults import FaultInjector
 from ground_sim.flight_process import CanDump, ExternalFlight, FlightProcess, FlightProcessError, VmFlight, flight_args
-from ground_sim.icd import Icd, repo_root
+from ground_sim.icd import Icd, build_dir, repo_root
 from ground_sim.link import Link, SocketCanLink
 from ground_sim.provenance import record_inputs
 from ground_sim.row_format import LIBRARY_NAME as ROW_FORMAT_LIBRARY
@@ -51,10 +51,6 @@ class RunRequest:
     exchange: str = "compiled"  # "compiled": SIL lockstep frames (ground_sim.exchange) and telemetry lines
     #                             (ground_sim.row_format) in the compiled parts; "python": all in Python
     exchange_lib: Path | None = None  # the compiled exchange's library (default: build/host/lib's)
-
-
-def build_dir() -> Path:
-    return repo_root() / "build" / "host"
 
 
 def native_library(choice: str, name: str, lib: Path | None = None) -> Path | None:

@@ -368,12 +368,17 @@ class Truth:
         assert self._kernels is not None
         o = self._kernels.snapshot(t, self._y)     # the record (gk.SN_* layout), then q_t/l and ω_t/l
         q_tl, w_tl = o[gk.SN_SIZE:gk.SN_SIZE + 4], o[gk.SN_SIZE + 4:gk.SN_SIZE + 7]
+        def v3(i: int) -> Arr:
+            return o[i:i + 3]
+
         return TruthSnapshot(
-            t_s=t, rho_m=o[1:4], rho_dot_mps=o[4:7], range_m=float(o[0]), q_cl=o[7:11], w_ci_body_rps=o[11:14],
-            w_cl_body_rps=o[14:17], q_tl=q_tl, w_tl_body_rps=w_tl, q_ct=o[17:21], rho_pp_m=o[21:24],
-            rho_pp_dot_mps=o[24:27], target_r_m=o[27:30], target_v_mps=o[30:33], chaser_r_m=o[33:36],
-            chaser_v_mps=o[36:39], moon_nu_rad=float(o[39]), c_lm=o[40:49].reshape(3, 3), omega_li_rps=o[49:52],
-            omega_li_dot_rps2=o[52:55], r_l_m=o[55:58], r_em_l_m=o[58:61],
+            t_s=t, rho_m=v3(gk.SN_RHO), rho_dot_mps=v3(gk.SN_RHO_DOT), range_m=float(o[gk.SN_RANGE]),
+            q_cl=o[gk.SN_Q_CL:gk.SN_Q_CL + 4], w_ci_body_rps=v3(gk.SN_W_CI), w_cl_body_rps=v3(gk.SN_W_CL),
+            q_tl=q_tl, w_tl_body_rps=w_tl, q_ct=o[gk.SN_Q_CT:gk.SN_Q_CT + 4], rho_pp_m=v3(gk.SN_RHO_PP),
+            rho_pp_dot_mps=v3(gk.SN_RHO_PP_DOT), target_r_m=v3(gk.SN_TR), target_v_mps=v3(gk.SN_TV),
+            chaser_r_m=v3(gk.SN_CR), chaser_v_mps=v3(gk.SN_CV), moon_nu_rad=float(o[gk.SN_NU]),
+            c_lm=o[gk.SN_C_LM:gk.SN_C_LM + 9].reshape(3, 3), omega_li_rps=v3(gk.SN_W_LI),
+            omega_li_dot_rps2=v3(gk.SN_W_LI_DOT), r_l_m=v3(gk.SN_R_L), r_em_l_m=v3(gk.SN_R_EM_L),
         )
 
     def _snapshot_numpy(self) -> TruthSnapshot:
